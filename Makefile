@@ -1,0 +1,46 @@
+# AutoMesh for QGIS. Every target sets up what it needs (tools/setup.sh is idempotent).
+#   make test     the whole suite (core without QGIS, plugin, algorithms, qgis_process, package), and lint
+#   make demo     mesh the shipped sample with qgis_process into out/
+#   make package  dist/automesh-<version>.zip, installable with "Install from ZIP"
+#   make install  link this checkout into your own default QGIS profile (make uninstall undoes it)
+#   make bench    the speed and fidelity benchmarks (minutes; not part of the tests)
+
+PY := .venv/bin/python
+QGIS_PROCESS := .venv/bin/qgis_process
+VERSION := $(shell sed -n 's/^version=//p' metadata.txt)
+SAMPLE_URI := delimitedtext://file://$(CURDIR)/samples/harbour.csv?type=csv&delimiter=,&xField=lon&yField=lat&crs=EPSG:4326
+
+.PHONY: setup test lint demo package install uninstall bench clean
+
+setup:
+	@./tools/setup.sh
+
+lint: setup
+	$(PY) -m ruff check .
+
+test: setup lint
+	QT_QPA_PLATFORM=offscreen $(PY) -m pytest
+
+demo: setup
+	@mkdir -p out
+	@rm -f out/boundary.gpkg out/mesh.gpkg out/dropped.gpkg out/harbour.*
+	$(QGIS_PROCESS) --json run automesh:generatemesh -- \
+	    "INPUT=$(SAMPLE_URI)" Z_FIELD=depth \
+	    OUTPUT_BOUNDARY=out/boundary.gpkg OUTPUT_MESH=out/mesh.gpkg OUTPUT_DROPPED=out/dropped.gpkg \
+	    OUTPUT_ADH=out/harbour.2dm > out/demo.json 2> out/demo.log || { cat out/demo.log; exit 1; }
+	@$(PY) tools/demo_summary.py out/demo.json
+
+package: setup
+	$(PY) tools/package.py dist/automesh-$(VERSION).zip
+
+install: setup
+	$(PY) tools/install.py install
+
+uninstall:
+	/usr/bin/python3 tools/install.py uninstall
+
+bench: setup
+	$(PY) bench/bench_speed.py
+
+clean:
+	rm -rf out dist .pytest_cache
