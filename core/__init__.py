@@ -1,0 +1,36 @@
+"""AutoMesh core: the CHETN-VI-47 mesh generator in numpy, scipy, shapely and pyproj.
+
+Nothing here imports QGIS. The public entry point is :func:`generate_mesh`; each step of the
+paper is also a public function so that the Processing step algorithms can chain them.
+"""
+
+from .boundary import BOUNDARY_METHODS, Boundary, detect_boundary
+from .filtering import FILTERS, filter_elements
+from .mesh import Mesh, format_elements, quality_summary, triangle_quality
+from .pipeline import generate_mesh, mesh_within_boundary
+from .progress import Cancelled, Progress
+from .scatter import DROP_REASONS, ScatterSet, read_scatter_set
+from .topology import boundary_rings
+from .triangulate import Triangulation, triangulate
+
+__all__ = [
+    "BOUNDARY_METHODS",
+    "Boundary",
+    "Cancelled",
+    "DROP_REASONS",
+    "FILTERS",
+    "Mesh",
+    "Progress",
+    "ScatterSet",
+    "Triangulation",
+    "boundary_rings",
+    "detect_boundary",
+    "filter_elements",
+    "format_elements",
+    "generate_mesh",
+    "mesh_within_boundary",
+    "quality_summary",
+    "read_scatter_set",
+    "triangle_quality",
+    "triangulate",
+]

@@ -1,0 +1,392 @@
+"""AdH input files: the mesh (``.2dm`` / ``.3dm``), the hotstart (``.hot``), a boundary-condition
+skeleton (``.bc``) and a ``.prj`` beside the mesh, since 2DM stores no CRS.
+
+The rules come from AdH's own readers (see ``docs/adh-format.md`` in the project's shared
+material): ids run 1..N with no gaps, elements are counter-clockwise with an area of at least
+1e-6 square units, materials are >= 1. Everything is checked before anything is written, and
+every file is written to a temporary name and renamed, so a failed run leaves no half file.
+In memory, indices are 0-based; on disk, ids are 1-based.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import tempfile
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Iterable, List, Optional, Sequence, Tuple
+
+import numpy as np
+
+MIN_ELEMENT_AREA = 1e-6  # AdH: "Improperly numbered triangle" below this (coordinate units squared)
+MESH_EXTENSIONS = (".2dm", ".3dm")
+IDS_PER_LINE = 10
+
+
+@dataclass
+class AdhMesh:
+    """``nodes (N, 3) float64``; ``triangles (M, 3) int64`` 0-based; ``materials (M,) int64``;
+    ``node_strings``: list of ``(ids (k,) int64 0-based, name)``; ``name``."""
+
+    nodes: np.ndarray
+    triangles: np.ndarray
+    materials: np.ndarray
+    node_strings: List[Tuple[np.ndarray, str]] = field(default_factory=list)
+    name: str = "mesh"
+
+
+def _element_list(bad: np.ndarray, limit: int = 5) -> str:
+    ids = np.flatnonzero(bad) + 1
+    text = ", ".join(str(int(i)) for i in ids[:limit])
+    return text + (f" and {ids.size - limit} more" if ids.size > limit else "")
+
+
+def validate_mesh(nodes: np.ndarray, triangles: np.ndarray, materials: np.ndarray,
+                  node_ids: Optional[np.ndarray] = None, crs: Optional[str] = None) -> None:
+    """Raise ``ValueError`` on anything AdH would reject, naming the element or node and the fix."""
+    nodes = np.asarray(nodes, dtype=np.float64)
+    triangles = np.asarray(triangles)
+    materials = np.asarray(materials)
+    if nodes.ndim != 2 or nodes.shape[1] != 3 or nodes.shape[0] < 3:
+        raise ValueError("an AdH mesh needs an (N, 3) node array with at least three nodes")
+    if triangles.ndim != 2 or triangles.shape[1] != 3 or triangles.shape[0] == 0:
+        raise ValueError("an AdH mesh needs at least one triangle, as an (M, 3) array of node indices")
+    if materials.shape != (triangles.shape[0],):
+        raise ValueError("give one material number per element")
+    if crs is not None:
+        from .crs import is_geographic
+
+        if is_geographic(crs):
+            raise ValueError(
+                "the mesh coordinates are in degrees; AdH needs a projected CRS in metres: "
+                "reproject (for example to the UTM zone) before exporting"
+            )
+    if not np.isfinite(nodes).all():
+        raise ValueError("some node coordinates or depths are not finite numbers; AdH cannot read them")
+    if node_ids is not None:
+        node_ids = np.asarray(node_ids)
+        expected = np.arange(1, nodes.shape[0] + 1)
+        if node_ids.shape != expected.shape or not np.array_equal(node_ids, expected):
+            missing = np.isin(expected, np.setdiff1d(expected, node_ids))
+            problem = f"missing ids: {_element_list(missing)}" if missing.any() else "ids are out of order"
+            raise ValueError(
+                "node ids must run 1..N in order with no gaps (AdH stops with 'Ghost node being "
+                f"added after node count!'); {problem}; renumber the nodes"
+            )
+    if triangles.min() < 0 or triangles.max() >= nodes.shape[0]:
+        raise ValueError("an element refers to a node that does not exist; every element must use nodes of the mesh")
+    if not np.issubdtype(materials.dtype, np.integer) and not np.array_equal(materials, np.round(materials)):
+        raise ValueError("material numbers must be whole numbers")
+    if materials.min() < 1:
+        raise ValueError(
+            f"element(s) {_element_list(materials < 1)} have a material below 1; AdH stops with "
+            "'Element material value less than one.': use material numbers from 1"
+        )
+    xy = nodes[:, :2] - nodes[:, :2].mean(axis=0)
+    a, b, c = xy[triangles[:, 0]], xy[triangles[:, 1]], xy[triangles[:, 2]]
+    area = 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+    clockwise = area < 0
+    if clockwise.any():
+        raise ValueError(
+            f"element(s) {_element_list(clockwise)} run clockwise; AdH needs counter-clockwise "
+            "node order: swap their second and third nodes"
+        )
+    tiny = area < MIN_ELEMENT_AREA
+    if tiny.any():
+        raise ValueError(
+            f"element(s) {_element_list(tiny)} have an area under {MIN_ELEMENT_AREA:g} square units "
+            "(AdH stops with 'Improperly numbered triangle'); remove near-duplicate nodes, and "
+            "make sure the mesh is in metres, not degrees"
+        )
+
+
+def _atomic_write(path: Path, lines: Iterable[str]) -> None:
+    """Write ``lines`` to ``path`` through a temporary file in the same folder, then rename."""
+    path = Path(path)
+    folder = path.parent if str(path.parent) else Path(".")
+    if not folder.is_dir():
+        raise ValueError(f"cannot write {path}: the folder {folder} does not exist; create it or choose another path")
+    try:
+        handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+    except OSError as error:
+        raise ValueError(f"cannot write {path}: {error.strerror}; choose a folder you can write to") from None
+    try:
+        with os.fdopen(handle, "w", encoding="ascii", newline="\n") as out:
+            for line in lines:
+                out.write(line)
+        os.replace(temporary, path)
+    except BaseException:
+        try:
+            os.unlink(temporary)
+        except OSError:
+            pass
+        raise
+
+
+def _string_lines(card: str, ids: Sequence[int], name: str) -> List[str]:
+    """A node string as ``card`` lines of ten ids, the last id negative, then the name."""
+    ids = [int(i) for i in ids]
+    lines = []
+    for start in range(0, len(ids), IDS_PER_LINE):
+        chunk = ids[start : start + IDS_PER_LINE]
+        if start + IDS_PER_LINE >= len(ids):
+            chunk = chunk[:-1] + [-chunk[-1]]
+            lines.append(f"{card} " + " ".join(str(i) for i in chunk) + f" {name}\n")
+        else:
+            lines.append(f"{card} " + " ".join(str(i) for i in chunk) + "\n")
+    return lines
+
+
+def _safe_name(name: str) -> str:
+    """Names are single tokens in 2DM (readers split on white space)."""
+    return re.sub(r"[^A-Za-z0-9_.-]+", "_", name.strip()) or "mesh"
+
+
+def mesh_lines(mesh: AdhMesh) -> Iterable[str]:
+    yield "MESH2D\n"
+    yield f'MESHNAME "{_safe_name(mesh.name)}"\n'
+    yield "NUM_MATERIALS_PER_ELEM 1\n"
+    for i, (a, b, c) in enumerate(mesh.triangles.tolist(), start=1):
+        yield f"E3T {i} {a + 1} {b + 1} {c + 1} {int(mesh.materials[i - 1])}\n"
+    for i, (x, y, z) in enumerate(mesh.nodes.tolist(), start=1):
+        # repr: the shortest text that reads back to the same double (UTM keeps far below a mm).
+        yield f"ND {i} {x!r} {y!r} {z!r}\n"
+    for ids, name in mesh.node_strings:
+        yield from _string_lines("NS", np.asarray(ids) + 1, _safe_name(name))
+
+
+def write_mesh(path, mesh: AdhMesh, *, crs: Optional[str] = None) -> Path:
+    """Validate and write ``mesh`` to ``path`` (``.2dm`` or ``.3dm``), and a ``.prj`` beside it
+    when ``crs`` (authority id or WKT) is given. Returns the mesh path."""
+    path = Path(path)
+    if path.suffix.lower() not in MESH_EXTENSIONS:
+        raise ValueError(f"the mesh file must end in .2dm or .3dm, not {path.suffix or 'nothing'!r}")
+    validate_mesh(mesh.nodes, mesh.triangles, mesh.materials, crs=crs)
+    for ids, name in mesh.node_strings:
+        ids = np.asarray(ids)
+        if ids.size < 2 or ids.min() < 0 or ids.max() >= mesh.nodes.shape[0]:
+            raise ValueError(f"node string {name!r} must list at least two existing nodes")
+    prj_text = None
+    if crs is not None:
+        from .crs import crs_wkt
+
+        prj_text = crs_wkt(crs)
+    _atomic_write(path, mesh_lines(mesh))
+    if prj_text is not None:
+        _atomic_write(path.with_suffix(".prj"), [prj_text + "\n"])
+    return path
+
+
+def read_mesh(path) -> AdhMesh:
+    """Read a 2DM/3DM mesh (``ND``, ``E3T``, ``NS``; ``E4Q`` quads are split in two triangles).
+
+    Node ids may come in any order but must run 1..N with no gaps.
+    """
+    path = Path(path)
+    node_rows: List[Tuple[int, float, float, float]] = []
+    elements: List[Tuple[int, int, int, int]] = []
+    strings: List[Tuple[np.ndarray, str]] = []
+    current: List[int] = []
+    name = path.stem
+    saw_header = False
+    try:
+        handle = open(path, encoding="utf-8", errors="replace")
+    except OSError as error:
+        raise ValueError(f"cannot read {path}: {error.strerror}") from None
+    with handle:
+        for number, line in enumerate(handle, start=1):
+            parts = line.split("#", 1)[0].split()
+            if not parts:
+                continue
+            card = parts[0]
+            try:
+                if card == "MESH2D":
+                    saw_header = True
+                elif card == "MESHNAME" and len(parts) > 1:
+                    name = " ".join(parts[1:]).strip('"')
+                elif card == "ND":
+                    node_rows.append((int(parts[1]), float(parts[2]), float(parts[3]), float(parts[4])))
+                elif card == "E3T":
+                    material = int(float(parts[5])) if len(parts) > 5 else 1
+                    elements.append((int(parts[2]), int(parts[3]), int(parts[4]), material))
+                elif card == "E4Q":
+                    a, b, c, d = (int(v) for v in parts[2:6])
+                    material = int(float(parts[6])) if len(parts) > 6 else 1
+                    elements.extend([(a, b, c, material), (a, c, d, material)])
+                elif card == "NS":
+                    for token in parts[1:]:
+                        value = int(token) if re.fullmatch(r"-?\d+", token) else None
+                        if value is None:
+                            break
+                        current.append(abs(value))
+                        if value < 0:
+                            rest = parts[parts.index(token) + 1 :]
+                            label = rest[0] if rest else f"string_{len(strings) + 1}"
+                            strings.append((np.asarray(current, dtype=np.int64), label))
+                            current = []
+                            break
+            except (IndexError, ValueError):
+                raise ValueError(f"{path}, line {number}: cannot read the {card} card {line.strip()!r}") from None
+    if not saw_header and not node_rows:
+        raise ValueError(f"{path} is not a 2DM/3DM mesh (no MESH2D line and no ND cards)")
+    if not node_rows or not elements:
+        raise ValueError(f"{path} has no {'nodes' if not node_rows else 'elements'}; it is not a usable mesh")
+    rows = np.asarray(node_rows, dtype=np.float64)
+    ids = rows[:, 0].astype(np.int64)
+    order = np.argsort(ids, kind="stable")
+    ids = ids[order]
+    if not np.array_equal(ids, np.arange(1, ids.size + 1)):
+        raise ValueError(f"{path}: node ids do not run 1..{ids.size} without gaps or repeats; renumber the nodes")
+    element_array = np.asarray(elements, dtype=np.int64)
+    triangles = element_array[:, :3] - 1
+    if triangles.min() < 0 or triangles.max() >= ids.size:
+        raise ValueError(f"{path}: an element uses a node id that is not defined by an ND card")
+    return AdhMesh(
+        nodes=rows[order, 1:4].copy(),
+        triangles=triangles,
+        materials=element_array[:, 3].copy(),
+        node_strings=[(ids_ - 1, label) for ids_, label in strings],
+        name=name,
+    )
+
+
+def initial_depths(bed_elevation: np.ndarray, water_surface: float = 0.0) -> np.ndarray:
+    """``(N,)``: initial water depth ``max(water_surface - bed, 0)`` at each node."""
+    return np.maximum(float(water_surface) - np.asarray(bed_elevation, dtype=np.float64), 0.0)
+
+
+def write_hotstart(path, bed_elevation: np.ndarray, n_elements: int, water_surface: float = 0.0) -> Path:
+    """The ``.hot`` file: dataset ``ioh``, the initial depth per node in node-id order."""
+    path = Path(path)
+    depths = initial_depths(bed_elevation, water_surface)
+    if not np.isfinite(depths).all():
+        raise ValueError("some bed elevations are not finite numbers; the hotstart needs one per node")
+
+    def lines():
+        yield "DATASET\n"
+        yield 'OBJTYPE "mesh2d"\n'
+        yield "BEGSCL\n"
+        yield f"ND {depths.size}\n"
+        yield f"NC {int(n_elements)}\n"
+        yield 'NAME "ioh"\n'
+        yield "TIMEUNITS seconds\n"
+        yield "TS 0 0\n"
+        for value in depths.tolist():
+            yield f"{value!r}\n"
+        yield "ENDDS\n"
+
+    _atomic_write(path, lines())
+    return path
+
+
+def bc_lines(materials: np.ndarray, rings: Sequence[np.ndarray], *, run_hours: float = 1.0,
+             time_step: float = 10.0, manning: float = 0.025, title: str = "AutoMesh") -> List[str]:
+    """A boundary-condition skeleton AdH runs as it is: still water, closed walls, one material
+    string per material, Manning friction, a time-step and an output series, and each boundary
+    ring as an edge string (``rings``: 0-based node indices, in ring order)."""
+    materials = np.unique(np.asarray(materials, dtype=np.int64))
+    end = float(run_hours) * 3600.0
+    out = [
+        f"! AdH boundary conditions written by {title}: a still-water run with every wall closed.\n",
+        "! Edit the times and add the conditions your case needs; everything AdH requires is here.\n",
+        "OP SW2\n", "OP TRN 0\n", "OP BLK 1\n", "OP INC 40\n", "OP PRE 1\n",
+        "IP NTL 1e-6\n", "IP ITL 1e-6\n", "IP NIT 10\n", "IP MIT 300\n",
+        "! Material strings: one per material number used by the mesh.\n",
+    ]
+    # String ids run 1..max with one id per string: material strings first, then edge strings.
+    out += [f"MTS {sid} {m}\n" for sid, m in enumerate(materials, start=1)]
+    out.append("! Edge strings: one per boundary ring (outer boundary first, then islands).\n")
+    string_ids = []
+    for k, ring in enumerate(rings, start=1):
+        string_id = materials.size + k
+        string_ids.append(string_id)
+        # Rings come clockwise (holes counter-clockwise); edges are written the way the elements
+        # run them, with the mesh on their left.
+        ring = [int(i) + 1 for i in ring][::-1]
+        out.append(f"! string {string_id}: {'outer boundary' if k == 1 else 'island or further boundary'}, {len(ring)} nodes\n")
+        for a, b in zip(ring, ring[1:] + ring[:1]):
+            out.append(f"EGS {a} {b} {string_id}\n")
+    out.append("! Material properties, by material string.\n")
+    for sid in range(1, materials.size + 1):
+        out += [f"MP ML {sid} 0\n", f"MP SRT {sid} 100\n", f"MP EVS {sid} 0.5 0.5 0.5\n"]
+    out += ["MP DTL 0.1\n", "MP MUC 1.0\n", "MP MU 1e-6\n", "MP RHO 1000\n", "MP G 9.81\n"]
+    out += [f"FR MNG {sid} {manning!r}\n" for sid in range(1, materials.size + 1)]
+    out += [
+        "! Boundary conditions: walls are closed unless a card says otherwise. Examples:\n",
+        "!   NB OTW <edge string> <series>   tailwater elevation (e.g. a tide) on an open boundary\n",
+        "!   NB DIS <edge string> <series>   inflow discharge (m^3/s) across a river boundary\n",
+        "!   with a series:  SERIES BC <series> <points> 0 0  then rows of  <time> <value>\n",
+    ]
+    if string_ids:
+        out.append(f"!   e.g. NB OTW {string_ids[0]} 3\n")
+    out += [
+        "! Output times: every 10 minutes from start to end.\n",
+        "SERIES AWRITE 1 1 0 0\n",
+        f"0 {end!r} 600 0\n",
+        "! Time step series.\n",
+        "SERIES DT 2 2 0 0\n",
+        f"0 {time_step!r}\n",
+        f"{end!r} {time_step!r}\n",
+        "TC T0 0 0\n",
+        f"TC TF {end!r} 0\n",
+        "END\n",
+    ]
+    return out
+
+
+def write_bc(path, materials: np.ndarray, rings: Sequence[np.ndarray], **options) -> Path:
+    path = Path(path)
+    _atomic_write(path, bc_lines(materials, rings, **options))
+    return path
+
+
+def adh_paths(mesh_path) -> dict:
+    """The files of one AdH run sharing the mesh file's base name: mesh, hot, bc, prj."""
+    mesh_path = Path(mesh_path)
+    return {
+        "mesh": mesh_path,
+        "hot": mesh_path.with_suffix(".hot"),
+        "bc": mesh_path.with_suffix(".bc"),
+        "prj": mesh_path.with_suffix(".prj"),
+    }
+
+
+def export_adh(mesh_path, nodes: np.ndarray, triangles: np.ndarray, materials: np.ndarray, *,
+               crs: Optional[str] = None, depth_positive_down: bool = True,
+               water_surface: float = 0.0, name: Optional[str] = None, rings=None) -> dict:
+    """Write the mesh, ``.prj``, ``.hot`` and ``.bc`` of one AdH run.
+
+    ``nodes (N, 3)`` with z as given (``depth_positive_down``: z is a depth, so the bed
+    elevation written is ``-z``), ``triangles (M, 3)`` 0-based into ``nodes``, every node used.
+    ``rings``: boundary rings (0-based), from the mesh's own edges when not given. Everything is
+    validated before the first file is written. Returns the paths by kind.
+    """
+    from .topology import boundary_rings
+
+    paths = adh_paths(mesh_path)
+    nodes = np.asarray(nodes, dtype=np.float64)
+    triangles = np.asarray(triangles, dtype=np.int64)
+    used = np.zeros(nodes.shape[0], dtype=bool)
+    used[triangles.ravel()] = True
+    if not used.all():
+        raise ValueError(f"{int((~used).sum())} node(s) are in no element; AdH needs every node in an element")
+    bed = -nodes[:, 2] if depth_positive_down else nodes[:, 2]
+    adh_nodes = np.column_stack([nodes[:, :2], bed])
+    if rings is None:
+        rings = boundary_rings(nodes[:, :2], triangles)
+    strings = [
+        (np.r_[ring, ring[:1]], f"{'boundary' if k == 1 else 'island'}_{k}")
+        for k, ring in enumerate(rings, start=1)
+    ]
+    mesh = AdhMesh(adh_nodes, triangles, np.asarray(materials, dtype=np.int64), strings,
+                   name or Path(mesh_path).stem)
+    validate_mesh(mesh.nodes, mesh.triangles, mesh.materials, crs=crs)
+    if not np.isfinite(water_surface):
+        raise ValueError("the initial water surface elevation must be a finite number")
+    write_mesh(paths["mesh"], mesh, crs=crs)
+    write_hotstart(paths["hot"], bed, triangles.shape[0], water_surface)
+    write_bc(paths["bc"], mesh.materials, rings, title="AutoMesh")
+    if crs is None:
+        paths.pop("prj")
+    return paths
