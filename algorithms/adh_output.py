@@ -1,0 +1,62 @@
+"""Writing the AdH files from an algorithm, and loading the mesh into QGIS afterwards."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from qgis.core import (
+    QgsCoordinateReferenceSystem,
+    QgsProcessingContext,
+    QgsProcessingLayerPostProcessorInterface,
+    QgsProcessingUtils,
+)
+
+from ..core import adh
+
+# Post-processors must outlive processAlgorithm(); QGIS holds only a pointer to them.
+_KEEP_ALIVE = []
+
+
+class MeshLayerPostProcessor(QgsProcessingLayerPostProcessorInterface):
+    """Gives the loaded AdH mesh layer its CRS (2DM files store none) and a bed-elevation style."""
+
+    def __init__(self, crs: QgsCoordinateReferenceSystem) -> None:
+        super().__init__()
+        self.crs = QgsCoordinateReferenceSystem(crs)
+
+    def postProcessLayer(self, layer, context, feedback):  # noqa: N802 (QGIS's name)
+        if layer is None or not layer.isValid():
+            return
+        layer.setCrs(self.crs)
+        from .styles import style_mesh_layer
+
+        style_mesh_layer(layer)
+
+
+def mesh_layer_hint():
+    hints = getattr(QgsProcessingUtils, "LayerHint", None)
+    return getattr(hints, "Mesh", None) if hints is not None else None
+
+
+def load_mesh_on_completion(path: str, name: str, crs, context) -> None:
+    hint = mesh_layer_hint()
+    details = (QgsProcessingContext.LayerDetails(name, context.project(), name, hint)
+               if hint is not None else QgsProcessingContext.LayerDetails(name, context.project(), name))
+    processor = MeshLayerPostProcessor(crs)
+    _KEEP_ALIVE.append(processor)
+    details.setPostProcessor(processor)
+    context.addLayerToLoadOnCompletion(path, details)
+
+
+def export_adh_files(path: str, nodes, triangles, materials, *, crs, crs_text: str,
+                     depth_positive_down: bool, water_surface: float, context, feedback,
+                     load: bool = True) -> dict:
+    """Write mesh, .prj, .hot and .bc next to ``path``; load the mesh when done. Returns paths."""
+    if Path(path).suffix.lower() not in adh.MESH_EXTENSIONS:
+        path = str(Path(path).with_suffix(".2dm"))
+    paths = adh.export_adh(path, nodes, triangles, materials, crs=crs_text,
+                           depth_positive_down=depth_positive_down, water_surface=water_surface)
+    feedback.pushInfo("AdH files: " + ", ".join(str(p) for p in paths.values()))
+    if load:
+        load_mesh_on_completion(str(paths["mesh"]), Path(path).stem, crs, context)
+    return {kind: str(p) for kind, p in paths.items()}

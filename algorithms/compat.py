@@ -1,0 +1,64 @@
+"""Enum and type names that moved between QGIS 3.22 and QGIS 4: the new spelling where this QGIS
+has it, else the 3.22 one (which newer releases deprecate and QGIS 4 removes)."""
+
+from qgis.core import (
+    Qgis,
+    QgsProcessing,
+    QgsProcessingParameterField,
+    QgsProcessingParameterFile,
+    QgsProcessingParameterNumber,
+    QgsWkbTypes,
+)
+from qgis.PyQt.QtCore import QMetaType, QVariant
+
+if hasattr(Qgis, "ProcessingSourceType"):  # QGIS >= 3.36
+    SOURCE_POINT = Qgis.ProcessingSourceType.VectorPoint
+    SOURCE_POLYGON = Qgis.ProcessingSourceType.VectorPolygon
+    NUMBER_INTEGER = Qgis.ProcessingNumberParameterType.Integer
+    NUMBER_DOUBLE = Qgis.ProcessingNumberParameterType.Double
+    FIELD_NUMERIC = Qgis.ProcessingFieldParameterDataType.Numeric
+    FILE_BEHAVIOUR_FILE = Qgis.ProcessingFileParameterBehavior.File
+else:
+    SOURCE_POINT = QgsProcessing.TypeVectorPoint
+    SOURCE_POLYGON = QgsProcessing.TypeVectorPolygon
+    NUMBER_INTEGER = QgsProcessingParameterNumber.Integer
+    NUMBER_DOUBLE = QgsProcessingParameterNumber.Double
+    FIELD_NUMERIC = QgsProcessingParameterField.Numeric
+    FILE_BEHAVIOUR_FILE = QgsProcessingParameterFile.File
+
+if hasattr(Qgis, "WkbType"):  # QGIS >= 3.30
+    WKB_POINT_Z = Qgis.WkbType.PointZ
+    WKB_POLYGON_Z = Qgis.WkbType.PolygonZ
+else:
+    WKB_POINT_Z = QgsWkbTypes.PointZ
+    WKB_POLYGON_Z = QgsWkbTypes.PolygonZ
+
+if hasattr(Qgis, "CrsWktVariant"):  # QGIS >= 3.36
+    WKT2 = Qgis.CrsWktVariant.Wkt2_2019
+else:
+    from qgis.core import QgsCoordinateReferenceSystem
+
+    WKT2 = QgsCoordinateReferenceSystem.WKT2_2019
+
+if Qgis.QGIS_VERSION_INT >= 33800:  # QgsField takes QMetaType from 3.38; QVariant types go in Qt 6
+    _types = getattr(QMetaType, "Type", QMetaType)
+    FIELD_INT = _types.Int
+    FIELD_LONG = _types.LongLong
+    FIELD_DOUBLE = _types.Double
+    FIELD_STRING = _types.QString
+else:
+    FIELD_INT = QVariant.Int
+    FIELD_LONG = QVariant.LongLong
+    FIELD_DOUBLE = QVariant.Double
+    FIELD_STRING = QVariant.String
+
+
+def has_z(wkb_type) -> bool:
+    """True if a layer's geometry type carries Z."""
+    return QgsWkbTypes.hasZ(wkb_type)
+
+
+def is_point_type(wkb_type) -> bool:
+    return QgsWkbTypes.geometryType(wkb_type) == getattr(
+        getattr(Qgis, "GeometryType", None), "Point", None
+    ) or QgsWkbTypes.geometryType(wkb_type) == getattr(QgsWkbTypes, "PointGeometry", -1)

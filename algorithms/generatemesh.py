@@ -1,0 +1,226 @@
+"""automesh:generatemesh: the whole CHETN-VI-47 pipeline in one algorithm."""
+
+from __future__ import annotations
+
+import time
+
+from qgis.core import (
+    QgsProcessingOutputNumber,
+    QgsProcessingOutputString,
+    QgsProcessingParameterCrs,
+    QgsProcessingParameterDefinition,
+    QgsProcessingParameterEnum,
+    QgsProcessingParameterFeatureSink,
+    QgsProcessingParameterFeatureSource,
+    QgsProcessingParameterField,
+    QgsProcessingParameterFileDestination,
+    QgsProcessingParameterNumber,
+)
+
+from ..core import generate_mesh, quality_summary, triangle_quality
+from . import compat
+from .adh_output import export_adh_files
+from .base import BOUNDARY_METHOD_OPTIONS, DEPTH_OPTIONS, FILTER_OPTIONS, AutoMeshAlgorithm
+from .layers import (
+    BOUNDARY_FIELDS,
+    DROPPED_FIELDS,
+    MESH_FIELDS,
+    core_progress,
+    crs_for_core,
+    dropped_rows,
+    fields_of,
+    multi_step,
+    read_scatter,
+    write_boundary,
+    write_points,
+    write_triangles,
+)
+from .styles import style_boundary_layer, style_dropped_layer, style_mesh_triangles, style_on_load
+
+MESH_FILE_FILTER = (
+    "AdH / SMS 2D mesh, AdH 4.31 and later (*.2dm);;"
+    "Same mesh named .3dm, for older AdH 4.x and SMS projects (*.3dm)"
+)
+
+PARAMETERS_HELP = """
+<h3>Parameters</h3>
+<ul>
+<li><b>Input point layer</b> (INPUT): the depth nodes (Point, PointZ or MultiPoint, any provider).</li>
+<li><b>Depth field</b> (Z_FIELD): numeric field with the depth; empty = the points' Z value.</li>
+<li><b>Target CRS</b> (TARGET_CRS): the projected CRS in metres to mesh in. Empty = the input CRS
+when it is projected in metres, otherwise the WGS 84 UTM zone pyproj picks for the data. Never
+degrees: AdH rejects elements under 1e-6 square units.</li>
+<li><b>Boundary method</b> (BOUNDARY_METHOD): 0 = CHETN-VI-47 boundary tracing (rough boundary
+from the bounding rectangle, corner cutting, segment tightening with the failsafe).</li>
+<li><b>Element filter</b> (FILTER): 0 = delete elements whose three nodes are boundary nodes
+(the paper's rule; can drop nodes), 1 = keep elements whose centroid is inside the boundary
+(the paper's proposed fix; default).</li>
+<li><b>Material</b> (MATERIAL): material number of every element (>= 1).</li>
+<li><b>Depth convention</b> (DEPTH_CONVENTION): 0 = z is depth, positive down (it is negated to
+bed elevation in the AdH file); 1 = z is bed elevation, positive up.</li>
+<li><b>Initial water surface</b> (WATER_SURFACE): elevation of the still water for the AdH
+hotstart; initial depth = max(surface - bed, 0).</li>
+</ul>
+"""
+
+OUTPUTS_HELP = """
+<h3>Outputs</h3>
+<ul>
+<li><b>Boundary</b> (OUTPUT_BOUNDARY): the boundary polygon, vertices at nodes.</li>
+<li><b>Mesh</b> (OUTPUT_MESH): one triangle per element with element_id, n1, n2, n3 (node ids of
+the AdH file), material, area, min_angle (degrees) and aspect_ratio.</li>
+<li><b>Dropped nodes</b> (OUTPUT_DROPPED): every input point that is in no element, with node_id
+(its 1-based number in the input), fid, z and the reason.</li>
+<li><b>AdH mesh file</b> (OUTPUT_ADH, optional): BASE.2dm or BASE.3dm with BASE.hot (initial
+depths), BASE.bc (a still-water boundary-condition skeleton) and BASE.prj, ready for
+<code>adh BASE</code>. AdH 4.31 and later read a 2D mesh from .2dm; older AdH and SMS projects
+name it .3dm. The mesh is loaded as a QGIS mesh layer.</li>
+<li>NODE_COUNT, ELEMENT_COUNT, DROPPED_COUNT and OUTPUT_CRS (the CRS meshed in).</li>
+</ul>
+"""
+
+
+def add_scatter_parameters(alg) -> None:
+    """INPUT, Z_FIELD and TARGET_CRS: the same three for every algorithm reading depth nodes."""
+    alg.addParameter(QgsProcessingParameterFeatureSource(
+        alg.INPUT, alg.tr("Input point layer (depth nodes)"), [compat.SOURCE_POINT]))
+    alg.addParameter(QgsProcessingParameterField(
+        alg.Z_FIELD, alg.tr("Depth field (empty: the points' Z value)"), parentLayerParameterName=alg.INPUT,
+        type=compat.FIELD_NUMERIC, optional=True))
+    alg.addParameter(QgsProcessingParameterCrs(
+        alg.TARGET_CRS, alg.tr("Target CRS, projected in metres (empty: input CRS or UTM zone)"), optional=True))
+
+
+def add_adh_parameters(alg, advanced: bool = True) -> None:
+    """DEPTH_CONVENTION and WATER_SURFACE for the AdH files."""
+    depth = QgsProcessingParameterEnum(
+        alg.DEPTH_CONVENTION, alg.tr("Depth convention of z"), [label for _, label in DEPTH_OPTIONS],
+        defaultValue=0)
+    surface = QgsProcessingParameterNumber(
+        alg.WATER_SURFACE, alg.tr("Initial water surface elevation for the hotstart"),
+        type=compat.NUMBER_DOUBLE, defaultValue=0.0)
+    for parameter in (depth, surface):
+        if advanced:
+            parameter.setFlags(parameter.flags() | QgsProcessingParameterDefinition.FlagAdvanced)
+        alg.addParameter(parameter)
+
+
+class GenerateMesh(AutoMeshAlgorithm):
+    INPUT = "INPUT"
+    Z_FIELD = "Z_FIELD"
+    TARGET_CRS = "TARGET_CRS"
+    BOUNDARY_METHOD = "BOUNDARY_METHOD"
+    FILTER = "FILTER"
+    MATERIAL = "MATERIAL"
+    DEPTH_CONVENTION = "DEPTH_CONVENTION"
+    WATER_SURFACE = "WATER_SURFACE"
+    OUTPUT_BOUNDARY = "OUTPUT_BOUNDARY"
+    OUTPUT_MESH = "OUTPUT_MESH"
+    OUTPUT_DROPPED = "OUTPUT_DROPPED"
+    OUTPUT_ADH = "OUTPUT_ADH"
+
+    NAME = "generatemesh"
+    DISPLAY_NAME = "Generate mesh from scatter set"
+    HELP = (
+        "<p>Turns a depth-node scatter set (soundings, survey points or model nodes) into a "
+        "finite-element triangle mesh for hydrodynamic models such as Adaptive Hydraulics (AdH), "
+        "with no user interaction, by the AutoMesh method of CHETN-VI-47: read the scatter set, "
+        "trace a rough boundary and tighten it round the nodes, triangulate (Delaunay), delete the "
+        "elements outside the boundary, and number the elements for AdH.</p>"
+        "<p>Every input point ends up in the mesh or in the dropped-nodes output with a reason.</p>"
+        + PARAMETERS_HELP + OUTPUTS_HELP
+    )
+
+    def initAlgorithm(self, config=None):  # noqa: N802
+        add_scatter_parameters(self)
+        self.addParameter(QgsProcessingParameterEnum(
+            self.BOUNDARY_METHOD, self.tr("Boundary method"), [label for _, label in BOUNDARY_METHOD_OPTIONS],
+            defaultValue=0))
+        self.addParameter(QgsProcessingParameterEnum(
+            self.FILTER, self.tr("Element filter"), [label for _, label in FILTER_OPTIONS], defaultValue=1))
+        self.addParameter(QgsProcessingParameterNumber(
+            self.MATERIAL, self.tr("Material number of the elements"), type=compat.NUMBER_INTEGER,
+            defaultValue=1, minValue=1))
+        add_adh_parameters(self)
+        self.addParameter(QgsProcessingParameterFeatureSink(
+            self.OUTPUT_BOUNDARY, self.tr("Boundary"), compat.SOURCE_POLYGON, optional=True, createByDefault=True))
+        self.addParameter(QgsProcessingParameterFeatureSink(
+            self.OUTPUT_MESH, self.tr("Mesh"), compat.SOURCE_POLYGON))
+        self.addParameter(QgsProcessingParameterFeatureSink(
+            self.OUTPUT_DROPPED, self.tr("Dropped nodes"), compat.SOURCE_POINT, optional=True, createByDefault=True))
+        self.addParameter(QgsProcessingParameterFileDestination(
+            self.OUTPUT_ADH, self.tr("AdH mesh file (.2dm or .3dm, with .hot, .bc and .prj)"),
+            MESH_FILE_FILTER, optional=True, createByDefault=False))
+        self.addOutput(QgsProcessingOutputNumber("NODE_COUNT", self.tr("Nodes in the mesh")))
+        self.addOutput(QgsProcessingOutputNumber("ELEMENT_COUNT", self.tr("Elements")))
+        self.addOutput(QgsProcessingOutputNumber("DROPPED_COUNT", self.tr("Dropped nodes")))
+        self.addOutput(QgsProcessingOutputString("OUTPUT_CRS", self.tr("CRS of the outputs")))
+
+    def run_algorithm(self, parameters, context, feedback):
+        started = time.perf_counter()
+        source = self.parameterAsSource(parameters, self.INPUT, context)
+        z_field = self.parameterAsString(parameters, self.Z_FIELD, context)
+        requested = self.parameterAsCrs(parameters, self.TARGET_CRS, context)
+        method = BOUNDARY_METHOD_OPTIONS[self.parameterAsEnum(parameters, self.BOUNDARY_METHOD, context)][0]
+        rule = FILTER_OPTIONS[self.parameterAsEnum(parameters, self.FILTER, context)][0]
+        material = self.parameterAsInt(parameters, self.MATERIAL, context)
+        positive_down = DEPTH_OPTIONS[self.parameterAsEnum(parameters, self.DEPTH_CONVENTION, context)][0]
+        surface = self.parameterAsDouble(parameters, self.WATER_SURFACE, context)
+        adh_path = self.parameterAsFileOutput(parameters, self.OUTPUT_ADH, context)
+
+        steps = multi_step(4, feedback)
+        steps.setCurrentStep(0)
+        points = read_scatter(source, z_field, requested, context, steps)
+        target = points.crs
+        feedback.pushInfo(f"reading: {time.perf_counter() - started:.1f} s")
+
+        steps.setCurrentStep(1)
+        stage = time.perf_counter()
+        mesh = generate_mesh(points.xyz, boundary_method=method, filter=rule, material=material,
+                             progress=core_progress(steps), crs=crs_for_core(target))
+        used = mesh.mesh_nodes
+        node_ids = mesh.node_ids
+        quality = triangle_quality(mesh.nodes, mesh.triangles)
+        feedback.pushInfo(
+            f"mesh: {used.size} nodes, {mesh.triangles.shape[0]} elements, {mesh.dropped.size} dropped "
+            f"({time.perf_counter() - stage:.1f} s); quality: {quality_summary(quality)}")
+
+        steps.setCurrentStep(2)
+        stage = time.perf_counter()
+        boundary_sink, boundary_id = self.sink(parameters, self.OUTPUT_BOUNDARY, context,
+                                               fields_of(BOUNDARY_FIELDS), compat.WKB_POLYGON_Z, target)
+        if boundary_sink is not None:
+            write_boundary(boundary_sink, mesh.boundary, mesh.nodes)
+        mesh_sink, mesh_id = self.sink(parameters, self.OUTPUT_MESH, context,
+                                       fields_of(MESH_FIELDS), compat.WKB_POLYGON_Z, target)
+        write_triangles(mesh_sink, mesh.nodes, mesh.triangles, node_ids, mesh.element_ids,
+                        mesh.materials, quality, steps)
+        dropped_sink, dropped_id = self.sink(parameters, self.OUTPUT_DROPPED, context,
+                                             fields_of(DROPPED_FIELDS), compat.WKB_POINT_Z, target)
+        xyz, rows = dropped_rows(points, mesh.dropped, mesh.dropped_reasons)
+        if dropped_sink is not None:
+            write_points(dropped_sink, xyz, rows, "dropped nodes")
+        for dest, style in ((boundary_id, style_boundary_layer), (mesh_id, style_mesh_triangles),
+                            (dropped_id, style_dropped_layer)):
+            style_on_load(context, dest, style)
+        feedback.pushInfo(f"writing layers: {time.perf_counter() - stage:.1f} s")
+
+        results = {
+            self.OUTPUT_BOUNDARY: boundary_id,
+            self.OUTPUT_MESH: mesh_id,
+            self.OUTPUT_DROPPED: dropped_id,
+            "NODE_COUNT": int(used.size),
+            "ELEMENT_COUNT": int(mesh.triangles.shape[0]),
+            "DROPPED_COUNT": len(rows),
+            "OUTPUT_CRS": target.authid(),
+        }
+        steps.setCurrentStep(3)
+        if adh_path:
+            files = export_adh_files(
+                adh_path, mesh.nodes[used], node_ids[mesh.triangles] - 1, mesh.materials,
+                crs=target, crs_text=crs_for_core(target), depth_positive_down=positive_down,
+                water_surface=surface, context=context, feedback=feedback)
+            results[self.OUTPUT_ADH] = files["mesh"]
+        feedback.setProgress(100)
+        feedback.pushInfo(f"done in {time.perf_counter() - started:.1f} s")
+        return results

@@ -1,0 +1,73 @@
+"""automesh:importadh: read an AdH / SMS 2DM mesh file into triangle and node layers."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+from qgis.core import (
+    QgsCoordinateReferenceSystem,
+    QgsProcessingOutputNumber,
+    QgsProcessingParameterCrs,
+    QgsProcessingParameterFeatureSink,
+    QgsProcessingParameterFile,
+)
+
+from ..core import adh, quality_summary, triangle_quality
+from . import compat
+from .base import AutoMeshAlgorithm
+from .layers import MESH_FIELDS, NODE_FIELDS, fields_of, write_points, write_triangles
+from .styles import style_mesh_triangles, style_on_load
+
+
+class ImportAdh(AutoMeshAlgorithm):
+    INPUT = "INPUT"
+    CRS = "CRS"
+    OUTPUT_MESH = "OUTPUT_MESH"
+    OUTPUT_NODES = "OUTPUT_NODES"
+
+    NAME = "importadh"
+    DISPLAY_NAME = "Import AdH mesh"
+    GROUP = "AdH files"
+    GROUP_ID = "adhfiles"
+    HELP = (
+        "<p>Reads an AdH or SMS mesh file (.2dm or .3dm: ND, E3T and E4Q cards; quads are split into "
+        "two triangles) into a triangle layer and a node layer, for checking meshes made here or "
+        "elsewhere (element quality is computed for every triangle).</p>"
+        "<h3>Parameters</h3><ul><li>INPUT: the mesh file.</li><li>CRS: its CRS; empty = the .prj "
+        "beside it, if there is one.</li></ul>"
+        "<h3>Outputs</h3><ul><li>OUTPUT_MESH: triangles with element_id, n1, n2, n3, material, area, "
+        "min_angle, aspect_ratio.</li><li>OUTPUT_NODES: nodes with node_id and z as in the file "
+        "(bed elevation for AdH).</li></ul>"
+    )
+
+    def initAlgorithm(self, config=None):  # noqa: N802
+        self.addParameter(QgsProcessingParameterFile(
+            self.INPUT, self.tr("AdH / SMS mesh file"), behavior=compat.FILE_BEHAVIOUR_FILE,
+            fileFilter="Mesh files (*.2dm *.3dm *.2DM *.3DM);;All files (*)"))
+        self.addParameter(QgsProcessingParameterCrs(self.CRS, self.tr("CRS of the mesh (empty: from the .prj)"), optional=True))
+        self.addParameter(QgsProcessingParameterFeatureSink(self.OUTPUT_MESH, self.tr("Mesh triangles"), compat.SOURCE_POLYGON))
+        self.addParameter(QgsProcessingParameterFeatureSink(self.OUTPUT_NODES, self.tr("Mesh nodes"), compat.SOURCE_POINT))
+        self.addOutput(QgsProcessingOutputNumber("NODE_COUNT", self.tr("Nodes")))
+        self.addOutput(QgsProcessingOutputNumber("ELEMENT_COUNT", self.tr("Elements")))
+
+    def run_algorithm(self, parameters, context, feedback):
+        path = Path(self.parameterAsFile(parameters, self.INPUT, context))
+        crs = self.parameterAsCrs(parameters, self.CRS, context)
+        if not crs.isValid() and path.with_suffix(".prj").exists():
+            crs = QgsCoordinateReferenceSystem.fromWkt(path.with_suffix(".prj").read_text(errors="replace").strip())
+            feedback.pushInfo(f"CRS from {path.with_suffix('.prj').name}: {crs.authid() or crs.description()}")
+        if not crs.isValid():
+            feedback.pushInfo("no CRS given and no .prj found: the layers have no CRS")
+        mesh = adh.read_mesh(path)
+        quality = triangle_quality(mesh.nodes, mesh.triangles)
+        feedback.pushInfo(f"{mesh.nodes.shape[0]} nodes, {mesh.triangles.shape[0]} elements; {quality_summary(quality)}")
+        node_ids = np.arange(1, mesh.nodes.shape[0] + 1)
+        sink, mesh_id = self.sink(parameters, self.OUTPUT_MESH, context, fields_of(MESH_FIELDS), compat.WKB_POLYGON_Z, crs)
+        write_triangles(sink, mesh.nodes, mesh.triangles, node_ids, np.arange(1, mesh.triangles.shape[0] + 1),
+                        mesh.materials, quality, feedback)
+        node_sink, nodes_id = self.sink(parameters, self.OUTPUT_NODES, context, fields_of(NODE_FIELDS), compat.WKB_POINT_Z, crs)
+        write_points(node_sink, mesh.nodes, [[int(i), float(z)] for i, z in zip(node_ids, mesh.nodes[:, 2])], "nodes")
+        style_on_load(context, mesh_id, style_mesh_triangles)
+        return {self.OUTPUT_MESH: mesh_id, self.OUTPUT_NODES: nodes_id,
+                "NODE_COUNT": int(mesh.nodes.shape[0]), "ELEMENT_COUNT": int(mesh.triangles.shape[0])}

@@ -1,0 +1,112 @@
+"""automesh:meshwithinboundary: steps 4 to 6 inside a boundary polygon layer."""
+
+from __future__ import annotations
+
+from qgis.core import (
+    QgsProcessingOutputNumber,
+    QgsProcessingOutputString,
+    QgsProcessingParameterEnum,
+    QgsProcessingParameterFeatureSink,
+    QgsProcessingParameterFeatureSource,
+    QgsProcessingParameterNumber,
+)
+
+from ..core import mesh_within_boundary, quality_summary, triangle_quality
+from . import compat
+from .base import FILTER_OPTIONS, AutoMeshAlgorithm
+from .generatemesh import add_scatter_parameters
+from .layers import (
+    DROPPED_FIELDS,
+    MESH_FIELDS,
+    core_progress,
+    crs_for_core,
+    dropped_rows,
+    fields_of,
+    multi_step,
+    read_polygons,
+    read_scatter,
+    write_points,
+    write_triangles,
+)
+from .styles import style_dropped_layer, style_mesh_triangles, style_on_load
+
+
+class MeshWithinBoundary(AutoMeshAlgorithm):
+    INPUT = "INPUT"
+    Z_FIELD = "Z_FIELD"
+    TARGET_CRS = "TARGET_CRS"
+    BOUNDARY = "BOUNDARY"
+    FILTER = "FILTER"
+    MATERIAL = "MATERIAL"
+    OUTPUT_MESH = "OUTPUT_MESH"
+    OUTPUT_DROPPED = "OUTPUT_DROPPED"
+
+    NAME = "meshwithinboundary"
+    DISPLAY_NAME = "Mesh nodes within a boundary"
+    GROUP = "Step by step"
+    GROUP_ID = "stepbystep"
+    HELP = (
+        "<p>Steps 4 to 6 of CHETN-VI-47 inside a given boundary: Delaunay triangulation of the nodes "
+        "inside the polygon, then the element filter, then element numbering. The boundary may come "
+        "from <i>Detect scatter set boundary</i>, or be drawn or edited by hand.</p>"
+        "<h3>Parameters</h3><ul>"
+        "<li>INPUT, Z_FIELD, TARGET_CRS: as in <i>Generate mesh from scatter set</i>.</li>"
+        "<li>BOUNDARY: polygon layer; all its features together are the domain. Nodes outside are "
+        "dropped (reason: outside the boundary polygon). Nodes on its rings are the boundary nodes "
+        "of the paper's filter.</li>"
+        "<li>FILTER: 0 = delete elements with three boundary nodes, 1 = keep elements whose centroid "
+        "is inside the boundary (default).</li><li>MATERIAL: material number (>= 1).</li></ul>"
+        "<h3>Outputs</h3><ul><li>OUTPUT_MESH: triangles with element_id, n1, n2, n3 (AdH node ids), "
+        "material, area, min_angle, aspect_ratio.</li><li>OUTPUT_DROPPED: the nodes in no element, "
+        "with node_id (input number), fid, z and reason.</li></ul>"
+    )
+
+    def initAlgorithm(self, config=None):  # noqa: N802
+        add_scatter_parameters(self)
+        self.addParameter(QgsProcessingParameterFeatureSource(
+            self.BOUNDARY, self.tr("Boundary polygon layer"), [compat.SOURCE_POLYGON]))
+        self.addParameter(QgsProcessingParameterEnum(
+            self.FILTER, self.tr("Element filter"), [label for _, label in FILTER_OPTIONS], defaultValue=1))
+        self.addParameter(QgsProcessingParameterNumber(
+            self.MATERIAL, self.tr("Material number of the elements"), type=compat.NUMBER_INTEGER,
+            defaultValue=1, minValue=1))
+        self.addParameter(QgsProcessingParameterFeatureSink(self.OUTPUT_MESH, self.tr("Mesh"), compat.SOURCE_POLYGON))
+        self.addParameter(QgsProcessingParameterFeatureSink(
+            self.OUTPUT_DROPPED, self.tr("Dropped nodes"), compat.SOURCE_POINT, optional=True, createByDefault=True))
+        self.addOutput(QgsProcessingOutputNumber("NODE_COUNT", self.tr("Nodes in the mesh")))
+        self.addOutput(QgsProcessingOutputNumber("ELEMENT_COUNT", self.tr("Elements")))
+        self.addOutput(QgsProcessingOutputNumber("DROPPED_COUNT", self.tr("Dropped nodes")))
+        self.addOutput(QgsProcessingOutputString("OUTPUT_CRS", self.tr("CRS of the outputs")))
+
+    def run_algorithm(self, parameters, context, feedback):
+        source = self.parameterAsSource(parameters, self.INPUT, context)
+        z_field = self.parameterAsString(parameters, self.Z_FIELD, context)
+        requested = self.parameterAsCrs(parameters, self.TARGET_CRS, context)
+        boundary_source = self.parameterAsSource(parameters, self.BOUNDARY, context)
+        rule = FILTER_OPTIONS[self.parameterAsEnum(parameters, self.FILTER, context)][0]
+        material = self.parameterAsInt(parameters, self.MATERIAL, context)
+        steps = multi_step(3, feedback)
+        steps.setCurrentStep(0)
+        points = read_scatter(source, z_field, requested, context, steps)
+        polygon = read_polygons(boundary_source, points.crs, context)
+        steps.setCurrentStep(1)
+        mesh = mesh_within_boundary(points.xyz, polygon, filter=rule, material=material,
+                                    progress=core_progress(steps), crs=crs_for_core(points.crs))
+        quality = triangle_quality(mesh.nodes, mesh.triangles)
+        feedback.pushInfo(f"mesh: {mesh.mesh_nodes.size} nodes, {mesh.triangles.shape[0]} elements, "
+                          f"{mesh.dropped.size} dropped; quality: {quality_summary(quality)}")
+        steps.setCurrentStep(2)
+        mesh_sink, mesh_id = self.sink(parameters, self.OUTPUT_MESH, context, fields_of(MESH_FIELDS),
+                                       compat.WKB_POLYGON_Z, points.crs)
+        write_triangles(mesh_sink, mesh.nodes, mesh.triangles, mesh.node_ids, mesh.element_ids,
+                        mesh.materials, quality, steps)
+        dropped_sink, dropped_id = self.sink(parameters, self.OUTPUT_DROPPED, context,
+                                             fields_of(DROPPED_FIELDS), compat.WKB_POINT_Z, points.crs)
+        xyz, rows = dropped_rows(points, mesh.dropped, mesh.dropped_reasons)
+        if dropped_sink is not None:
+            write_points(dropped_sink, xyz, rows, "dropped nodes")
+        style_on_load(context, mesh_id, style_mesh_triangles)
+        style_on_load(context, dropped_id, style_dropped_layer)
+        return {self.OUTPUT_MESH: mesh_id, self.OUTPUT_DROPPED: dropped_id,
+                "NODE_COUNT": int(mesh.mesh_nodes.size), "ELEMENT_COUNT": int(mesh.triangles.shape[0]),
+                "DROPPED_COUNT": len(rows), "OUTPUT_CRS": points.crs.authid()}

@@ -1,0 +1,100 @@
+"""Build models/automesh_step_by_step.model3: detect boundary -> mesh within it -> export AdH.
+
+    .venv/bin/python tools/build_model.py      (needs QGIS; run after changing the step algorithms)
+
+The model exposes the same parameters as automesh:generatemesh, so it gives the same mesh.
+"""
+
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+OUT = ROOT / "models" / "automesh_step_by_step.model3"
+
+
+def build(out: Path = OUT) -> Path:
+    from automesh.algorithms import compat
+    from automesh.algorithms.base import BOUNDARY_METHOD_OPTIONS, DEPTH_OPTIONS, FILTER_OPTIONS
+    from qgis.core import (
+        QgsProcessingModelAlgorithm,
+        QgsProcessingModelChildAlgorithm,
+        QgsProcessingModelChildParameterSource,
+        QgsProcessingModelOutput,
+        QgsProcessingModelParameter,
+        QgsProcessingParameterCrs,
+        QgsProcessingParameterEnum,
+        QgsProcessingParameterFeatureSource,
+        QgsProcessingParameterField,
+        QgsProcessingParameterNumber,
+    )
+
+    model = QgsProcessingModelAlgorithm("AutoMesh step by step", "Step by step", "stepbystep")
+    model.setHelpContent({
+        "ALG_DESC": "The CHETN-VI-47 pipeline as three steps: Detect scatter set boundary, Mesh nodes within "
+                    "a boundary, Export AdH mesh. Open it in the graphical modeller to insert your own steps "
+                    "(for example editing or simplifying the boundary) between them. It gives the same mesh as "
+                    "Generate mesh from scatter set.",
+        "ALG_CREATOR": "AutoMesh for QGIS",
+    })
+    parameters = [
+        QgsProcessingParameterFeatureSource("INPUT", "Input point layer (depth nodes)", [compat.SOURCE_POINT]),
+        QgsProcessingParameterField("Z_FIELD", "Depth field (empty: the points' Z value)", parentLayerParameterName="INPUT",
+                                    type=compat.FIELD_NUMERIC, optional=True),
+        QgsProcessingParameterCrs("TARGET_CRS", "Target CRS, projected in metres (empty: input CRS or UTM zone)",
+                                  optional=True),
+        QgsProcessingParameterEnum("BOUNDARY_METHOD", "Boundary method", [label for _, label in BOUNDARY_METHOD_OPTIONS],
+                                   defaultValue=0),
+        QgsProcessingParameterEnum("FILTER", "Element filter", [label for _, label in FILTER_OPTIONS], defaultValue=1),
+        QgsProcessingParameterNumber("MATERIAL", "Material number of the elements", type=compat.NUMBER_INTEGER,
+                                     defaultValue=1, minValue=1),
+        QgsProcessingParameterEnum("DEPTH_CONVENTION", "Depth convention of z", [label for _, label in DEPTH_OPTIONS],
+                                   defaultValue=0),
+        QgsProcessingParameterNumber("WATER_SURFACE", "Initial water surface elevation for the hotstart",
+                                     type=compat.NUMBER_DOUBLE, defaultValue=0.0),
+    ]
+    for y, parameter in enumerate(parameters):
+        component = QgsProcessingModelParameter(parameter.name())
+        component.setPosition(component.position().__class__(120, 60 + 70 * y))
+        model.addModelParameter(parameter, component)
+
+    def from_model(*names):
+        return {name: [QgsProcessingModelChildParameterSource.fromModelParameter(name)] for name in names}
+
+    def child(child_id, algorithm, sources, outputs, x, y):
+        step = QgsProcessingModelChildAlgorithm(algorithm)
+        step.setChildId(child_id)
+        step.setDescription(child_id.replace("_", " ").capitalize())
+        for name, value in sources.items():
+            step.addParameterSources(name, value)
+        model_outputs = {}
+        for output_name, label in outputs.items():
+            model_output = QgsProcessingModelOutput(label, label)
+            model_output.setChildOutputName(output_name)
+            model_output.setChildId(child_id)
+            model_outputs[label] = model_output
+        step.setModelOutputs(model_outputs)
+        step.setPosition(step.position().__class__(x, y))
+        model.addChildAlgorithm(step)
+
+    child("detect_boundary", "automesh:detectboundary",
+          from_model("INPUT", "Z_FIELD", "TARGET_CRS", "BOUNDARY_METHOD"), {"OUTPUT": "Boundary"}, 450, 120)
+    mesh_sources = from_model("INPUT", "Z_FIELD", "TARGET_CRS", "FILTER", "MATERIAL")
+    mesh_sources["BOUNDARY"] = [QgsProcessingModelChildParameterSource.fromChildOutput("detect_boundary", "OUTPUT")]
+    child("mesh_within_boundary", "automesh:meshwithinboundary", mesh_sources,
+          {"OUTPUT_MESH": "Mesh", "OUTPUT_DROPPED": "Dropped nodes"}, 450, 300)
+    export_sources = from_model("MATERIAL", "DEPTH_CONVENTION", "WATER_SURFACE")
+    export_sources["INPUT"] = [QgsProcessingModelChildParameterSource.fromChildOutput("mesh_within_boundary", "OUTPUT_MESH")]
+    child("export_adh", "automesh:exportadh", export_sources, {"OUTPUT": "AdH mesh file"}, 450, 480)
+    out.parent.mkdir(parents=True, exist_ok=True)
+    if not model.toFile(str(out)):
+        raise SystemExit(f"could not write {out}")
+    return out
+
+
+if __name__ == "__main__":
+    from qgis.core import QgsApplication
+
+    app = QgsApplication([], False)
+    app.initQgis()
+    print(build(Path(sys.argv[1]) if len(sys.argv) > 1 else OUT))
+    app.exitQgis()
