@@ -1,0 +1,106 @@
+"""Readers for the real meshes and soundings in ../shared/data/real (used by tests and benchmarks).
+
+The folder is never copied into the repository; set AUTOMESH_REAL_DATA to read it elsewhere.
+Each reader returns plain arrays: nodes ``(n, 3)`` in the file's units, triangles ``(m, 3)``
+0-based where the file has elements.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+import zipfile
+from pathlib import Path
+from typing import Optional, Tuple
+
+import numpy as np
+
+ROOT = Path(__file__).resolve().parent.parent
+REAL_DATA = Path(os.environ.get("AUTOMESH_REAL_DATA", ROOT.parent / "shared" / "data" / "real"))
+
+
+def real_file(*parts: str) -> Optional[Path]:
+    """The path of a real data file, or None when the shared folder or file is absent."""
+    path = REAL_DATA.joinpath(*parts)
+    return path if path.exists() else None
+
+
+def missing_reason(*parts: str) -> str:
+    return f"real data {'/'.join(parts)} not found under {REAL_DATA} (set AUTOMESH_REAL_DATA)"
+
+
+def read_fort14(path: Path) -> Tuple[np.ndarray, np.ndarray]:
+    """ADCIRC fort.14: ``(nodes (n, 3) lon/lat/depth, triangles (m, 3) 0-based)``."""
+    with open(path, encoding="ascii", errors="replace") as handle:
+        handle.readline()
+        ne, nn = (int(v) for v in handle.readline().split()[:2])
+        node_rows = np.loadtxt(io.StringIO("".join(handle.readline() for _ in range(nn))))
+        elem_rows = np.loadtxt(io.StringIO("".join(handle.readline() for _ in range(ne))), dtype=np.int64)
+    ids = node_rows[:, 0].astype(np.int64)
+    index = np.empty(ids.max() + 1, dtype=np.int64)
+    index[ids] = np.arange(ids.size)
+    return node_rows[:, 1:4], index[elem_rows[:, 2:5]]
+
+
+def read_2dm(path: Path) -> Tuple[np.ndarray, np.ndarray]:
+    """SMS 2DM: ``(nodes (n, 3), triangles (m, 3) 0-based)``; quads split in two triangles."""
+    nodes, tris = {}, []
+    with open(path, encoding="ascii", errors="replace") as handle:
+        for line in handle:
+            parts = line.split()
+            if not parts:
+                continue
+            if parts[0] == "ND":
+                nodes[int(parts[1])] = (float(parts[2]), float(parts[3]), float(parts[4]))
+            elif parts[0] == "E3T":
+                tris.append([int(v) for v in parts[2:5]])
+            elif parts[0] == "E4Q":
+                a, b, c, d = (int(v) for v in parts[2:6])
+                tris += [[a, b, c], [a, c, d]]
+    ids = np.array(sorted(nodes))
+    index = np.empty(ids.max() + 1, dtype=np.int64)
+    index[ids] = np.arange(ids.size)
+    return np.array([nodes[i] for i in ids]), index[np.array(tris)]
+
+
+def read_coos_bay_grid(path: Path) -> np.ndarray:
+    """Coos Bay model-grid bathymetry: ``(n, 3)`` x, y (EPSG:32127 metres), depth positive down."""
+    return np.loadtxt(path)
+
+
+def read_coos_bay_singlebeam(path: Path) -> np.ndarray:
+    """Coos Bay 2018 single-beam survey: ``(n, 3)`` lon, lat, depth (positive down: -elevation)."""
+    rows = []
+    with zipfile.ZipFile(path) as archive:
+        for name in sorted(archive.namelist()):
+            if not name.endswith(".txt"):
+                continue
+            data = np.loadtxt(io.BytesIO(archive.read(name)), usecols=(1, 2, 3), ndmin=2)
+            rows.append(data)
+    data = np.vstack(rows)
+    return np.column_stack([data[:, 1], data[:, 0], -data[:, 2]])
+
+
+CASES = {
+    "shinnecock": ("shinnecock_inlet", "fort.14"),
+    "apes": ("apes_pamlico", "fort.14"),
+    "mississippi": ("mississippi_river_nola", "ms-riv_quad.2dm"),
+}
+UTM_OF = {"shinnecock": "EPSG:32618", "apes": "EPSG:32618", "mississippi": "EPSG:32615"}
+
+
+def read_case(name: str) -> Optional[Tuple[np.ndarray, np.ndarray]]:
+    """The human mesh of a real case, ``(nodes lon/lat/depth, triangles)``, or None if absent."""
+    path = real_file(*CASES[name])
+    if path is None:
+        return None
+    return read_2dm(path) if path.suffix == ".2dm" else read_fort14(path)
+
+
+def project(lonlat: np.ndarray, crs: str) -> np.ndarray:
+    """``(n, 2)`` lon/lat to ``crs`` with pyproj (always_xy)."""
+    from pyproj import Transformer
+
+    transformer = Transformer.from_crs("EPSG:4326", crs, always_xy=True)
+    x, y = transformer.transform(lonlat[:, 0], lonlat[:, 1])
+    return np.column_stack([x, y])
