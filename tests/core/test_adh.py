@@ -1,0 +1,164 @@
+"""AdH files: round trips, an independent reader, every rule AdH enforces, golden files."""
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from automesh.core import adh, generate_mesh
+
+GOLDEN = Path(__file__).resolve().parent.parent / "data" / "golden"
+
+
+def tiny_mesh():
+    nodes = np.array([[500000.0, 4000000.0, 2.0], [500010.0, 4000000.0, 3.5], [500010.0, 4000010.0, 1.0],
+                      [500000.0, 4000010.0, -0.5]])
+    triangles = np.array([[0, 1, 2], [0, 2, 3]])
+    return nodes, triangles, np.array([1, 2])
+
+
+def test_round_trip_keeps_nodes_elements_materials_and_strings(tmp_path, sample_xyz):
+    xyz = sample_xyz + [500000.0, 4000000.0, 0.0]
+    mesh = generate_mesh(xyz)
+    used, ids = mesh.mesh_nodes, mesh.node_ids
+    nodes, triangles = mesh.nodes[used], ids[mesh.triangles] - 1
+    paths = adh.export_adh(tmp_path / "harbour.2dm", nodes, triangles, mesh.materials, crs="EPSG:32618",
+                           depth_positive_down=True)
+    back = adh.read_mesh(paths["mesh"])
+    np.testing.assert_array_equal(back.nodes[:, :2], nodes[:, :2])
+    np.testing.assert_array_equal(back.nodes[:, 2], -nodes[:, 2])
+    np.testing.assert_array_equal(back.triangles, triangles)
+    np.testing.assert_array_equal(back.materials, mesh.materials)
+    from automesh.core.topology import boundary_rings
+
+    rings = boundary_rings(nodes[:, :2], triangles)
+    assert [s[0].tolist() for s in back.node_strings] == [np.r_[r, r[:1]].tolist() for r in rings]
+    assert {p.suffix for p in paths.values()} == {".2dm", ".hot", ".bc", ".prj"}
+
+
+def test_an_independent_reader_agrees(tmp_path, sample_xyz):
+    py2dm = pytest.importorskip("py2dm")
+    mesh = generate_mesh(sample_xyz + [500000.0, 4000000.0, 0.0])
+    used, ids = mesh.mesh_nodes, mesh.node_ids
+    paths = adh.export_adh(tmp_path / "h.3dm", mesh.nodes[used], ids[mesh.triangles] - 1, mesh.materials)
+    with py2dm.Reader(str(paths["mesh"])) as reader:
+        assert reader.num_nodes == used.size
+        assert reader.num_elements == mesh.triangles.shape[0]
+        assert reader.materials_per_element == 1
+        first = reader.element(1)
+        assert tuple(first.nodes) == tuple(int(i) for i in ids[mesh.triangles[0]])
+        node = reader.node(1)
+        assert (node.x, node.y) == tuple(mesh.nodes[used[0], :2])
+        strings = list(reader.iter_node_strings())
+        assert len(strings) == reader.num_node_strings >= 1
+
+
+def test_coordinates_keep_millimetres(tmp_path):
+    nodes, triangles, materials = tiny_mesh()
+    nodes[:, :2] += 0.0004
+    adh.write_mesh(tmp_path / "m.2dm", adh.AdhMesh(nodes, triangles, materials))
+    back = adh.read_mesh(tmp_path / "m.2dm")
+    np.testing.assert_array_equal(back.nodes, nodes)
+
+
+@pytest.mark.parametrize("change, words", [
+    (lambda n, t, m: (n, t[:, [0, 2, 1]], m), "run clockwise"),
+    (lambda n, t, m: (np.vstack([n, [500005.0, 4000000.0 + 1e-8, 1.0]]), np.array([[0, 1, 2], [0, 1, 4]]), m),
+     "under 1e-06"),
+    (lambda n, t, m: (n, t, np.array([1, 0])), "material below 1"),
+    (lambda n, t, m: (n, np.array([[0, 1, 2], [0, 2, 7]]), m), "does not exist"),
+    (lambda n, t, m: (n[:, :2], t, m), "(N, 3)"),
+    (lambda n, t, m: (n * [1, 1, np.nan], t, m), "not finite"),
+])
+def test_each_rule_rejects_a_violating_mesh(tmp_path, change, words):
+    nodes, triangles, materials = change(*tiny_mesh())
+    target = tmp_path / "bad.2dm"
+    with pytest.raises(ValueError, match=words.replace("(", r"\(").replace(")", r"\)")):
+        adh.write_mesh(target, adh.AdhMesh(nodes, triangles, materials))
+    assert list(tmp_path.iterdir()) == [], "no file, not even a temporary one, is left"
+
+
+def test_gaps_in_node_ids_are_rejected():
+    nodes, triangles, materials = tiny_mesh()
+    with pytest.raises(ValueError, match="no gaps"):
+        adh.validate_mesh(nodes, triangles, materials, node_ids=np.array([1, 2, 4, 5]))
+
+
+def test_degrees_are_rejected(tmp_path):
+    nodes, triangles, materials = tiny_mesh()
+    with pytest.raises(ValueError, match="in degrees"):
+        adh.write_mesh(tmp_path / "m.2dm", adh.AdhMesh(nodes, triangles, materials), crs="EPSG:4326")
+
+
+def test_unwritable_folder_says_so(tmp_path):
+    nodes, triangles, materials = tiny_mesh()
+    with pytest.raises(ValueError, match="does not exist"):
+        adh.write_mesh(tmp_path / "missing" / "m.2dm", adh.AdhMesh(nodes, triangles, materials))
+
+
+def test_a_failed_write_leaves_no_half_file(tmp_path, monkeypatch):
+    nodes, triangles, materials = tiny_mesh()
+    target = tmp_path / "m.2dm"
+
+    def exploding_lines(mesh):
+        yield "MESH2D\n"
+        raise OSError("disk full")
+
+    monkeypatch.setattr(adh, "mesh_lines", exploding_lines)
+    with pytest.raises(OSError):
+        adh.write_mesh(target, adh.AdhMesh(nodes, triangles, materials))
+    assert list(tmp_path.iterdir()) == []
+
+
+def test_hotstart_depths_are_never_negative(tmp_path):
+    depths = adh.initial_depths(np.array([-3.0, 0.5, 2.0]), water_surface=1.0)
+    np.testing.assert_array_equal(depths, [4.0, 0.5, 0.0])
+
+
+def test_node_strings_are_ten_ids_a_line_with_the_last_negative():
+    lines = adh._string_lines("NS", list(range(1, 24)), "boundary_1")
+    assert [len(line.split()) - 1 for line in lines] == [10, 10, 4]
+    assert lines[-1].split()[-2] == "-23" and lines[-1].split()[-1] == "boundary_1"
+
+
+def write_tiny(folder: Path) -> dict:
+    nodes, triangles, materials = tiny_mesh()
+    return adh.export_adh(folder / "tiny.2dm", nodes, triangles, materials, crs="EPSG:32618",
+                          depth_positive_down=True, water_surface=0.5)
+
+
+@pytest.mark.parametrize("kind", ["mesh", "hot", "bc"])
+def test_golden_files_for_a_tiny_mesh(tmp_path, kind):
+    paths = write_tiny(tmp_path)
+    expected = (GOLDEN / paths[kind].name).read_text()
+    assert paths[kind].read_text() == expected
+
+
+def test_read_splits_quads_and_reads_strings(tmp_path):
+    text = "MESH2D\nND 1 0 0 1\nND 2 1 0 1\nND 3 1 1 1\nND 4 0 1 1\nE4Q 1 1 2 3 4 2\nNS 1 2 3 -4 edge\n"
+    (tmp_path / "q.2dm").write_text(text)
+    mesh = adh.read_mesh(tmp_path / "q.2dm")
+    assert mesh.triangles.tolist() == [[0, 1, 2], [0, 2, 3]]
+    assert mesh.materials.tolist() == [2, 2]
+    assert mesh.node_strings[0][0].tolist() == [0, 1, 2, 3] and mesh.node_strings[0][1] == "edge"
+
+
+@pytest.mark.parametrize("text, words", [
+    ("hello\n", "not a 2DM"),
+    ("MESH2D\nND 1 0 0 1\nND 3 1 0 1\nND 4 1 1 1\nE3T 1 1 3 4 1\n", "without gaps"),
+    ("MESH2D\nND 1 0 0 x\n", "line 2"),
+])
+def test_reading_a_bad_file_names_the_problem(tmp_path, text, words):
+    (tmp_path / "b.2dm").write_text(text)
+    with pytest.raises(ValueError, match=words):
+        adh.read_mesh(tmp_path / "b.2dm")
+
+
+def test_edge_strings_are_element_edges_with_the_mesh_on_their_left(tmp_path, sample_xyz):
+    mesh = generate_mesh(sample_xyz + [500000.0, 4000000.0, 0.0])
+    used, ids = mesh.mesh_nodes, mesh.node_ids
+    triangles = ids[mesh.triangles] - 1
+    paths = adh.export_adh(tmp_path / "h.2dm", mesh.nodes[used], triangles, mesh.materials)
+    element_edges = {(int(a) + 1, int(b) + 1) for t in triangles for a, b in ((t[0], t[1]), (t[1], t[2]), (t[2], t[0]))}
+    edges = [tuple(int(v) for v in line.split()[1:3]) for line in paths["bc"].read_text().splitlines()
+             if line.startswith("EGS")]
+    assert edges and all(edge in element_edges for edge in edges)

@@ -1,0 +1,42 @@
+"""Boundary rings from mesh edges: outer ring, holes, separate pieces and bow-ties."""
+
+import numpy as np
+from automesh.core.topology import _ring_area, boundary_edges, boundary_rings
+from automesh.core.triangulate import orient_counter_clockwise
+
+
+def grid_mesh(nx, ny, skip=()):
+    gx, gy = np.meshgrid(np.arange(nx + 1.0), np.arange(ny + 1.0))
+    xy = np.column_stack([gx.ravel(), gy.ravel()])
+    tris = []
+    for j in range(ny):
+        for i in range(nx):
+            if (i, j) in skip:
+                continue
+            a = j * (nx + 1) + i
+            b, c, d = a + 1, a + nx + 2, a + nx + 1
+            tris += [[a, b, c], [a, c, d]]
+    return xy, orient_counter_clockwise(xy, np.array(tris))
+
+
+def test_square_has_one_clockwise_ring():
+    xy, tris = grid_mesh(3, 3)
+    rings = boundary_rings(xy, tris)
+    assert len(rings) == 1 and len(rings[0]) == 12
+    assert _ring_area(xy, rings[0]) < 0
+
+
+def test_hole_is_a_counter_clockwise_ring_after_the_outer_one():
+    xy, tris = grid_mesh(5, 5, skip={(2, 2)})
+    rings = boundary_rings(xy, tris)
+    assert [len(r) for r in rings] == [20, 4]
+    assert _ring_area(xy, rings[0]) < 0 < _ring_area(xy, rings[1])
+
+
+def test_two_pieces_and_a_bow_tie_give_simple_rings():
+    # Two squares touching at one corner (a bow-tie node), plus a separate square.
+    xy, tris = grid_mesh(4, 4, skip={(1, 0), (0, 1), (2, 0), (3, 0), (0, 2), (0, 3), (2, 1), (3, 1), (1, 2), (1, 3), (2, 2)})
+    rings = boundary_rings(xy, tris)
+    for ring in rings:
+        assert len(set(ring.tolist())) == ring.size, "each ring visits a node once"
+    assert sum(len(r) for r in rings) == len(boundary_edges(tris))

@@ -1,0 +1,121 @@
+"""qgis_process in a subprocess: list, help, runs of the algorithm and the model, exit codes."""
+
+import json
+
+import numpy as np
+import pytest
+
+from ..conftest import ROOT, run_qgis_process
+
+pytestmark = pytest.mark.slow
+SAMPLE_URI = f"delimitedtext://file://{ROOT}/samples/harbour.csv?type=csv&delimiter=,&xField=lon&yField=lat&crs=EPSG:4326"
+ALGORITHMS = ["generatemesh", "detectboundary", "meshwithinboundary", "exportadh", "importadh"]
+
+
+def test_list_shows_the_provider_and_algorithms():
+    result = run_qgis_process("--json", "list")
+    assert result.returncode == 0, result.stderr
+    providers = json.loads(result.stdout)["providers"]
+    assert "automesh" in providers
+    ids = set(providers["automesh"]["algorithms"])
+    assert {f"automesh:{name}" for name in ALGORITHMS} <= ids
+    assert "automesh:AutoMesh step by step" in ids
+
+
+@pytest.mark.parametrize("name", ALGORITHMS)
+def test_help_shows_parameters(name):
+    result = run_qgis_process("--json", "help", f"automesh:{name}")
+    assert result.returncode == 0, result.stderr
+    answer = json.loads(result.stdout)
+    assert answer["algorithm_details"]["short_description"]
+    assert "INPUT" in answer["parameters"]
+    text = run_qgis_process("help", f"automesh:{name}").stdout
+    assert "CHETN-VI-47" in text and "INPUT" in text
+
+
+def run_json(*args):
+    result = run_qgis_process("--json", "run", *args)
+    assert result.returncode == 0, result.stdout + result.stderr
+    return json.loads(result.stdout)
+
+
+def mesh_rows(path):
+    from qgis.core import QgsVectorLayer
+
+    layer = QgsVectorLayer(str(path), "mesh", "ogr")
+    assert layer.isValid(), path
+    return sorted((int(f["element_id"]), int(f["n1"]), int(f["n2"]), int(f["n3"])) for f in layer.getFeatures()), layer
+
+
+def test_generatemesh_on_the_sample_writes_valid_outputs(tmp_path):
+    answer = run_json("automesh:generatemesh", "--", f"INPUT={SAMPLE_URI}", "Z_FIELD=depth",
+                      f"OUTPUT_BOUNDARY={tmp_path / 'b.gpkg'}", f"OUTPUT_MESH={tmp_path / 'm.gpkg'}",
+                      f"OUTPUT_DROPPED={tmp_path / 'd.gpkg'}", f"OUTPUT_ADH={tmp_path / 'harbour.2dm'}")
+    results = answer["results"]
+    assert results["OUTPUT_CRS"] == "EPSG:32618"
+    assert results["NODE_COUNT"] + results["DROPPED_COUNT"] == 3768
+    rows, layer = mesh_rows(tmp_path / "m.gpkg")
+    assert len(rows) == results["ELEMENT_COUNT"]
+    assert layer.crs().authid() == "EPSG:32618"
+    from qgis.core import QgsMeshLayer
+
+    mesh = QgsMeshLayer(str(tmp_path / "harbour.2dm"), "harbour", "mdal")
+    assert mesh.isValid()
+    assert mesh.dataProvider().faceCount() == results["ELEMENT_COUNT"]
+    assert mesh.dataProvider().vertexCount() == results["NODE_COUNT"]
+    for suffix in (".hot", ".bc", ".prj"):
+        assert (tmp_path / f"harbour{suffix}").exists()
+
+
+def test_the_model_gives_the_same_mesh_as_generatemesh(tmp_path):
+    model = ROOT / "models" / "automesh_step_by_step.model3"
+    run_json(str(model), "--", f"INPUT={SAMPLE_URI}", "Z_FIELD=depth",
+             f"detect_boundary:Boundary={tmp_path / 'sb.gpkg'}",
+             f"mesh_within_boundary:Mesh={tmp_path / 'sm.gpkg'}",
+             f"mesh_within_boundary:Dropped nodes={tmp_path / 'sd.gpkg'}",
+             f"export_adh:AdH mesh file={tmp_path / 'step.2dm'}")
+    run_json("automesh:generatemesh", "--", f"INPUT={SAMPLE_URI}", "Z_FIELD=depth",
+             f"OUTPUT_BOUNDARY={tmp_path / 'b.gpkg'}", f"OUTPUT_MESH={tmp_path / 'm.gpkg'}",
+             f"OUTPUT_DROPPED={tmp_path / 'd.gpkg'}", f"OUTPUT_ADH={tmp_path / 'whole.2dm'}")
+    assert mesh_rows(tmp_path / "sm.gpkg")[0] == mesh_rows(tmp_path / "m.gpkg")[0]
+    step = (tmp_path / "step.2dm").read_text().replace('"step"', '"x"')
+    whole = (tmp_path / "whole.2dm").read_text().replace('"whole"', '"x"')
+    assert step == whole
+
+
+@pytest.mark.parametrize("rows, words", [
+    ("x,y,z\n0,0,1\n10,10,2\n", "at least three"),
+    ("x,y,z\n0,0,1\n10,10,2\n20,20,3\n", "one straight line"),
+    ("x,y,z\n", "no points"),
+])
+def test_bad_input_exits_non_zero_without_a_traceback(tmp_path, rows, words):
+    csv = tmp_path / "pts.csv"
+    csv.write_text(rows)
+    uri = f"delimitedtext://file://{csv}?type=csv&delimiter=,&xField=x&yField=y&crs=EPSG:32618"
+    target = tmp_path / "out.2dm"
+    result = run_qgis_process("run", "automesh:generatemesh", "--", f"INPUT={uri}", "Z_FIELD=z",
+                              f"OUTPUT_MESH={tmp_path / 'm.gpkg'}", f"OUTPUT_ADH={target}")
+    output = result.stdout + result.stderr
+    assert result.returncode != 0
+    assert words in output
+    assert "Traceback" not in output
+    assert not target.exists() and not (tmp_path / "m.gpkg").exists()
+
+
+def test_unwritable_output_path_is_a_clear_error(tmp_path):
+    result = run_qgis_process("run", "automesh:generatemesh", "--", f"INPUT={SAMPLE_URI}", "Z_FIELD=depth",
+                              f"OUTPUT_MESH={tmp_path / 'm.gpkg'}", "OUTPUT_ADH=/proc/automesh/none.2dm")
+    output = result.stdout + result.stderr
+    assert result.returncode != 0
+    assert "cannot write" in output or "does not exist" in output
+    assert "Traceback" not in output
+
+
+def test_sample_mesh_nodes_match_the_csv(tmp_path):
+    run_json("automesh:generatemesh", "--", f"INPUT={SAMPLE_URI}", "Z_FIELD=depth",
+             f"OUTPUT_MESH={tmp_path / 'm.gpkg'}", f"OUTPUT_ADH={tmp_path / 'h.2dm'}")
+    from automesh.core import adh
+
+    written = adh.read_mesh(tmp_path / "h.2dm")
+    depth = np.loadtxt(ROOT / "samples" / "harbour.csv", delimiter=",", skiprows=1, usecols=3)
+    np.testing.assert_allclose(np.sort(-written.nodes[:, 2]), np.sort(depth))
