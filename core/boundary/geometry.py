@@ -65,23 +65,21 @@ class EdgeGrid:
         j0, j1 = sorted((math.floor((ay - y0) / h), math.floor((by - y0) / h)))
         if (i1 - i0 + 1) * (j1 - j0 + 1) <= 16:
             return [(i, j) for i in range(i0, i1 + 1) for j in range(j0, j1 + 1)]
-        cells: List[Tuple[int, int]] = []
         if i1 - i0 >= j1 - j0:
-            for i in range(i0, i1 + 1):
-                xl = max(min(ax, bx), x0 + i * h)
-                xr = min(max(ax, bx), x0 + (i + 1) * h)
-                ya = ay + (by - ay) * (xl - ax) / (bx - ax)
-                yb = ay + (by - ay) * (xr - ax) / (bx - ax)
-                jl, jr = sorted((math.floor((ya - y0) / h), math.floor((yb - y0) / h)))
-                cells.extend((i, j) for j in range(jl - 1, jr + 2))
-        else:
-            for j in range(j0, j1 + 1):
-                yl = max(min(ay, by), y0 + j * h)
-                yr = min(max(ay, by), y0 + (j + 1) * h)
-                xa = ax + (bx - ax) * (yl - ay) / (by - ay)
-                xb = ax + (bx - ax) * (yr - ay) / (by - ay)
-                il, ir = sorted((math.floor((xa - x0) / h), math.floor((xb - x0) / h)))
-                cells.extend((i, j) for i in range(il - 1, ir + 2))
+            return self._sweep(ax, ay, bx, by, x0, y0)
+        return [(i, j) for j, i in self._sweep(ay, ax, by, bx, y0, x0)]
+
+    def _sweep(self, ax: float, ay: float, bx: float, by: float, x0: float, y0: float) -> List[Tuple[int, int]]:
+        """Cells column by column along x (the segment's longer extent), with the one-cell margin."""
+        h = self.cell
+        cells: List[Tuple[int, int]] = []
+        for i in range(math.floor((min(ax, bx) - x0) / h), math.floor((max(ax, bx) - x0) / h) + 1):
+            xl = max(min(ax, bx), x0 + i * h)
+            xr = min(max(ax, bx), x0 + (i + 1) * h)
+            ya = ay + (by - ay) * (xl - ax) / (bx - ax)
+            yb = ay + (by - ay) * (xr - ax) / (bx - ax)
+            jl, jr = sorted((math.floor((ya - y0) / h), math.floor((yb - y0) / h)))
+            cells.extend((i, j) for j in range(jl - 1, jr + 2))
         return cells
 
     def add(self, u: int, a: Tuple[float, float], b: Tuple[float, float]) -> None:

@@ -1,0 +1,121 @@
+"""Speed and memory of the CHETN-VI-47 pipeline against scipy's Delaunay on the same points.
+
+    .venv/bin/python bench/bench_speed.py [--max 1000000] [--repeats 3] [--method chetn]
+
+The paper's eight random sets (64 to 8192 nodes, doubling) and on, doubling, to 1,000,000
+uniform random nodes in one 10 km square (UTM-sized coordinates). Each size runs in its own
+process so that peak memory (max RSS) is that run's own. Per stage (scatter-set checks, boundary,
+triangulation, filtering) the median seconds over the repeats; "x Delaunay" is the total over
+scipy.spatial.Delaunay on the same points, timed in the same process; "/ doubling" is how much
+the total grows from the previous size. Prints a Markdown table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import resource
+import statistics
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+sys.path.insert(0, str(ROOT.parent)) if (ROOT.parent / "automesh").exists() else None
+
+
+def points(n: int, seed: int = 1):
+    import numpy as np
+
+    rng = np.random.default_rng(seed)
+    xy = rng.random((n, 2)) * 10000.0 + [500000.0, 4000000.0]
+    return np.column_stack([xy, rng.random(n) * 20.0])
+
+
+def run_one(n: int, repeats: int, method: str) -> dict:
+    """Runs in a child process: timings of one size."""
+    from scipy.spatial import Delaunay
+
+    from automesh.core import generate_mesh
+    from automesh.core.progress import Progress
+
+    xyz = points(n)
+    stages = {"scatter": [], "boundary": [], "triangulation": [], "filtering": [], "total": [], "delaunay": []}
+    result = {}
+    for _ in range(repeats):
+        marks = []
+        start = time.perf_counter()
+
+        def on_progress(fraction, message, marks=marks):
+            if message and fraction is not None:
+                marks.append((message.split(":")[0], time.perf_counter()))
+
+        mesh = generate_mesh(xyz, boundary_method=method, progress=Progress(on_progress))
+        end = time.perf_counter()
+        times = {}
+        for label, moment in marks:
+            times.setdefault(label, moment)
+        t_scatter = times["scatter set"] - start
+        t_boundary = times["boundary"] - times["scatter set"]
+        t_tri = times["triangulation"] - times["boundary"]
+        stages["scatter"].append(t_scatter)
+        stages["boundary"].append(t_boundary)
+        stages["triangulation"].append(t_tri)
+        stages["filtering"].append(end - times["triangulation"])
+        stages["total"].append(end - start)
+        began = time.perf_counter()
+        Delaunay(xyz[:, :2])
+        stages["delaunay"].append(time.perf_counter() - began)
+        result = {"elements": int(mesh.triangles.shape[0]), "dropped": int(mesh.dropped.size),
+                  "boundary_nodes": int(len(mesh.boundary_nodes))}
+    result.update({k: statistics.median(v) for k, v in stages.items()})
+    result["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+    result["n"] = n
+    return result
+
+
+def sizes(maximum: int):
+    n = 64
+    while n < maximum:
+        yield n
+        n *= 2
+    yield maximum
+
+
+def main() -> int:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--max", type=int, default=1_000_000)
+    parser.add_argument("--repeats", type=int, default=3)
+    parser.add_argument("--method", default="chetn")
+    parser.add_argument("--child", type=int, help=argparse.SUPPRESS)
+    args = parser.parse_args()
+    if args.child:
+        print(json.dumps(run_one(args.child, args.repeats, args.method)))
+        return 0
+    sys.path.insert(0, str(Path(__file__).resolve().parent))
+    from machine import machine_line
+
+    print(f"Machine: {machine_line()}")
+    print(f"Method: {args.method}, filter centroid; median of {args.repeats} runs; uniform random nodes in a 10 km square\n")
+    print("| nodes | scatter s | boundary s | triangulation s | filtering s | total s | Delaunay s | x Delaunay "
+          "| / doubling | peak MB | boundary nodes | dropped |")
+    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    previous = None
+    for n in sizes(args.max):
+        answer = subprocess.run([sys.executable, __file__, "--child", str(n), "--repeats", str(args.repeats),
+                                 "--method", args.method], capture_output=True, text=True, check=True)
+        row = json.loads(answer.stdout.strip().splitlines()[-1])
+        growth = f"{row['total'] / previous['total'] * (previous['n'] * 2 / n) ** 0:.2f}" if previous else ""
+        if previous and n != previous["n"] * 2:
+            growth += f" (x{n / previous['n']:.2f} nodes)"
+        print(f"| {n:,} | {row['scatter']:.3f} | {row['boundary']:.3f} | {row['triangulation']:.3f} | "
+              f"{row['filtering']:.3f} | {row['total']:.3f} | {row['delaunay']:.3f} | "
+              f"{row['total'] / row['delaunay']:.2f} | {growth} | {row['peak_mb']:.0f} | {row['boundary_nodes']:,} | "
+              f"{row['dropped']} |", flush=True)
+        previous = row
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
