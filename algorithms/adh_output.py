@@ -40,8 +40,10 @@ def mesh_layer_hint():
 
 def load_mesh_on_completion(path: str, name: str, crs, context) -> None:
     hint = mesh_layer_hint()
-    details = (QgsProcessingContext.LayerDetails(name, context.project(), name, hint)
-               if hint is not None else QgsProcessingContext.LayerDetails(name, context.project(), name))
+    try:
+        details = QgsProcessingContext.LayerDetails(name, context.project(), name, hint)
+    except TypeError:  # a QGIS whose layer-type hints moved: it then guesses the type from the file
+        details = QgsProcessingContext.LayerDetails(name, context.project(), name)
     processor = MeshLayerPostProcessor(crs)
     _KEEP_ALIVE.append(processor)
     details.setPostProcessor(processor)

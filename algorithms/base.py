@@ -9,6 +9,7 @@ from qgis.PyQt.QtCore import QCoreApplication
 from qgis.PyQt.QtGui import QIcon
 
 from ..core.progress import Cancelled
+from . import compat
 
 PAPER = (
     "Loney, D. A., Yeates, E. M., and Hargis, B. H. 2018. Automatic Mesh Generation and "
@@ -126,7 +127,7 @@ class AutoMeshAlgorithm(QgsProcessingAlgorithm):
         sink, dest = self.parameterAsSink(parameters, key, context, fields, wkb_type, crs)
         if sink is None:
             definition = self.parameterDefinition(key)
-            if definition is not None and definition.flags() & definition.FlagOptional and not parameters.get(key):
+            if definition is not None and definition.flags() & compat.PARAMETER_OPTIONAL and not parameters.get(key):
                 return None, None
             raise QgsProcessingException(self.invalidSinkError(parameters, key))
         return sink, dest

@@ -33,6 +33,22 @@ else:
     WKB_POINT_Z = QgsWkbTypes.PointZ
     WKB_POLYGON_Z = QgsWkbTypes.PolygonZ
 
+if hasattr(Qgis, "ProcessingParameterFlag"):  # QGIS >= 3.36
+    PARAMETER_ADVANCED = Qgis.ProcessingParameterFlag.Advanced
+    PARAMETER_OPTIONAL = Qgis.ProcessingParameterFlag.Optional
+else:
+    from qgis.core import QgsProcessingParameterDefinition
+
+    PARAMETER_ADVANCED = QgsProcessingParameterDefinition.FlagAdvanced
+    PARAMETER_OPTIONAL = QgsProcessingParameterDefinition.FlagOptional
+
+if hasattr(Qgis, "DistanceUnit"):  # QGIS >= 3.30
+    METRES = Qgis.DistanceUnit.Meters
+else:
+    from qgis.core import QgsUnitTypes
+
+    METRES = QgsUnitTypes.DistanceMeters
+
 if hasattr(Qgis, "CrsWktVariant"):  # QGIS >= 3.36
     WKT2 = Qgis.CrsWktVariant.Wkt2_2019
 else:

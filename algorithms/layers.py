@@ -20,7 +20,6 @@ from qgis.core import (
     QgsProcessingException,
     QgsProcessingFeatureSource,
     QgsProcessingMultiStepFeedback,
-    QgsUnitTypes,
 )
 
 from ..core import crs as core_crs
@@ -159,7 +158,7 @@ def _is_null(value) -> bool:
 # --- the target CRS ----------------------------------------------------------------------------
 
 def _is_metres(crs: QgsCoordinateReferenceSystem) -> bool:
-    return not crs.isGeographic() and crs.mapUnits() == QgsUnitTypes.DistanceMeters
+    return not crs.isGeographic() and crs.mapUnits() == compat.METRES
 
 
 def choose_target_crs(source: QgsProcessingFeatureSource, requested: QgsCoordinateReferenceSystem,

@@ -75,13 +75,14 @@ def automesh_provider(automesh_plugin):
 def memory_points(xyz, crs="EPSG:32618", with_z=True, depth_field=None, name="points"):
     """A memory point layer from ``xyz (n, 3)``: PointZ, or Point with a ``depth`` field."""
     from qgis.core import QgsFeature, QgsField, QgsGeometry, QgsPoint, QgsVectorLayer
-    from qgis.PyQt.QtCore import QVariant
+
+    from automesh.algorithms.compat import FIELD_DOUBLE
 
     uri = f"{'PointZ' if with_z else 'Point'}?crs={crs}" if crs else ("PointZ" if with_z else "Point")
     layer = QgsVectorLayer(uri, name, "memory")
     provider = layer.dataProvider()
     if depth_field:
-        provider.addAttributes([QgsField(depth_field, QVariant.Double)])
+        provider.addAttributes([QgsField(depth_field, FIELD_DOUBLE)])
         layer.updateFields()
     features = []
     for x, y, z in np.asarray(xyz, dtype=float).tolist():

@@ -13,8 +13,6 @@ OUT = ROOT / "models" / "automesh_step_by_step.model3"
 
 
 def build(out: Path = OUT) -> Path:
-    from automesh.algorithms import compat
-    from automesh.algorithms.base import BOUNDARY_METHOD_OPTIONS, DEPTH_OPTIONS, FILTER_OPTIONS
     from qgis.core import (
         QgsProcessingModelAlgorithm,
         QgsProcessingModelChildAlgorithm,
@@ -27,6 +25,9 @@ def build(out: Path = OUT) -> Path:
         QgsProcessingParameterField,
         QgsProcessingParameterNumber,
     )
+
+    from automesh.algorithms import compat
+    from automesh.algorithms.base import BOUNDARY_METHOD_OPTIONS, DEPTH_OPTIONS, FILTER_OPTIONS
 
     model = QgsProcessingModelAlgorithm("AutoMesh step by step", "Step by step", "stepbystep")
     model.setHelpContent({

@@ -4,8 +4,6 @@ import math
 
 import numpy as np
 import pytest
-from automesh.core import generate_mesh
-from automesh.core import scatter as sc
 from qgis.core import (
     QgsCoordinateReferenceSystem,
     QgsFeature,
@@ -18,6 +16,9 @@ from qgis.core import (
     QgsVectorFileWriter,
     QgsVectorLayer,
 )
+
+from automesh.core import generate_mesh
+from automesh.core import scatter as sc
 
 from ..conftest import ROOT, memory_points, random_xyz
 
@@ -201,10 +202,11 @@ def polygon_layer():
 
 def text_field_layer():
     from qgis.core import QgsField
-    from qgis.PyQt.QtCore import QVariant
+
+    from automesh.algorithms.compat import FIELD_STRING
 
     layer = QgsVectorLayer("Point?crs=EPSG:32618", "text", "memory")
-    layer.dataProvider().addAttributes([QgsField("depth", QVariant.String)])
+    layer.dataProvider().addAttributes([QgsField("depth", FIELD_STRING)])
     layer.updateFields()
     feature = QgsFeature(layer.fields())
     feature.setGeometry(QgsGeometry(QgsPoint(1, 2)))

@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-from automesh.core import adh, generate_mesh
 from qgis.core import (
     QgsFeature,
     QgsGeometry,
@@ -13,6 +12,8 @@ from qgis.core import (
     QgsProject,
     QgsVectorLayer,
 )
+
+from automesh.core import adh, generate_mesh
 
 from ..conftest import memory_points, random_xyz
 

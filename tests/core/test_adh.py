@@ -4,6 +4,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from automesh.core import adh, generate_mesh
 
 GOLDEN = Path(__file__).resolve().parent.parent / "data" / "golden"

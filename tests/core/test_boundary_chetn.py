@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 import shapely
+
 from automesh.core.boundary import boundary_from_rings, chetn, signed_area
 from automesh.core.boundary.chetn import chetn_boundary, rough_boundary, tighten_boundary
 

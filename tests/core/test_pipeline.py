@@ -3,6 +3,7 @@
 import numpy as np
 import pytest
 import shapely
+
 from automesh.core import generate_mesh, mesh_within_boundary, triangulate
 from automesh.core import scatter as sc
 from automesh.core.filtering import filter_elements

@@ -4,11 +4,12 @@ duplicate-heavy and UTM-offset sets, for every boundary method and filter."""
 import numpy as np
 import pytest
 import shapely
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
 from automesh.core import BOUNDARY_METHODS, FILTERS, generate_mesh
 from automesh.core.adh import MIN_ELEMENT_AREA
 from automesh.core.triangulate import signed_areas
-from hypothesis import HealthCheck, given, settings
-from hypothesis import strategies as st
 
 settings.register_profile("automesh", deadline=None, derandomize=True, max_examples=25,
                           suppress_health_check=[HealthCheck.too_slow])
@@ -77,7 +78,7 @@ def check_invariants(xyz, mesh, rule):
     local = xy - xy.mean(axis=0)
     areas = signed_areas(local, mesh.triangles)
     assert (areas > 0).all(), "counter-clockwise"
-    assert (areas >= MIN_ELEMENT_AREA).all() or xy.ptp(axis=0).max() < 1, "above AdH's area"
+    assert (areas >= MIN_ELEMENT_AREA).all() or np.ptp(xy, axis=0).max() < 1, "above AdH's area"
     polygons = shapely.polygons(xy[mesh.triangles])
     union = shapely.union_all(polygons)
     assert union.area == pytest.approx(areas.sum(), rel=1e-7), "no two triangles overlap"

@@ -2,6 +2,7 @@
 
 import numpy as np
 import pytest
+
 from automesh.core import scatter as sc
 from automesh.core.scatter import read_scatter_set
 

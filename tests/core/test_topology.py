@@ -1,6 +1,7 @@
 """Boundary rings from mesh edges: outer ring, holes, separate pieces and bow-ties."""
 
 import numpy as np
+
 from automesh.core.topology import _ring_area, boundary_edges, boundary_rings
 from automesh.core.triangulate import orient_counter_clockwise
 
