@@ -1,0 +1,46 @@
+"""Real meshes from ../shared/data/real (skipped with the reason when that folder is absent)."""
+
+import numpy as np
+import pytest
+import realdata
+
+from automesh.core import adh, generate_mesh
+from automesh.core.topology import boundary_rings
+
+
+def shinnecock():
+    case = realdata.read_case("shinnecock")
+    if case is None:
+        pytest.skip(realdata.missing_reason(*realdata.CASES["shinnecock"]))
+    nodes, triangles = case
+    xy = realdata.project(nodes[:, :2], "EPSG:32618")
+    return np.column_stack([xy, nodes[:, 2]]), triangles
+
+
+def test_the_human_shinnecock_mesh_round_trips_through_the_adh_writer(tmp_path):
+    xyz, triangles = shinnecock()
+    materials = np.ones(triangles.shape[0], dtype=np.int64)
+    paths = adh.export_adh(tmp_path / "shinnecock.2dm", xyz, triangles, materials, crs="EPSG:32618",
+                           depth_positive_down=True, water_surface=0.0)
+    back = adh.read_mesh(paths["mesh"])
+    assert back.nodes.shape == (3070, 3) and back.triangles.shape == (5780, 3)
+    np.testing.assert_array_equal(back.nodes[:, :2], xyz[:, :2])
+    np.testing.assert_array_equal(back.nodes[:, 2], -xyz[:, 2])
+    np.testing.assert_array_equal(back.triangles, triangles)
+    assert len(back.node_strings) == 1, "one boundary loop, no islands"
+    hot = paths["hot"].read_text().split()
+    depths = np.array(hot[hot.index("0", hot.index("TS")) + 2:-1], dtype=float)
+    assert depths.size == 3070 and (depths >= 0).all()
+    assert (depths == 0).sum() == int((xyz[:, 2] <= 0).sum()), "dry nodes start dry"
+
+
+def test_automesh_of_the_shinnecock_nodes_exports_for_adh(tmp_path):
+    xyz, _ = shinnecock()
+    mesh = generate_mesh(xyz)
+    used, ids = mesh.mesh_nodes, mesh.node_ids
+    assert used.size + mesh.dropped.size == 3070
+    paths = adh.export_adh(tmp_path / "auto.2dm", mesh.nodes[used], ids[mesh.triangles] - 1, mesh.materials,
+                           crs="EPSG:32618")
+    back = adh.read_mesh(paths["mesh"])
+    assert back.triangles.shape[0] == mesh.triangles.shape[0]
+    assert len(back.node_strings) == len(boundary_rings(mesh.nodes[used, :2], ids[mesh.triangles] - 1))
