@@ -21,7 +21,9 @@ ICON = Path(__file__).resolve().parent.parent / "icons" / "automesh.svg"
 
 BOUNDARY_METHOD_OPTIONS = (
     ("chetn", "CHETN-VI-47 boundary tracing (the paper)"),
+    ("adaptive", "Adaptive: islands, separate water bodies, local spacing (default)"),
 )
+DEFAULT_BOUNDARY_METHOD = 1
 FILTER_OPTIONS = (
     ("boundary-nodes", "Delete elements with three boundary nodes (CHETN-VI-47)"),
     ("centroid", "Keep elements whose centroid is inside the boundary (the paper's proposed fix)"),

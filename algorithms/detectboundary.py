@@ -2,18 +2,14 @@
 
 from __future__ import annotations
 
-from qgis.core import (
-    QgsProcessingOutputNumber,
-    QgsProcessingParameterEnum,
-    QgsProcessingParameterFeatureSink,
-)
+from qgis.core import QgsProcessingOutputNumber, QgsProcessingParameterFeatureSink
 
 from ..core import read_scatter_set
-from ..core.boundary import boundary_from_rings, detect_boundary
+from ..core.boundary import detect_boundary
 from ..core.triangulate import centre_of
 from . import compat
-from .base import BOUNDARY_METHOD_OPTIONS, AutoMeshAlgorithm
-from .generatemesh import add_scatter_parameters
+from .base import AutoMeshAlgorithm
+from .generatemesh import add_boundary_parameters, add_scatter_parameters, boundary_choice
 from .layers import BOUNDARY_FIELDS, core_progress, fields_of, multi_step, read_scatter, write_boundary
 from .styles import style_boundary_layer, style_on_load
 
@@ -23,6 +19,7 @@ class DetectBoundary(AutoMeshAlgorithm):
     Z_FIELD = "Z_FIELD"
     TARGET_CRS = "TARGET_CRS"
     BOUNDARY_METHOD = "BOUNDARY_METHOD"
+    TIGHTNESS = "TIGHTNESS"
     OUTPUT = "OUTPUT"
 
     NAME = "detectboundary"
@@ -37,16 +34,16 @@ class DetectBoundary(AutoMeshAlgorithm):
         "<h3>Parameters</h3><ul>"
         "<li>INPUT, Z_FIELD, TARGET_CRS: as in <i>Generate mesh from scatter set</i>. Nodes without a "
         "depth and repeated positions are left out, as there.</li>"
-        "<li>BOUNDARY_METHOD: 0 = CHETN-VI-47 boundary tracing.</li></ul>"
+        "<li>BOUNDARY_METHOD: 0 = CHETN-VI-47 boundary tracing (one ring); 1 = adaptive (default: "
+        "islands as holes, separate water bodies as separate polygons). TIGHTNESS: the adaptive "
+        "method's knob, 1 by default.</li></ul>"
         "<h3>Outputs</h3><ul><li>OUTPUT: one polygon per part (fields part, nodes, holes, area, "
         "perimeter), in the target CRS, z of the nodes kept.</li></ul>"
     )
 
     def initAlgorithm(self, config=None):  # noqa: N802
         add_scatter_parameters(self)
-        self.addParameter(QgsProcessingParameterEnum(
-            self.BOUNDARY_METHOD, self.tr("Boundary method"), [label for _, label in BOUNDARY_METHOD_OPTIONS],
-            defaultValue=0))
+        add_boundary_parameters(self)
         self.addParameter(QgsProcessingParameterFeatureSink(self.OUTPUT, self.tr("Boundary"), compat.SOURCE_POLYGON))
         self.addOutput(QgsProcessingOutputNumber("BOUNDARY_NODE_COUNT", self.tr("Boundary nodes")))
 
@@ -54,19 +51,19 @@ class DetectBoundary(AutoMeshAlgorithm):
         source = self.parameterAsSource(parameters, self.INPUT, context)
         z_field = self.parameterAsString(parameters, self.Z_FIELD, context)
         requested = self.parameterAsCrs(parameters, self.TARGET_CRS, context)
-        method = BOUNDARY_METHOD_OPTIONS[self.parameterAsEnum(parameters, self.BOUNDARY_METHOD, context)][0]
+        method, tightness = boundary_choice(self, parameters, context)
         steps = multi_step(3, feedback)
         steps.setCurrentStep(0)
         points = read_scatter(source, z_field, requested, context, steps)
         steps.setCurrentStep(1)
         scatter = read_scatter_set(points.xyz)
         xy = scatter.usable_xy
-        found = detect_boundary(xy - centre_of(xy), method, core_progress(steps))
-        boundary = boundary_from_rings(xy, found.rings)
+        found = detect_boundary(xy - centre_of(xy), method, core_progress(steps), tightness=tightness,
+                                polygon_xy=xy)
         steps.setCurrentStep(2)
         sink, dest = self.sink(parameters, self.OUTPUT, context, fields_of(BOUNDARY_FIELDS),
                                compat.WKB_POLYGON_Z, points.crs)
-        write_boundary(sink, boundary.polygon, points.xyz)
+        write_boundary(sink, found.polygon, points.xyz)
         style_on_load(context, dest, style_boundary_layer)
         feedback.pushInfo(f"boundary: {found.nodes.size} boundary nodes of {xy.shape[0]}")
         return {self.OUTPUT: dest, "BOUNDARY_NODE_COUNT": int(found.nodes.size)}

@@ -19,7 +19,13 @@ from qgis.core import (
 from ..core import generate_mesh, quality_summary, triangle_quality
 from . import compat
 from .adh_output import export_adh_files
-from .base import BOUNDARY_METHOD_OPTIONS, DEPTH_OPTIONS, FILTER_OPTIONS, AutoMeshAlgorithm
+from .base import (
+    BOUNDARY_METHOD_OPTIONS,
+    DEFAULT_BOUNDARY_METHOD,
+    DEPTH_OPTIONS,
+    FILTER_OPTIONS,
+    AutoMeshAlgorithm,
+)
 from .layers import (
     BOUNDARY_FIELDS,
     DROPPED_FIELDS,
@@ -50,7 +56,11 @@ PARAMETERS_HELP = """
 when it is projected in metres, otherwise the WGS 84 UTM zone pyproj picks for the data. Never
 degrees: AdH rejects elements under 1e-6 square units.</li>
 <li><b>Boundary method</b> (BOUNDARY_METHOD): 0 = CHETN-VI-47 boundary tracing (rough boundary
-from the bounding rectangle, corner cutting, segment tightening with the failsafe).</li>
+from the bounding rectangle, corner cutting, segment tightening with the failsafe; one outer
+ring, no islands); 1 = adaptive (default): the water carved out of the Delaunay triangulation by
+the local node spacing, with islands, separate water bodies, graded meshes and survey lines.</li>
+<li><b>Boundary tightness</b> (TIGHTNESS, adaptive only): 1 by default; below 1 the boundary hugs
+the nodes more closely (more islands open, narrow water more at risk), above 1 it is looser.</li>
 <li><b>Element filter</b> (FILTER): 0 = delete elements whose three nodes are boundary nodes
 (the paper's rule; can drop nodes), 1 = keep elements whose centroid is inside the boundary
 (the paper's proposed fix; default).</li>
@@ -90,6 +100,24 @@ def add_scatter_parameters(alg) -> None:
         alg.TARGET_CRS, alg.tr("Target CRS, projected in metres (empty: input CRS or UTM zone)"), optional=True))
 
 
+def add_boundary_parameters(alg) -> None:
+    """BOUNDARY_METHOD and TIGHTNESS."""
+    alg.addParameter(QgsProcessingParameterEnum(
+        alg.BOUNDARY_METHOD, alg.tr("Boundary method"), [label for _, label in BOUNDARY_METHOD_OPTIONS],
+        defaultValue=DEFAULT_BOUNDARY_METHOD))
+    tightness = QgsProcessingParameterNumber(
+        alg.TIGHTNESS, alg.tr("Boundary tightness (adaptive method; below 1 tighter, above 1 looser)"),
+        type=compat.NUMBER_DOUBLE, defaultValue=1.0, minValue=0.2, maxValue=5.0)
+    tightness.setFlags(tightness.flags() | compat.PARAMETER_ADVANCED)
+    alg.addParameter(tightness)
+
+
+def boundary_choice(alg, parameters, context):
+    """``(method name, tightness)`` from BOUNDARY_METHOD and TIGHTNESS."""
+    method = BOUNDARY_METHOD_OPTIONS[alg.parameterAsEnum(parameters, alg.BOUNDARY_METHOD, context)][0]
+    return method, alg.parameterAsDouble(parameters, alg.TIGHTNESS, context)
+
+
 def add_adh_parameters(alg, advanced: bool = True) -> None:
     """DEPTH_CONVENTION and WATER_SURFACE for the AdH files."""
     depth = QgsProcessingParameterEnum(
@@ -109,6 +137,7 @@ class GenerateMesh(AutoMeshAlgorithm):
     Z_FIELD = "Z_FIELD"
     TARGET_CRS = "TARGET_CRS"
     BOUNDARY_METHOD = "BOUNDARY_METHOD"
+    TIGHTNESS = "TIGHTNESS"
     FILTER = "FILTER"
     MATERIAL = "MATERIAL"
     DEPTH_CONVENTION = "DEPTH_CONVENTION"
@@ -124,17 +153,17 @@ class GenerateMesh(AutoMeshAlgorithm):
         "<p>Turns a depth-node scatter set (soundings, survey points or model nodes) into a "
         "finite-element triangle mesh for hydrodynamic models such as Adaptive Hydraulics (AdH), "
         "with no user interaction, by the AutoMesh method of CHETN-VI-47: read the scatter set, "
-        "trace a rough boundary and tighten it round the nodes, triangulate (Delaunay), delete the "
-        "elements outside the boundary, and number the elements for AdH.</p>"
+        "find its boundary, triangulate (Delaunay), delete the elements outside the boundary, and "
+        "number the elements for AdH. The boundary comes from the paper's tracing, or (default) "
+        "from the adaptive method, which also opens islands, keeps separate water bodies apart and "
+        "follows the local node spacing.</p>"
         "<p>Every input point ends up in the mesh or in the dropped-nodes output with a reason.</p>"
         + PARAMETERS_HELP + OUTPUTS_HELP
     )
 
     def initAlgorithm(self, config=None):  # noqa: N802
         add_scatter_parameters(self)
-        self.addParameter(QgsProcessingParameterEnum(
-            self.BOUNDARY_METHOD, self.tr("Boundary method"), [label for _, label in BOUNDARY_METHOD_OPTIONS],
-            defaultValue=0))
+        add_boundary_parameters(self)
         self.addParameter(QgsProcessingParameterEnum(
             self.FILTER, self.tr("Element filter"), [label for _, label in FILTER_OPTIONS], defaultValue=1))
         self.addParameter(QgsProcessingParameterNumber(
@@ -160,7 +189,7 @@ class GenerateMesh(AutoMeshAlgorithm):
         source = self.parameterAsSource(parameters, self.INPUT, context)
         z_field = self.parameterAsString(parameters, self.Z_FIELD, context)
         requested = self.parameterAsCrs(parameters, self.TARGET_CRS, context)
-        method = BOUNDARY_METHOD_OPTIONS[self.parameterAsEnum(parameters, self.BOUNDARY_METHOD, context)][0]
+        method, tightness = boundary_choice(self, parameters, context)
         rule = FILTER_OPTIONS[self.parameterAsEnum(parameters, self.FILTER, context)][0]
         material = self.parameterAsInt(parameters, self.MATERIAL, context)
         positive_down = DEPTH_OPTIONS[self.parameterAsEnum(parameters, self.DEPTH_CONVENTION, context)][0]
@@ -176,7 +205,7 @@ class GenerateMesh(AutoMeshAlgorithm):
         steps.setCurrentStep(1)
         stage = time.perf_counter()
         mesh = generate_mesh(points.xyz, boundary_method=method, filter=rule, material=material,
-                             progress=core_progress(steps), crs=crs_for_core(target))
+                             progress=core_progress(steps), crs=crs_for_core(target), tightness=tightness)
         used = mesh.mesh_nodes
         node_ids = mesh.node_ids
         quality = triangle_quality(mesh.nodes, mesh.triangles)

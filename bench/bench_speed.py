@@ -56,13 +56,19 @@ def run_one(n: int, repeats: int, method: str) -> dict:
         times = {}
         for label, moment in marks:
             times.setdefault(label, moment)
-        t_scatter = times["scatter set"] - start
-        t_boundary = times["boundary"] - times["scatter set"]
-        t_tri = times["triangulation"] - times["boundary"]
-        stages["scatter"].append(t_scatter)
-        stages["boundary"].append(t_boundary)
-        stages["triangulation"].append(t_tri)
-        stages["filtering"].append(end - times["triangulation"])
+        # Stages in the order the method ran them: each lasts until the next one's mark.
+        stamps = sorted((moment, label) for label, moment in times.items()
+                        if label in ("scatter set", "boundary", "triangulation"))
+        stamps.append((end, "filter"))
+        previous = start
+        durations = {}
+        for moment, label in stamps:
+            durations[label] = moment - previous
+            previous = moment
+        stages["scatter"].append(durations["scatter set"])
+        stages["boundary"].append(durations["boundary"])
+        stages["triangulation"].append(durations["triangulation"])
+        stages["filtering"].append(durations["filter"])
         stages["total"].append(end - start)
         began = time.perf_counter()
         Delaunay(xyz[:, :2])

@@ -9,7 +9,7 @@ import numpy as np
 import shapely
 
 from . import scatter as sc
-from .boundary import BOUNDARY_METHODS, boundary_from_rings, detect_boundary
+from .boundary import BOUNDARY_METHODS, detect_boundary
 from .filtering import FILTERS, filter_elements
 from .mesh import Mesh, format_elements
 from .progress import Progress, as_progress
@@ -68,13 +68,15 @@ def _assemble(scatter: sc.ScatterSet, meshed: np.ndarray, triangles_local: np.nd
     )
 
 
-def generate_mesh(xyz, *, boundary_method: str = "chetn", filter: str = "centroid",
+def generate_mesh(xyz, *, boundary_method: str = "adaptive", filter: str = "centroid",
                   material=1, progress: Optional[Progress] = None,
-                  crs: Optional[str] = None) -> Mesh:
+                  crs: Optional[str] = None, tightness: float = 1.0) -> Mesh:
     """The whole AutoMesh method on ``xyz (n, 3)``: scatter set, boundary, Delaunay, filter.
 
     ``filter`` is ``"centroid"`` (keep elements whose centroid is inside the boundary) or
     ``"boundary-nodes"`` (the paper's rule: delete elements with three boundary nodes).
+    ``boundary_method`` is ``"adaptive"`` (default: islands, separate water bodies, local
+    spacing) or ``"chetn"`` (the paper's tracing); ``tightness`` tunes ``"adaptive"``.
     """
     _check_choices(boundary_method, filter, material)
     progress = as_progress(progress)
@@ -83,14 +85,30 @@ def generate_mesh(xyz, *, boundary_method: str = "chetn", filter: str = "centroi
     meshed = scatter.usable
     xy = scatter.xyz[meshed, :2]
     local = xy - centre_of(xy)
-    found = detect_boundary(local, boundary_method, progress.step(0.02, 0.7))
-    boundary = boundary_from_rings(xy, found.rings)
-    progress.report(0.7, f"boundary: {found.nodes.size} boundary nodes")
-    triangulation = triangulate(xy)
-    progress.report(0.9, f"triangulation: {triangulation.triangles.shape[0]} triangles")
-    keep = filter_elements(xy, triangulation.triangles, rule=filter,
-                           boundary_polygon=boundary.polygon,
-                           boundary_mask=found.node_mask(xy.shape[0]))
+    if boundary_method == "chetn":
+        found = detect_boundary(local, boundary_method, progress.step(0.02, 0.7), polygon_xy=xy)
+        progress.report(0.7, f"boundary: {found.nodes.size} boundary nodes")
+        triangulation = triangulate(xy)
+        progress.report(0.9, f"triangulation: {triangulation.triangles.shape[0]} triangles")
+    else:
+        # Methods that carve the triangulation get it first, so Delaunay runs once.
+        triangulation = triangulate(xy)
+        progress.report(0.5, f"triangulation: {triangulation.triangles.shape[0]} triangles")
+        found = detect_boundary(local, boundary_method, progress.step(0.5, 0.9),
+                                triangles=triangulation.triangles, neighbours=triangulation.neighbours,
+                                tightness=tightness, polygon_xy=xy)
+        progress.report(0.9, f"boundary: {found.nodes.size} boundary nodes in {len(found.rings)} rings")
+    boundary = found
+    if found.kept is not None:
+        # The carved triangles are exactly those whose centroid is inside; the paper's rule then
+        # also deletes those of them whose three nodes are boundary nodes.
+        keep = found.kept.copy()
+        if filter == "boundary-nodes":
+            keep &= ~found.node_mask(xy.shape[0])[triangulation.triangles].all(axis=1)
+    else:
+        keep = filter_elements(xy, triangulation.triangles, rule=filter,
+                               boundary_polygon=boundary.polygon,
+                               boundary_mask=found.node_mask(xy.shape[0]))
     progress.report(1.0, f"filter ({filter}): kept {int(keep.sum())} of {keep.size} triangles")
     return _assemble(
         scatter, meshed, triangulation.triangles[keep],

@@ -20,12 +20,24 @@ def boundary_edges(triangles: np.ndarray) -> np.ndarray:
     return edges[counts[inverse.ravel()] == 1]
 
 
-def boundary_rings(xy: np.ndarray, triangles: np.ndarray) -> List[np.ndarray]:
+def boundary_edges_of(triangles: np.ndarray, neighbours: np.ndarray, keep: np.ndarray) -> np.ndarray:
+    """``(e, 2)``: boundary edges of the kept ``triangles[keep]``, from the neighbour table of
+    the whole triangulation (faster than matching edges): an edge is on the boundary when the
+    triangle across it is missing or not kept. Directed with the kept mesh on the left."""
+    kept = np.flatnonzero(keep)
+    across = neighbours[kept]
+    open_edge = (across < 0) | ~keep[np.where(across >= 0, across, 0)]
+    rows, corner = np.nonzero(open_edge)
+    t = triangles[kept[rows]]
+    return np.column_stack([t[np.arange(rows.size), (corner + 1) % 3], t[np.arange(rows.size), (corner + 2) % 3]])
+
+
+def boundary_rings(xy: np.ndarray, triangles: np.ndarray, edges: np.ndarray = None) -> List[np.ndarray]:
     """The closed boundary rings of a mesh: ``(k,) int64`` node indices each, exterior rings
     clockwise and hole rings counter-clockwise (the order the CHETN boundary uses), largest
     exterior first. A node where two parts of the mesh touch (a bow-tie) starts a new ring, so
-    every ring is simple."""
-    edges = boundary_edges(triangles)
+    every ring is simple. ``edges``: the boundary edges, when already known."""
+    edges = boundary_edges(triangles) if edges is None else edges
     outgoing: Dict[int, List[int]] = defaultdict(list)
     for a, b in edges.tolist():
         outgoing[a].append(b)

@@ -27,7 +27,12 @@ def build(out: Path = OUT) -> Path:
     )
 
     from automesh.algorithms import compat
-    from automesh.algorithms.base import BOUNDARY_METHOD_OPTIONS, DEPTH_OPTIONS, FILTER_OPTIONS
+    from automesh.algorithms.base import (
+        BOUNDARY_METHOD_OPTIONS,
+        DEFAULT_BOUNDARY_METHOD,
+        DEPTH_OPTIONS,
+        FILTER_OPTIONS,
+    )
 
     model = QgsProcessingModelAlgorithm("AutoMesh step by step", "Step by step", "stepbystep")
     model.setHelpContent({
@@ -44,7 +49,9 @@ def build(out: Path = OUT) -> Path:
         QgsProcessingParameterCrs("TARGET_CRS", "Target CRS, projected in metres (empty: input CRS or UTM zone)",
                                   optional=True),
         QgsProcessingParameterEnum("BOUNDARY_METHOD", "Boundary method", [label for _, label in BOUNDARY_METHOD_OPTIONS],
-                                   defaultValue=0),
+                                   defaultValue=DEFAULT_BOUNDARY_METHOD),
+        QgsProcessingParameterNumber("TIGHTNESS", "Boundary tightness (adaptive method)", type=compat.NUMBER_DOUBLE,
+                                     defaultValue=1.0, minValue=0.2, maxValue=5.0),
         QgsProcessingParameterEnum("FILTER", "Element filter", [label for _, label in FILTER_OPTIONS], defaultValue=1),
         QgsProcessingParameterNumber("MATERIAL", "Material number of the elements", type=compat.NUMBER_INTEGER,
                                      defaultValue=1, minValue=1),
@@ -78,7 +85,7 @@ def build(out: Path = OUT) -> Path:
         model.addChildAlgorithm(step)
 
     child("detect_boundary", "automesh:detectboundary",
-          from_model("INPUT", "Z_FIELD", "TARGET_CRS", "BOUNDARY_METHOD"), {"OUTPUT": "Boundary"}, 450, 120)
+          from_model("INPUT", "Z_FIELD", "TARGET_CRS", "BOUNDARY_METHOD", "TIGHTNESS"), {"OUTPUT": "Boundary"}, 450, 120)
     mesh_sources = from_model("INPUT", "Z_FIELD", "TARGET_CRS", "FILTER", "MATERIAL")
     mesh_sources["BOUNDARY"] = [QgsProcessingModelChildParameterSource.fromChildOutput("detect_boundary", "OUTPUT")]
     child("mesh_within_boundary", "automesh:meshwithinboundary", mesh_sources,

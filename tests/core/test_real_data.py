@@ -5,7 +5,7 @@ import pytest
 import realdata
 
 from automesh.core import adh, generate_mesh
-from automesh.core.topology import boundary_rings
+from automesh.core.topology import boundary_edges, boundary_rings
 
 
 def shinnecock():
@@ -44,3 +44,24 @@ def test_automesh_of_the_shinnecock_nodes_exports_for_adh(tmp_path):
     back = adh.read_mesh(paths["mesh"])
     assert back.triangles.shape[0] == mesh.triangles.shape[0]
     assert len(back.node_strings) == len(boundary_rings(mesh.nodes[used, :2], ids[mesh.triangles] - 1))
+
+
+@pytest.mark.parametrize("name, floor, most_web", [("shinnecock", 0.995, 0.004), ("mississippi", 0.99, 0.01),
+                                                   ("apes", 0.99, 0.01)])
+def test_the_adaptive_boundary_fits_the_human_meshes(name, floor, most_web):
+    import shapely
+
+    case = realdata.read_case(name)
+    if case is None:
+        pytest.skip(realdata.missing_reason(*realdata.CASES[name]))
+    nodes, triangles = case
+    xy = realdata.project(nodes[:, :2], realdata.UTM_OF[name])
+    truth = shapely.coverage_union_all(shapely.polygons(xy[triangles]))
+    mesh = generate_mesh(np.column_stack([xy, nodes[:, 2]]))
+    domain = shapely.union_all(shapely.polygons(xy[mesh.triangles]))
+    iou = shapely.intersection(domain, truth).area / shapely.union(domain, truth).area
+    web = shapely.difference(domain, truth).area / truth.area
+    assert iou >= floor and web <= most_web
+    assert mesh.dropped.size == 0
+    degree = np.bincount(boundary_edges(mesh.triangles).ravel(), minlength=xy.shape[0])
+    assert (degree <= 2).all(), "no bow-tie node"

@@ -1,0 +1,457 @@
+"""The adaptive boundary: carve the water out of the Delaunay triangulation by local spacing.
+
+The paper traces a boundary and then filters the triangulation. This method works the other way
+round: every Delaunay triangle is judged against the node spacing around it, and the boundary is
+whatever edges the kept triangles leave. So it finds several water bodies and islands (holes),
+and it follows meshes whose spacing changes by orders of magnitude, and survey lines whose
+soundings are close along a line and far across.
+
+1. Two spacings per node. ``element``: the longest edge of the smallest well-shaped triangle
+   round the node (no angle over 138 degrees), the element size of a mesh. ``across``: the
+   distance to the nearest Delaunay neighbour lying more than 30 degrees off the node's own line
+   (the main direction of its eight nearest nodes): for a sounding on a survey line, the distance
+   to the next line, however dense the soundings along it. A node's spacing is the larger of the
+   two.
+2. Too big. A triangle is too big when its circumradius (the empty disk Delaunay guarantees)
+   exceeds ``BIG * tightness`` times the largest spacing of its three nodes: water triangles
+   have about 0.5, triangles across land, bays and islands several.
+3. Gaps. Two rows of nodes closer together than the element size (the two banks of a levee, a
+   jetty or a breakwater) leave a strip of triangles that are thin for their place: a triangle is
+   a gap when its height over its longest edge is under ``THIN`` of its nodes' element size and
+   all three of its nodes see a node across closer than ``DOUBLE_ROW`` of their element size.
+4. Carving. Removal starts at the convex hull, at triangles over ``HOLE * tightness`` (an
+   island's empty disk) and at gaps, and spreads to neighbouring triangles that are too big or
+   gaps. A big triangle deep in the water with normal water all round stays.
+5. Repair. A lone removed triangle with water all round is kept again (one triangle is no
+   island). A node left in no triangle gets back its best-shaped triangle (no node in the water
+   is dropped). A node where two parts of the mesh touch at one point (a bow-tie, which solvers
+   reject) is mended by keeping the smallest gap of removed triangles round it, or by dropping
+   a dangling fan of one or two triangles when the gap is island-sized.
+
+``tightness`` (default 1) is the one knob: below 1 the boundary hugs the nodes more tightly
+(more islands open, more risk of cutting narrow water), above 1 it is looser.
+"""
+
+from __future__ import annotations
+
+import heapq
+from typing import List, Optional, Tuple
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..progress import Progress, as_progress
+
+BIG = 0.8
+LONG = 1.3
+HOLE = 2.5
+THIN = 0.45
+DOUBLE_ROW = 0.6
+WELL_SHAPED = 0.75  # circumradius over longest edge: 0.75 is a largest angle of about 138 degrees
+LINE_NEIGHBOURS = 8
+ANISOTROPY = 30.0
+ANISOTROPIC = 3.0
+TRACK_FLATNESS = 0.1
+STRIP = 8
+ISLAND = 3
+DENSITY_NEIGHBOUR = 4
+NEAR_DUPLICATE = 0.25
+OFF_ROW = 0.5  # sine of 30 degrees: the other row of a levee
+OFF_TRACK = 0.8  # sine of 53 degrees: the next survey line, clear of the noise along a track
+
+
+def triangle_neighbours(triangles: np.ndarray) -> np.ndarray:
+    """``(m, 3) int64``: the triangle across the edge opposite each vertex, -1 on the hull."""
+    m = triangles.shape[0]
+    n = int(triangles.max()) + 1 if m else 0
+    a = triangles[:, [1, 2, 0]].ravel().astype(np.int64)  # edge opposite vertex k: (k+1, k+2)
+    b = triangles[:, [2, 0, 1]].ravel().astype(np.int64)
+    key = np.minimum(a, b) * n + np.maximum(a, b)
+    order = np.argsort(key, kind="stable")
+    sorted_key = key[order]
+    same = np.flatnonzero(sorted_key[1:] == sorted_key[:-1])
+    neighbours = np.full(3 * m, -1, dtype=np.int64)
+    first, second = order[same], order[same + 1]
+    neighbours[first] = second // 3
+    neighbours[second] = first // 3
+    return neighbours.reshape(m, 3)
+
+
+def triangle_shape(xy: np.ndarray, triangles: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(longest edge, circumradius, height over the longest edge)``, each ``(m,)``."""
+    p = xy[triangles]
+    edges = np.stack([p[:, 2] - p[:, 1], p[:, 0] - p[:, 2], p[:, 1] - p[:, 0]], axis=1)
+    lengths = np.hypot(edges[..., 0], edges[..., 1])
+    area = 0.5 * np.abs(edges[:, 2, 0] * (-edges[:, 1, 1]) - edges[:, 2, 1] * (-edges[:, 1, 0]))
+    longest = lengths.max(axis=1)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        radius = lengths.prod(axis=1) / (4.0 * area)
+        height = 2.0 * area / longest
+    return longest, np.nan_to_num(radius, nan=np.inf, posinf=np.inf), np.nan_to_num(height)
+
+
+class _Corners:
+    """Triangle corners grouped by node, computed once: per-node reductions, the directed edges
+    out of each node (corner ``c`` of triangle ``c // 3`` starts the edge to the next corner),
+    and each node's triangles."""
+
+    def __init__(self, triangles: np.ndarray, n: int) -> None:
+        nodes = triangles.ravel()
+        self.order = np.argsort(nodes, kind="stable")
+        self.node = nodes[self.order]
+        self.starts = np.searchsorted(self.node, np.arange(n + 1))
+        self.present = np.flatnonzero(np.diff(self.starts) > 0)
+        self.first = self.starts[self.present]
+        self.n = n
+        self.edge_end = triangles[:, [1, 2, 0]].ravel()[self.order]
+
+    def reduce(self, per_corner: np.ndarray, ufunc, empty: float) -> np.ndarray:
+        """``(n,)``: ``ufunc.reduceat`` of ``per_corner`` (in corner order) over each node."""
+        out = np.full(self.n, empty)
+        out[self.present] = ufunc.reduceat(per_corner, self.first)
+        return out
+
+    def per_node(self, per_triangle: np.ndarray, ufunc, empty: float = np.nan) -> np.ndarray:
+        return self.reduce(per_triangle[self.order // 3], ufunc, empty)
+
+    def incident(self, v: int) -> np.ndarray:
+        return self.order[self.starts[v]:self.starts[v + 1]] // 3
+
+
+class _Star:
+    """Triangles round each node, for the repairs: incidence lists and rotation via neighbours."""
+
+    def __init__(self, triangles: np.ndarray, neighbours: np.ndarray, corners: _Corners) -> None:
+        self.triangles = triangles
+        self.neighbours = neighbours
+        self.incident = corners.incident
+
+    def ring(self, v: int) -> Tuple[List[int], bool]:
+        """Triangles round ``v`` counter-clockwise, and whether they close a full turn."""
+        incident = self.incident(v)
+        tri, nbr = self.triangles, self.neighbours
+
+        def step(t: int, forward: bool) -> int:
+            corners = tri[t]
+            k = 0 if corners[0] == v else (1 if corners[1] == v else 2)
+            return int(nbr[t, (k + 1) % 3] if forward else nbr[t, (k + 2) % 3])
+
+        start = int(incident[0])
+        t = start
+        while True:  # walk clockwise to an open end, if any
+            back = step(t, forward=False)
+            if back < 0 or back == start:
+                break
+            t = back
+        closed = back == start
+        first = start if closed else t
+        ring = [first]
+        t = step(first, forward=True)
+        while t >= 0 and t != first and len(ring) <= incident.size:
+            ring.append(t)
+            t = step(t, forward=True)
+        return ring, closed
+
+
+def _runs(flags: np.ndarray, closed: bool) -> Tuple[List[List[int]], List[List[int]]]:
+    """``(fans, gaps)`` round a node: runs of kept positions, and runs of removed positions lying
+    between two fans (on an open star, removed runs at its two ends face the outside)."""
+    count = flags.size
+    if closed:
+        if flags.all() or not flags.any():
+            return ([list(range(count))] if flags.all() else []), []
+        start = int(np.flatnonzero(flags)[0])
+        order = [(start + i) % count for i in range(count)]
+    else:
+        order = list(range(count))
+    fans: List[List[int]] = []
+    gaps: List[List[int]] = []
+    current: List[int] = []
+    current_kept = None
+    for i in order:
+        kept = bool(flags[i])
+        if kept != current_kept and current:
+            (fans if current_kept else gaps).append(current)
+            current = []
+        current.append(i)
+        current_kept = kept
+    if current:
+        (fans if current_kept else gaps).append(current)
+    if not closed and gaps:
+        if not flags[order[0]]:
+            gaps.pop(0)
+        if gaps and not flags[order[-1]]:
+            gaps.pop()
+    return fans, gaps
+
+
+def _repair(triangles: np.ndarray, neighbours: np.ndarray, keep: np.ndarray, score: np.ndarray,
+            area: np.ndarray, corners: _Corners, rank: np.ndarray, progress: Progress) -> np.ndarray:
+    """Give every node a triangle, then remove every bow-tie.
+
+    At a bow-tie the fix that changes the least area wins: keep a gap of removed triangles, or
+    drop a dangling fan of one or two triangles (when no node is left without a triangle). A
+    triangle changes at most once in that pass; whatever remains is then mended by keeping gaps
+    only, so the repair always ends. Nodes are handled in the order of ``rank`` (their place in
+    x, y order), so the result does not depend on how the nodes are numbered.
+    """
+    n = corners.n
+    star = _Star(triangles, neighbours, corners)
+    count = np.bincount(triangles[keep].ravel(), minlength=n)
+    present = np.bincount(triangles.ravel(), minlength=n) > 0
+    fixed = np.zeros(keep.size, dtype=bool)  # set by the repair: never changed again
+    orphans = np.flatnonzero(present & (count == 0))
+    for v in orphans[np.argsort(rank[orphans])]:
+        if count[v] == 0:
+            incident = star.incident(int(v))
+            best = incident[np.argmin(score[incident])]
+            keep[best] = fixed[best] = True
+            count[triangles[best]] += 1
+    queue = _NodeQueue(rank, _bow_tie_nodes(triangles, neighbours, keep, n))
+    rounds = 0
+    while queue:
+        v = queue.pop()
+        rounds += 1
+        if rounds % 1000 == 0:
+            progress.check()
+        ring, closed = star.ring(v)
+        ring = np.asarray(ring)
+        fans, gaps = _runs(keep[ring], closed)
+        if len(fans) <= 1 or not gaps:
+            continue
+        options = []
+        for gap in gaps:
+            chosen = ring[gap]
+            if not fixed[chosen].any():
+                options.append((float(area[chosen].sum()), 0, int(chosen.min()), "fill", chosen))
+        for fan in fans:
+            chosen = ring[fan]
+            if chosen.size <= 2 and not fixed[chosen].any():
+                nodes, lost = np.unique(triangles[chosen].ravel(), return_counts=True)
+                if (count[nodes] > lost).all():
+                    options.append((float(area[chosen].sum()), 1, int(chosen.min()), "drop", chosen))
+        if not options:
+            continue
+        _, _, _, kind, chosen = min(options, key=lambda option: option[:3])
+        keep[chosen] = kind == "fill"
+        fixed[chosen] = True
+        np.add.at(count, triangles[chosen].ravel(), 1 if kind == "fill" else -1)
+        queue.push(v)
+        queue.push_all(triangles[chosen].ravel())
+    # What is left (every option already used once) is mended by keeping more triangles only,
+    # which always ends with one fan per node.
+    queue = _NodeQueue(rank, _bow_tie_nodes(triangles, neighbours, keep, n))
+    while queue:
+        v = queue.pop()
+        ring, closed = star.ring(v)
+        ring = np.asarray(ring)
+        fans, gaps = _runs(keep[ring], closed)
+        if len(fans) <= 1 or not gaps:
+            continue
+        chosen = min((ring[g] for g in gaps), key=lambda g: (g.size, float(score[g].max()), int(g.min())))
+        keep[chosen] = True
+        queue.push(v)
+        queue.push_all(triangles[chosen].ravel())
+    return keep
+
+
+class _NodeQueue:
+    """Nodes to look at, smallest ``rank`` first, each at most once at a time."""
+
+    def __init__(self, rank: np.ndarray, nodes) -> None:
+        self.rank = rank
+        self.waiting: set = set()
+        self.heap: List[Tuple[int, int]] = []
+        self.push_all(nodes)
+
+    def push(self, v) -> None:
+        v = int(v)
+        if v not in self.waiting:
+            self.waiting.add(v)
+            heapq.heappush(self.heap, (int(self.rank[v]), v))
+
+    def push_all(self, nodes) -> None:
+        for v in np.asarray(nodes).ravel():
+            self.push(v)
+
+    def pop(self) -> int:
+        _, v = heapq.heappop(self.heap)
+        self.waiting.discard(v)
+        return v
+
+    def __bool__(self) -> bool:
+        return bool(self.heap)
+
+
+def _refill_specks(neighbours: np.ndarray, keep: np.ndarray) -> None:
+    """Keep again every lone removed triangle inside the water: one triangle is no island."""
+    removed = np.flatnonzero(~keep)
+    across = neighbours[removed]
+    inside = (across >= 0).all(axis=1)
+    surrounded = inside & keep[np.where(across >= 0, across, 0)].all(axis=1)
+    keep[removed[surrounded]] = True
+
+
+def _in_strips(flags: np.ndarray, neighbours: np.ndarray, least: int = 0) -> np.ndarray:
+    """``flags`` restricted to edge-connected groups of at least ``least`` (default STRIP) triangles."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    chosen = np.flatnonzero(flags)
+    if chosen.size == 0:
+        return flags
+    index = np.full(flags.size, -1)
+    index[chosen] = np.arange(chosen.size)
+    across = neighbours[chosen]
+    linked = (across >= 0) & flags[np.where(across >= 0, across, 0)]
+    rows = np.repeat(np.arange(chosen.size), 3)[linked.ravel()]
+    cols = index[across.ravel()[linked.ravel()]]
+    graph = coo_matrix((np.ones(rows.size), (rows, cols)), shape=(chosen.size, chosen.size))
+    _, label = connected_components(graph, directed=False)
+    big = np.bincount(label)[label] >= (least or STRIP)
+    out = np.zeros_like(flags)
+    out[chosen[big]] = True
+    return out
+
+
+def _refill_pockets(neighbours: np.ndarray, keep: np.ndarray, seeds: np.ndarray) -> None:
+    """Keep again every enclosed group of removed triangles that holds no island or gap seed: a
+    pocket of the outside that a bow-tie repair closed off, not an island."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    removed = np.flatnonzero(~keep)
+    if removed.size == 0:
+        return
+    index = np.full(keep.size, -1)
+    index[removed] = np.arange(removed.size)
+    across = neighbours[removed]
+    linked = (across >= 0) & ~keep[np.where(across >= 0, across, 0)]
+    rows = np.repeat(np.arange(removed.size), 3)[linked.ravel()]
+    cols = index[across.ravel()[linked.ravel()]]
+    graph = coo_matrix((np.ones(rows.size), (rows, cols)), shape=(removed.size, removed.size))
+    count, label = connected_components(graph, directed=False)
+    outside = np.zeros(count, dtype=bool)
+    outside[label[(across < 0).any(axis=1)]] = True
+    seeded = np.zeros(count, dtype=bool)
+    seeded[label[seeds[removed]]] = True
+    keep[removed[~outside[label] & ~seeded[label]]] = True
+
+
+def _bow_tie_nodes(triangles: np.ndarray, neighbours: np.ndarray, keep: np.ndarray, n: int) -> np.ndarray:
+    """Nodes with more than two boundary edges of the kept triangles."""
+    from ..topology import boundary_edges_of
+
+    degree = np.bincount(boundary_edges_of(triangles, neighbours, keep).ravel(), minlength=n)
+    return np.flatnonzero(degree > 2)
+
+
+def base_scale(distance: np.ndarray, element: np.ndarray) -> np.ndarray:
+    """The spacing of a node off any survey track: its element size, or the distance to its
+    fourth nearest node where that is larger (in an irregular scatter the smallest triangle round
+    a node is much smaller than the spacing). ``distance (n, k)``: nearest-node distances."""
+    return np.maximum(element, distance[:, min(DENSITY_NEIGHBOUR, distance.shape[1] - 1)])
+
+
+def node_spacings(xy: np.ndarray, triangles: np.ndarray, longest: np.ndarray, radius: np.ndarray,
+                  corners: Optional[_Corners] = None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(element, across, spacing)``, each ``(n,)``: a node's element size, its distance to the
+    nearest node off its own line, and the spacing its triangles are judged by."""
+    n = xy.shape[0]
+    corners = corners if corners is not None else _Corners(triangles, n)
+    well = np.where(radius <= WELL_SHAPED * longest, longest, np.inf)
+    element = corners.per_node(well, np.minimum, np.inf)
+    element = np.where(np.isfinite(element), element, corners.per_node(longest, np.minimum, np.inf))
+
+    # Each node's own line: the main axis of its nearest nodes (tree over a canonical order, so
+    # the result does not depend on the order of the input rows).
+    order = np.lexsort((xy[:, 1], xy[:, 0]))
+    k = min(LINE_NEIGHBOURS + 1, n)
+    sorted_xy = xy[order]
+    distance, near = cKDTree(sorted_xy).query(sorted_xy, k=k, workers=-1)
+    offsets = sorted_xy[near[:, 1:]] - sorted_xy[:, None, :]
+    cxx = (offsets[..., 0] ** 2).mean(axis=1)
+    cyy = (offsets[..., 1] ** 2).mean(axis=1)
+    cxy = (offsets[..., 0] * offsets[..., 1]).mean(axis=1)
+    angle = np.empty(n)
+    angle[order] = 0.5 * np.arctan2(2.0 * cxy, cxx - cyy)
+    # How flat the nearest nodes lie: minor over major variance (0 on a straight track).
+    trace, det = cxx + cyy, cxx * cyy - cxy ** 2
+    root = np.sqrt(np.maximum(trace ** 2 / 4 - det, 0))
+    flatness = np.empty(n)
+    flatness[order] = (trace / 2 - root) / np.maximum(trace / 2 + root, 1e-300)
+    axis = np.column_stack([np.cos(angle), np.sin(angle)])
+    along = np.empty(n)
+    along[order] = distance[:, min(2, k - 1)]  # the second nearest: one near-duplicate is ignored
+
+    start, end = corners.node, corners.edge_end  # every edge out of a node, grouped by node
+    vector = xy[end] - xy[start]
+    length = np.hypot(vector[:, 0], vector[:, 1])
+    sine = np.abs(vector[:, 0] * axis[start, 1] - vector[:, 1] * axis[start, 0]) / np.where(length > 0, length, 1)
+    # A near-duplicate (GPS noise along a track) lies in any direction: it is not "across".
+    real = length >= NEAR_DUPLICATE * along[start]
+    across = corners.reduce(np.where(real & (sine > OFF_ROW), length, np.inf), np.minimum, np.inf)
+    across = np.where(np.isfinite(across), across, element)
+    next_track = corners.reduce(np.where(real & (sine > OFF_TRACK), length, np.inf), np.minimum, np.inf)
+    next_track = np.where(np.isfinite(next_track), next_track, element)
+    # Only on a survey track, where the next track is much further than the soundings are
+    # apart, does the next track set the spacing; tracks further apart than ANISOTROPY times
+    # their sounding spacing are separate tracks, not a survey of the water between them. Land
+    # has no nodes, so a shore node's nearest nodes are all in the water.
+    density = np.empty(n)
+    density[order] = base_scale(distance, element[order])
+    on_track = (flatness < TRACK_FLATNESS) & (next_track > ANISOTROPIC * density)
+    spacing = np.where(on_track, np.minimum(next_track, ANISOTROPY * along), density)
+    return element, across, spacing
+
+
+def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
+          progress: Optional[Progress] = None, neighbours: Optional[np.ndarray] = None) -> np.ndarray:
+    """``(m,) bool``: which of the Delaunay ``triangles (m, 3)`` over ``xy (n, 2)`` are water.
+
+    Every node of ``triangles`` is in a kept triangle, and no node is a bow-tie.
+    """
+    if not (0.2 <= float(tightness) <= 5.0):
+        raise ValueError(f"tightness must be between 0.2 and 5 (1 is the default), not {tightness!r}")
+    progress = as_progress(progress)
+    n = xy.shape[0]
+    if neighbours is None:
+        neighbours = triangle_neighbours(triangles)
+    corners = _Corners(triangles, n)
+    longest, radius, height = triangle_shape(xy, triangles)
+    element, across, spacing = node_spacings(xy, triangles, longest, radius, corners)
+    progress.report(0.3)
+    corner_spacing = spacing[triangles]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        # Size is judged against the coarsest of the three nodes, so that an abrupt change of
+        # spacing (a fine channel survey in a coarse model) does not look like land.
+        coarsest = corner_spacing.max(axis=1)
+        round_size = radius / coarsest
+        long_size = longest / coarsest
+        hole = long_size > HOLE * tightness
+        gap = (height / np.median(element[triangles], axis=1) < THIN) & \
+              ((across / element)[triangles].max(axis=1) < DOUBLE_ROW)
+    # An island leaves several such triangles side by side; one alone is a quirk of the scatter.
+    hole = _in_strips(hole, neighbours, ISLAND)
+    # Gaps count where they form strips: a lone thin triangle between two close nodes is common
+    # in any scatter and means nothing.
+    gap = _in_strips(gap, neighbours)
+    removable = (round_size > BIG * tightness) | (long_size > LONG * tightness) | gap
+    on_hull = (neighbours < 0).any(axis=1)
+    front = removable & (on_hull | hole | gap)
+    keep = np.ones(triangles.shape[0], dtype=bool)
+    while front.any():
+        keep[front] = False
+        across_edges = neighbours[front].ravel()
+        reached = np.zeros_like(keep)
+        reached[across_edges[across_edges >= 0]] = True
+        front = reached & keep & removable
+        progress.check()
+    progress.report(0.7)
+    _refill_specks(neighbours, keep)
+    rank = np.empty(n, dtype=np.int64)
+    rank[np.lexsort((xy[:, 1], xy[:, 0]))] = np.arange(n)
+    keep = _repair(triangles, neighbours, keep, long_size, 0.5 * height * longest, corners, rank, progress)
+    _refill_pockets(neighbours, keep, hole | gap)
+    progress.report(1.0)
+    return keep

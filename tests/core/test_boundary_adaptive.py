@@ -1,0 +1,116 @@
+"""The adaptive boundary: islands, separate water bodies, narrow water, survey lines, no bow-ties,
+no dropped nodes."""
+
+import numpy as np
+import pytest
+import shapely
+import synthetic
+
+from automesh.core import generate_mesh
+from automesh.core.boundary import detect_boundary
+from automesh.core.boundary.adaptive import carve
+from automesh.core.topology import boundary_edges
+from automesh.core.triangulate import triangulate
+
+from ..conftest import random_xyz
+
+
+def domain(mesh):
+    return shapely.union_all(shapely.polygons(mesh.nodes[mesh.triangles, :2]))
+
+
+def bow_ties(mesh):
+    degree = np.bincount(boundary_edges(mesh.triangles).ravel(), minlength=mesh.nodes.shape[0])
+    return int((degree > 2).sum())
+
+
+def fit(mesh, truth):
+    area = domain(mesh)
+    return shapely.area(shapely.intersection(area, truth)) / shapely.area(shapely.union(area, truth))
+
+
+@pytest.fixture(scope="module")
+def harbour_mesh(sample_xyz):
+    return generate_mesh(sample_xyz)
+
+
+def test_the_sample_island_is_open_and_the_inlet_and_river_are_meshed(harbour_mesh):
+    area = domain(harbour_mesh)
+    assert not area.contains(shapely.Point(500, 1400)), "the island is a hole"
+    assert area.contains(shapely.Point(0, 150)), "the 100 m inlet is water"
+    assert area.contains(shapely.Point(-900 + 150 * np.sin(500 / 200), 2500)), "the river is water"
+    land = shapely.box(-1500, 100, -300, 250)
+    assert shapely.intersection(area, land).area < 0.01 * land.area, "no web across the barrier"
+    assert harbour_mesh.dropped.size == 0
+    assert bow_ties(harbour_mesh) == 0
+    assert len(harbour_mesh.boundary_rings) >= 2 and harbour_mesh.boundary.is_valid
+
+
+def test_the_default_is_adaptive_and_the_paper_stays_selectable(sample_xyz, harbour_mesh):
+    paper = generate_mesh(sample_xyz, boundary_method="chetn")
+    assert len(paper.boundary_rings) == 1
+    assert domain(paper).contains(shapely.Point(500, 1400)), "the paper's method webs the island"
+    assert len(harbour_mesh.boundary_rings) > len(paper.boundary_rings)
+
+
+def test_separate_water_bodies_are_separate_polygons():
+    rng = np.random.default_rng(2)
+    west = rng.random((800, 2)) * 500
+    east = rng.random((800, 2)) * 500 + [1500, 0]
+    xyz = np.column_stack([np.vstack([west, east]), np.ones(1600)])
+    mesh = generate_mesh(xyz)
+    assert mesh.boundary.geom_type == "MultiPolygon" and len(mesh.boundary.geoms) == 2
+    assert mesh.dropped.size == 0 and bow_ties(mesh) == 0
+    gap = shapely.box(600, 0, 1400, 500)
+    assert shapely.intersection(domain(mesh), gap).area == 0
+
+
+@pytest.mark.parametrize("case, floor", [("synthetic harbour", 0.99), ("synthetic pinched", 0.99),
+                                         ("synthetic survey lines", 0.96), ("synthetic uniform random", 0.97)])
+def test_synthetic_cases_fit_their_water(case, floor):
+    xyz, truth = synthetic.CASES[case]()
+    mesh = generate_mesh(xyz)
+    assert fit(mesh, truth) >= floor
+    assert mesh.dropped.size == 0 and bow_ties(mesh) == 0
+
+
+def test_the_narrow_channel_stays_and_the_land_strip_is_not_webbed():
+    xyz, truth = synthetic.pinched()
+    area = domain(generate_mesh(xyz))
+    assert area.contains(shapely.Point(800, 300)), "the 40 m channel is meshed"
+    strip = shapely.box(100, 605, 1500, 645)
+    assert shapely.intersection(area, strip).area < 0.05 * strip.area, "the 50 m land strip is not"
+
+
+def test_uniform_random_nodes_get_no_hole():
+    mesh = generate_mesh(random_xyz(5000, seed=8))
+    holes = [r for r in mesh.boundary_rings[1:]]
+    assert not holes and mesh.dropped.size == 0
+
+
+def test_a_stray_node_far_out_is_meshed_not_dropped():
+    xyz = np.vstack([random_xyz(2000, seed=1), [[5000.0, 5000.0, 1.0]]])
+    mesh = generate_mesh(xyz)
+    assert mesh.dropped.size == 0 and bow_ties(mesh) == 0
+
+
+def test_tightness_moves_the_boundary_and_is_checked(sample_xyz):
+    loose = domain(generate_mesh(sample_xyz, tightness=2.0)).area
+    tight = domain(generate_mesh(sample_xyz, tightness=0.7)).area
+    assert tight < loose
+    with pytest.raises(ValueError, match="tightness"):
+        generate_mesh(sample_xyz, tightness=10)
+
+
+def test_carve_keeps_a_node_in_every_triangle_set():
+    xy = random_xyz(3000, seed=5)[:, :2]
+    triangulation = triangulate(xy)
+    keep = carve(xy, triangulation.triangles, neighbours=triangulation.neighbours)
+    used = np.unique(triangulation.triangles[keep])
+    assert used.size == np.unique(triangulation.triangles).size
+
+
+def test_detect_boundary_on_its_own_matches_the_pipeline(sample_xyz):
+    xy = sample_xyz[:, :2]
+    alone = detect_boundary(xy - xy.mean(axis=0), "adaptive", polygon_xy=xy)
+    assert alone.polygon.equals(generate_mesh(sample_xyz).boundary)
