@@ -4,13 +4,14 @@
 #   make package  dist/automesh-<version>.zip, installable with "Install from ZIP"
 #   make install  link this checkout into your own default QGIS profile (make uninstall undoes it)
 #   make bench    the speed and fidelity benchmarks (minutes; not part of the tests)
+#   make screenshots  the dialog and map pictures of the README, from a real QGIS window under Xvfb
 
 PY := .venv/bin/python
 QGIS_PROCESS := .venv/bin/qgis_process
 VERSION := $(shell sed -n 's/^version=//p' metadata.txt)
 SAMPLE_URI := delimitedtext://file://$(CURDIR)/samples/harbour.csv?type=csv&delimiter=,&xField=lon&yField=lat&crs=EPSG:4326
 
-.PHONY: setup test lint demo package install uninstall bench clean
+.PHONY: setup test lint demo package install uninstall bench screenshots clean
 
 setup:
 	@./tools/setup.sh
@@ -41,7 +42,12 @@ uninstall:
 	/usr/bin/python3 tools/install.py uninstall
 
 bench: setup
-	$(PY) bench/bench_speed.py
+	$(PY) bench/bench_speed.py --method adaptive
+	$(PY) bench/bench_fidelity.py
+
+screenshots: setup
+	$(PY) tools/desktop.py out/desktop > /dev/null
+	cp out/desktop/dialog.png out/desktop/map.png docs/images/
 
 clean:
 	rm -rf out dist .pytest_cache

@@ -20,9 +20,22 @@ def style_boundary_layer(layer) -> None:
 
 
 def style_mesh_triangles(layer) -> None:
-    symbol = QgsFillSymbol.createSimple({"color": "0,0,0,0", "outline_color": "90,90,90,255",
-                                         "outline_width": "0.1", "style": "no"})
-    layer.setRenderer(QgsSingleSymbolRenderer(symbol))
+    """A thin wireframe; elements with a smallest angle under 20 degrees shaded orange, under 10
+    red, so that a modeller sees at once where the mesh is poor."""
+    from qgis.core import QgsRuleBasedRenderer
+
+    def fill(colour: str, outline: str = "90,90,90,255"):
+        return QgsFillSymbol.createSimple({"color": colour, "outline_color": outline, "outline_width": "0.1",
+                                           "style": "solid" if colour != "0,0,0,0" else "no"})
+
+    root = QgsRuleBasedRenderer.Rule(None)
+    for label, expression, colour in (
+        ("smallest angle under 10 degrees", '"min_angle" < 10', "227,26,28,200"),
+        ("smallest angle 10 to 20 degrees", '"min_angle" >= 10 AND "min_angle" < 20', "253,174,97,200"),
+        ("element", "ELSE", "0,0,0,0"),
+    ):
+        root.appendChild(QgsRuleBasedRenderer.Rule(fill(colour), 0, 0, expression, label))
+    layer.setRenderer(QgsRuleBasedRenderer(root))
     layer.triggerRepaint()
 
 
@@ -34,16 +47,29 @@ def style_dropped_layer(layer) -> None:
 
 
 def style_mesh_layer(layer) -> None:
-    """Colour the mesh layer by its first dataset (the bed elevation) and show the edges."""
+    """Colour the mesh layer by its first dataset (the bed elevation of an AdH file) from blue
+    (deep) to green (high), and draw the element edges."""
+    from qgis.core import QgsColorRampShader, QgsMeshDatasetIndex, QgsStyle
+
     settings = layer.rendererSettings()
-    try:
-        group = layer.datasetGroupsIndexes()[0] if layer.datasetGroupsIndexes() else 0
+    groups = layer.datasetGroupsIndexes() if hasattr(layer, "datasetGroupsIndexes") else [0]
+    if groups:
+        group = groups[0]
+        metadata = layer.datasetGroupMetadata(QgsMeshDatasetIndex(group))
+        scalar = settings.scalarSettings(group)
+        low, high = metadata.minimum(), metadata.maximum()
+        if high <= low:
+            high = low + 1.0
+        scalar.setClassificationMinimumMaximum(low, high)
+        ramp = QgsStyle.defaultStyle().colorRamp("Spectral") or QgsStyle.defaultStyle().colorRamp("Blues")
+        shader = QgsColorRampShader(low, high, ramp)
+        shader.classifyColorRamp(5)
+        scalar.setColorRampShader(shader)
+        settings.setScalarSettings(group, scalar)
         settings.setActiveScalarDatasetGroup(group)
-        frame = settings.nativeMeshSettings()
-        frame.setEnabled(True)
-        settings.setNativeMeshSettings(frame)
-    except (AttributeError, IndexError):
-        pass
+    frame = settings.nativeMeshSettings()
+    frame.setEnabled(True)
+    settings.setNativeMeshSettings(frame)
     layer.setRendererSettings(settings)
     layer.triggerRepaint()
 
