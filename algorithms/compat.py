@@ -49,6 +49,10 @@ else:
 
     METRES = QgsUnitTypes.DistanceMeters
 
+from qgis.core import QgsFeatureSink  # noqa: E402
+
+FAST_INSERT = getattr(QgsFeatureSink, "FastInsert", None) or QgsFeatureSink.Flag.FastInsert
+
 if hasattr(Qgis, "CrsWktVariant"):  # QGIS >= 3.36
     WKT2 = Qgis.CrsWktVariant.Wkt2_2019
 else:

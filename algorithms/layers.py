@@ -13,7 +13,6 @@ from qgis.core import (
     QgsCoordinateReferenceSystem,
     QgsFeature,
     QgsFeatureRequest,
-    QgsFeatureSink,
     QgsField,
     QgsFields,
     QgsGeometry,
@@ -75,7 +74,7 @@ def _points_of(geometry) -> List[Tuple[float, float, float]]:
     parts = [shape.geometryN(i) for i in range(count)] if hasattr(shape, "geometryN") else [shape]
     out = []
     for part in parts:
-        if part is None or part.isEmpty():
+        if part is None or part.isEmpty() or not (math.isfinite(part.x()) and math.isfinite(part.y())):
             continue
         out.append((part.x(), part.y(), part.z() if part.is3D() else math.nan))
     return out
@@ -223,10 +222,11 @@ def read_scatter(source, z_field: str, requested_crs, context, feedback) -> Poin
     depth_field_index(source, z_field)
     target = choose_target_crs(source, requested_crs, context, feedback)
     points = read_points(source, z_field, target, context, feedback)
-    if points.xyz.shape[0] == 0:
+    if points.xyz.shape[0] < 3:
+        missing = f" ({len(points.empty_fids)} features have none: null, empty or non-finite)" if points.empty_fids else ""
         raise QgsProcessingException(
-            "the input layer has no points" + (" with a geometry" if points.empty_fids else "")
-            + "; give a layer with at least three depth points"
+            f"the input layer has {'no' if points.xyz.shape[0] == 0 else 'only ' + str(points.xyz.shape[0])} "
+            f"usable point(s){missing}; a mesh needs at least three depth points"
         )
     feedback.pushInfo(
         f"read {points.xyz.shape[0]} nodes in {target.authid()}"
@@ -275,7 +275,7 @@ NODE_FIELDS = (("node_id", compat.FIELD_LONG), ("z", compat.FIELD_DOUBLE))
 
 
 def _add_all(sink, features: List[QgsFeature], name: str) -> None:
-    if not sink.addFeatures(features, QgsFeatureSink.FastInsert):
+    if not sink.addFeatures(features, compat.FAST_INSERT):
         message = sink.lastError() if hasattr(sink, "lastError") else ""
         raise QgsProcessingException(f"could not write to the {name} output {message}".strip())
 

@@ -16,7 +16,7 @@ import numpy as np
 # The one vocabulary of reasons a node can be dropped for. Messages name the fix where one exists.
 DUPLICATE = "duplicate position (an earlier node has exactly the same x and y)"
 NO_DEPTH = "no depth (z is missing or not a finite number)"
-NO_GEOMETRY = "no geometry (null or empty point)"
+NO_GEOMETRY = "no geometry (null, empty or non-finite point)"
 COINCIDENT = "coincides with another node to within rounding (left out by the triangulation)"
 DEGENERATE = "only in zero-area elements (nodes on one line)"
 NO_ELEMENT = "in no element after filtering (every element it belonged to was outside the boundary)"

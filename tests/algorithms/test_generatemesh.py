@@ -217,7 +217,8 @@ def text_field_layer():
 
 @pytest.mark.parametrize("make, extra, words", [
     (lambda: points_layer(np.zeros((0, 3))), {}, "no points"),
-    (lambda: points_layer([[0, 0, 1], [10, 10, 2]]), {}, "at least three"),
+    (lambda: points_layer([[0, 0, 1], [1, 0, 1], [float("nan"), 5, 1]]), {}, "only 2 usable point(s)"),
+    (lambda: points_layer([[0, 0, 1], [10, 10, 2]]), {}, "at least three depth points"),
     (lambda: points_layer([[0, 0, 1], [10, 10, 2], [20, 20, 3], [30, 30, 1]]), {}, "one straight line"),
     (lambda: points_layer([[0, 0, 1], [0, 0, 2], [0, 0, 3]]), {}, "at least three"),
     (polygon_layer, {}, "not a point layer"),
@@ -226,6 +227,13 @@ def text_field_layer():
     (lambda: points_layer(random_xyz(20)), {"TARGET_CRS": "EPSG:4326"}, "is in degrees"),
     (lambda: lonlat_layer(10.0, 84.5), {}, "polar stereographic"),
     (lambda: memory_points(random_xyz(20), with_z=False, depth_field="depth"), {"Z_FIELD": "nope"}, "not in the input layer"),
+    (lambda: points_layer([[583000, 4507000, 1]]), {}, "at least three"),
+    (lambda: points_layer([[0, 0, 1], [1, 0, 1], [float("inf"), 5, 1]]), {}, "non-finite"),
+    (lambda: points_layer([[0, 0, 1], [1, 0, 1], [1e300, 5, 1]]), {}, "not map coordinates"),
+    (lambda: points_layer([[0, 0, 1], [1, 0, 1], [1e300, 5, 1]], crs="EPSG:4326"), {}, "not longitudes and latitudes"),
+    (lambda: memory_points(np.column_stack([random_xyz(30)[:, :2], np.full(30, np.nan)]), with_z=False,
+                           depth_field="depth"), {"Z_FIELD": "depth"}, "no node has a depth"),
+    (lambda: lonlat_layer(10.0, -81.0), {}, "polar stereographic"),
 ])
 def test_bad_input_gets_a_clear_processing_exception(automesh_provider, make, extra, words):
     with pytest.raises(QgsProcessingException) as error:
@@ -301,3 +309,21 @@ def test_crs_of_layers_is_the_target(automesh_provider):
     result, context = run({"INPUT": lonlat_layer(-72.5, 40.7)})
     for key in ("OUTPUT_BOUNDARY", "OUTPUT_MESH", "OUTPUT_DROPPED"):
         assert layer_of(result, key, context).crs() == QgsCoordinateReferenceSystem("EPSG:32618")
+
+
+def test_non_finite_points_are_reported_as_dropped(automesh_provider, projected_xyz):
+    xyz = np.vstack([projected_xyz, [[np.nan, 4507100.0, 1.0], [np.inf, 4507100.0, 1.0]]])
+    result, context = run({"INPUT": memory_points(xyz)})
+    assert result["NODE_COUNT"] + result["DROPPED_COUNT"] == xyz.shape[0]
+    reasons = [f["reason"] for f in layer_of(result, "OUTPUT_DROPPED", context).getFeatures()]
+    assert reasons.count(sc.NO_GEOMETRY) == 2
+
+
+def test_data_across_the_antimeridian_are_meshed_in_one_utm_zone(automesh_provider):
+    xyz = random_xyz(400, seed=12)
+    lon = 179.9 + xyz[:, 0] / 1000 * 0.2
+    xyz[:, 0] = (lon + 180.0) % 360.0 - 180.0  # 179.9 .. -179.9
+    xyz[:, 1] = -17.0 + xyz[:, 1] / 1000 * 0.2
+    result, context = run({"INPUT": memory_points(xyz, crs="EPSG:4326")})
+    assert result["OUTPUT_CRS"] in ("EPSG:32760", "EPSG:32701")
+    assert result["NODE_COUNT"] == 400 and result["DROPPED_COUNT"] == 0

@@ -83,17 +83,22 @@ def test_the_model_gives_the_same_mesh_as_generatemesh(tmp_path):
     assert step == whole
 
 
-@pytest.mark.parametrize("rows, words", [
-    ("x,y,z\n0,0,1\n10,10,2\n", "at least three"),
-    ("x,y,z\n0,0,1\n10,10,2\n20,20,3\n", "one straight line"),
-    ("x,y,z\n", "no points"),
+@pytest.mark.parametrize("rows, extra, words", [
+    ("x,y,z\n0,0,1\n10,10,2\n", [], "at least three"),
+    ("x,y,z\n0,0,1\n10,10,2\n20,20,3\n", [], "one straight line"),
+    ("x,y,z\n", [], "no points"),
+    ("x,y,z\n0,0,\n10,0,\n0,10,\n", [], "not numeric"),
+    ("x,y,z\n0,0,1\n10,0,2\n0,10,3\n", ["TARGET_CRS=EPSG:4326"], "is in degrees"),
+    ("x,y,z\n0,0,1\n10,0,2\n0,10,3\n", ["Z_FIELD=nope"], "not in the input layer"),
 ])
-def test_bad_input_exits_non_zero_without_a_traceback(tmp_path, rows, words):
+def test_bad_input_exits_non_zero_without_a_traceback(tmp_path, rows, extra, words):
     csv = tmp_path / "pts.csv"
     csv.write_text(rows)
     uri = f"delimitedtext://file://{csv}?type=csv&delimiter=,&xField=x&yField=y&crs=EPSG:32618"
     target = tmp_path / "out.2dm"
-    result = run_qgis_process("run", "automesh:generatemesh", "--", f"INPUT={uri}", "Z_FIELD=z",
+    z_field = [a for a in extra if a.startswith("Z_FIELD=")] or ["Z_FIELD=z"]
+    extra = [a for a in extra if not a.startswith("Z_FIELD=")]
+    result = run_qgis_process("run", "automesh:generatemesh", "--", f"INPUT={uri}", *z_field, *extra,
                               f"OUTPUT_MESH={tmp_path / 'm.gpkg'}", f"OUTPUT_ADH={target}")
     output = result.stdout + result.stderr
     assert result.returncode != 0
@@ -119,3 +124,13 @@ def test_sample_mesh_nodes_match_the_csv(tmp_path):
     written = adh.read_mesh(tmp_path / "h.2dm")
     depth = np.loadtxt(ROOT / "samples" / "harbour.csv", delimiter=",", skiprows=1, usecols=3)
     np.testing.assert_allclose(np.sort(-written.nodes[:, 2]), np.sort(depth))
+
+
+def test_a_polygon_layer_exits_non_zero(tmp_path):
+    csv = tmp_path / "poly.csv"
+    csv.write_text('wkt\n"POLYGON ((0 0, 10 0, 10 10, 0 0))"\n')
+    uri = f"delimitedtext://file://{csv}?type=csv&delimiter=,&wktField=wkt&crs=EPSG:32618"
+    result = run_qgis_process("run", "automesh:generatemesh", "--", f"INPUT={uri}", f"OUTPUT_MESH={tmp_path / 'm.gpkg'}")
+    output = result.stdout + result.stderr
+    assert result.returncode != 0 and "Traceback" not in output
+    assert "not a point layer" in output or "not match" in output.lower() or "invalid" in output.lower()
