@@ -1,35 +1,46 @@
 """The adaptive boundary: carve the water out of the Delaunay triangulation by local spacing.
 
 The paper traces a boundary and then filters the triangulation. This method works the other way
-round: every Delaunay triangle is judged against the node spacing around it, and the boundary is
+round: every Delaunay triangle is judged against the node spacing round it, and the boundary is
 whatever edges the kept triangles leave. So it finds several water bodies and islands (holes),
-and it follows meshes whose spacing changes by orders of magnitude, and survey lines whose
-soundings are close along a line and far across.
+follows meshes whose spacing changes by orders of magnitude, and survey lines whose soundings
+are close along a line and far across. All of it is array work on the triangulation, except the
+repairs, which visit only the few nodes that need them.
 
-1. Two spacings per node. ``element``: the longest edge of the smallest well-shaped triangle
-   round the node (no angle over 138 degrees), the element size of a mesh. ``across``: the
-   distance to the nearest Delaunay neighbour lying more than 30 degrees off the node's own line
-   (the main direction of its eight nearest nodes): for a sounding on a survey line, the distance
-   to the next line, however dense the soundings along it. A node's spacing is the larger of the
-   two.
-2. Too big. A triangle is too big when its circumradius (the empty disk Delaunay guarantees)
-   exceeds ``BIG * tightness`` times the largest spacing of its three nodes: water triangles
-   have about 0.5, triangles across land, bays and islands several.
-3. Gaps. Two rows of nodes closer together than the element size (the two banks of a levee, a
-   jetty or a breakwater) leave a strip of triangles that are thin for their place: a triangle is
-   a gap when its height over its longest edge is under ``THIN`` of its nodes' element size and
-   all three of its nodes see a node across closer than ``DOUBLE_ROW`` of their element size.
-4. Carving. Removal starts at the convex hull, at triangles over ``HOLE * tightness`` (an
-   island's empty disk) and at gaps, and spreads to neighbouring triangles that are too big or
-   gaps. A big triangle deep in the water with normal water all round stays.
-5. Repair. A lone removed triangle with water all round is kept again (one triangle is no
-   island). A node left in no triangle gets back its best-shaped triangle (no node in the water
-   is dropped). A node where two parts of the mesh touch at one point (a bow-tie, which solvers
-   reject) is mended by keeping the smallest gap of removed triangles round it, or by dropping
-   a dangling fan of one or two triangles when the gap is island-sized.
+1. Spacing of a node. Its element size (the longest edge of its smallest well-shaped triangle,
+   no angle over 138 degrees), or the distance to its fourth nearest node where that is larger
+   (in an irregular scatter the smallest triangle round a node is much smaller than the
+   spacing). Land has no nodes, so a shore node's nearest nodes all lie in the water. On a
+   survey track (its eight nearest nodes lie in a line) whose next track is more than
+   ``ANISOTROPIC`` spacings away, the spacing is the distance to that track: the nearest
+   Delaunay neighbour more than 53 degrees off the line, near-duplicates from GPS noise ignored,
+   and at most ``ANISOTROPY`` times the sounding spacing (tracks further apart are separate
+   tracks, not a survey of the water between them).
+2. Too big. A triangle whose circumradius (the empty disk Delaunay guarantees) exceeds ``BIG``
+   times the spacing of its coarsest node, or whose longest edge exceeds ``LONG`` times it. The
+   coarsest node, so that an abrupt change of spacing (a fine channel survey beside a coarse
+   model) does not look like land.
+3. Gaps. Two rows of nodes closer together than the element size (the banks of a levee, a jetty,
+   a breakwater) leave a strip of triangles that are thin for their place: height over the
+   longest edge under ``THIN`` of the element size, and all three nodes with a node across (more
+   than 30 degrees off their line) closer than ``DOUBLE_ROW`` of their element size. They count
+   only in strips of at least ``STRIP`` triangles: a lone thin triangle between two close nodes
+   is common in any scatter.
+4. Carving. Removal starts at the convex hull, at islands (at least ``ISLAND`` neighbouring
+   triangles whose longest edge exceeds ``HOLE`` times their coarsest spacing) and at gap
+   strips, and spreads to neighbouring triangles that are too big or gaps. A big triangle deep
+   in the water with normal water all round stays.
+5. Repair. A lone removed triangle with water all round is kept again. A node left in no
+   triangle gets back its best-shaped one (no node in the water is dropped). A node where two
+   parts of the mesh touch at one point (a bow-tie, which solvers reject) is mended by the change
+   of least area: keeping a gap of removed triangles, or dropping a dangling fan of one or two.
+   A pocket of removed triangles that such a repair closed off, holding no island or gap, is
+   kept again.
 
-``tightness`` (default 1) is the one knob: below 1 the boundary hugs the nodes more tightly
-(more islands open, more risk of cutting narrow water), above 1 it is looser.
+``tightness`` (default 1) scales ``BIG``, ``LONG`` and ``HOLE``: the one knob. Below 1 the
+boundary hugs the nodes more tightly (more islands open, more risk of cutting narrow water),
+above 1 it is looser. Ties are broken by coordinates, so the result does not depend on the order
+of the nodes.
 """
 
 from __future__ import annotations
