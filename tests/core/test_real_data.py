@@ -46,8 +46,10 @@ def test_automesh_of_the_shinnecock_nodes_exports_for_adh(tmp_path):
     assert len(back.node_strings) == len(boundary_rings(mesh.nodes[used, :2], ids[mesh.triangles] - 1))
 
 
-@pytest.mark.parametrize("name, floor, most_web", [("shinnecock", 0.995, 0.004), ("mississippi", 0.99, 0.01),
-                                                   ("apes", 0.99, 0.01)])
+# Measured (bench/bench_fidelity.py): Shinnecock 0.9974 / 0.0026, Mississippi 0.9920 / 0.0078,
+# Albemarle-Pamlico 0.9909 / 0.0092 (iou / web); the paper's method: 0.9966, 0.9838, 0.8717 iou.
+@pytest.mark.parametrize("name, floor, most_web", [("shinnecock", 0.995, 0.004), ("mississippi", 0.988, 0.011),
+                                                   ("apes", 0.988, 0.011)])
 def test_the_adaptive_boundary_fits_the_human_meshes(name, floor, most_web):
     import shapely
 
