@@ -83,9 +83,9 @@ def validate_mesh(nodes: np.ndarray, triangles: np.ndarray, materials: np.ndarra
             f"element(s) {_element_list(materials < 1)} have a material below 1; AdH stops with "
             "'Element material value less than one.': use material numbers from 1"
         )
-    xy = nodes[:, :2] - nodes[:, :2].mean(axis=0)
-    a, b, c = xy[triangles[:, 0]], xy[triangles[:, 1]], xy[triangles[:, 2]]
-    area = 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+    from .triangulate import signed_areas
+
+    area = signed_areas(nodes[:, :2] - nodes[:, :2].mean(axis=0), triangles)
     clockwise = area < 0
     if clockwise.any():
         raise ValueError(

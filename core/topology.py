@@ -9,6 +9,12 @@ from typing import Dict, List
 import numpy as np
 
 
+def ring_area(xy: np.ndarray, ring: np.ndarray) -> float:
+    """Shoelace area of ``ring (k,)`` over ``xy (n, 2)``: negative when it runs clockwise."""
+    pts = xy[ring] - xy[ring].mean(axis=0)
+    return 0.5 * float(np.dot(pts[:, 0], np.roll(pts[:, 1], -1)) - np.dot(np.roll(pts[:, 0], -1), pts[:, 1]))
+
+
 def boundary_edges(triangles: np.ndarray) -> np.ndarray:
     """``(e, 2) int64``: directed edges of counter-clockwise ``triangles (m, 3)`` that belong to
     one triangle only; they run with the mesh on their left."""
@@ -72,11 +78,6 @@ def boundary_rings(xy: np.ndarray, triangles: np.ndarray, edges: np.ndarray = No
         rings.append(np.asarray(ring, dtype=np.int64))
     # The mesh runs on the left of its boundary edges: exteriors counter-clockwise. Reverse all.
     rings = [r[::-1].copy() for r in rings]
-    areas = [_ring_area(xy, r) for r in rings]
+    areas = [ring_area(xy, r) for r in rings]
     order = sorted(range(len(rings)), key=lambda i: (areas[i] >= 0, areas[i] if areas[i] < 0 else -areas[i]))
     return [rings[i] for i in order]
-
-
-def _ring_area(xy: np.ndarray, ring: np.ndarray) -> float:
-    pts = xy[ring] - xy[ring].mean(axis=0)
-    return 0.5 * float(np.dot(pts[:, 0], np.roll(pts[:, 1], -1)) - np.dot(np.roll(pts[:, 0], -1), pts[:, 1]))

@@ -15,6 +15,7 @@ import shapely
 from scipy.spatial import cKDTree
 
 from ..progress import Progress, as_progress
+from ..topology import ring_area as signed_area
 from .adaptive import carve
 from .chetn import chetn_boundary
 
@@ -41,13 +42,6 @@ class Boundary:
         mask = np.zeros(n, dtype=bool)
         mask[self.nodes] = True
         return mask
-
-
-def signed_area(xy: np.ndarray, ring: np.ndarray) -> float:
-    """Shoelace area of ``ring`` over ``xy``: negative when the ring runs clockwise."""
-    pts = xy[ring] - xy[ring].mean(axis=0)
-    x, y = pts[:, 0], pts[:, 1]
-    return 0.5 * float(np.dot(x, np.roll(y, -1)) - np.dot(np.roll(x, -1), y))
 
 
 def boundary_from_rings(xy: np.ndarray, rings: Sequence[np.ndarray]) -> Boundary:

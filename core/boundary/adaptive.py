@@ -303,48 +303,41 @@ def _refill_specks(neighbours: np.ndarray, keep: np.ndarray) -> None:
     keep[removed[surrounded]] = True
 
 
-def _in_strips(flags: np.ndarray, neighbours: np.ndarray, least: int = 0) -> np.ndarray:
-    """``flags`` restricted to edge-connected groups of at least ``least`` (default STRIP) triangles."""
+def _groups(flags: np.ndarray, neighbours: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """``(members, label)``: the flagged triangles and the edge-connected group of each."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    chosen = np.flatnonzero(flags)
-    if chosen.size == 0:
-        return flags
+    members = np.flatnonzero(flags)
     index = np.full(flags.size, -1)
-    index[chosen] = np.arange(chosen.size)
-    across = neighbours[chosen]
+    index[members] = np.arange(members.size)
+    across = neighbours[members]
     linked = (across >= 0) & flags[np.where(across >= 0, across, 0)]
-    rows = np.repeat(np.arange(chosen.size), 3)[linked.ravel()]
+    rows = np.repeat(np.arange(members.size), 3)[linked.ravel()]
     cols = index[across.ravel()[linked.ravel()]]
-    graph = coo_matrix((np.ones(rows.size), (rows, cols)), shape=(chosen.size, chosen.size))
-    _, label = connected_components(graph, directed=False)
-    big = np.bincount(label)[label] >= (least or STRIP)
+    graph = coo_matrix((np.ones(rows.size), (rows, cols)), shape=(members.size, members.size))
+    return members, connected_components(graph, directed=False)[1]
+
+
+def _in_strips(flags: np.ndarray, neighbours: np.ndarray, least: int = 0) -> np.ndarray:
+    """``flags`` restricted to edge-connected groups of at least ``least`` (default STRIP) triangles."""
+    members, label = _groups(flags, neighbours)
     out = np.zeros_like(flags)
-    out[chosen[big]] = True
+    if members.size:
+        out[members[np.bincount(label)[label] >= (least or STRIP)]] = True
     return out
 
 
 def _refill_pockets(neighbours: np.ndarray, keep: np.ndarray, seeds: np.ndarray) -> None:
     """Keep again every enclosed group of removed triangles that holds no island or gap seed: a
     pocket of the outside that a bow-tie repair closed off, not an island."""
-    from scipy.sparse import coo_matrix
-    from scipy.sparse.csgraph import connected_components
-
-    removed = np.flatnonzero(~keep)
+    removed, label = _groups(~keep, neighbours)
     if removed.size == 0:
         return
-    index = np.full(keep.size, -1)
-    index[removed] = np.arange(removed.size)
-    across = neighbours[removed]
-    linked = (across >= 0) & ~keep[np.where(across >= 0, across, 0)]
-    rows = np.repeat(np.arange(removed.size), 3)[linked.ravel()]
-    cols = index[across.ravel()[linked.ravel()]]
-    graph = coo_matrix((np.ones(rows.size), (rows, cols)), shape=(removed.size, removed.size))
-    count, label = connected_components(graph, directed=False)
-    outside = np.zeros(count, dtype=bool)
-    outside[label[(across < 0).any(axis=1)]] = True
-    seeded = np.zeros(count, dtype=bool)
+    groups = label.max() + 1
+    outside = np.zeros(groups, dtype=bool)
+    outside[label[(neighbours[removed] < 0).any(axis=1)]] = True
+    seeded = np.zeros(groups, dtype=bool)
     seeded[label[seeds[removed]]] = True
     keep[removed[~outside[label] & ~seeded[label]]] = True
 

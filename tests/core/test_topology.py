@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from automesh.core.topology import _ring_area, boundary_edges, boundary_rings
+from automesh.core.topology import boundary_edges, boundary_rings, ring_area
 from automesh.core.triangulate import orient_counter_clockwise
 
 
@@ -24,14 +24,14 @@ def test_square_has_one_clockwise_ring():
     xy, tris = grid_mesh(3, 3)
     rings = boundary_rings(xy, tris)
     assert len(rings) == 1 and len(rings[0]) == 12
-    assert _ring_area(xy, rings[0]) < 0
+    assert ring_area(xy, rings[0]) < 0
 
 
 def test_hole_is_a_counter_clockwise_ring_after_the_outer_one():
     xy, tris = grid_mesh(5, 5, skip={(2, 2)})
     rings = boundary_rings(xy, tris)
     assert [len(r) for r in rings] == [20, 4]
-    assert _ring_area(xy, rings[0]) < 0 < _ring_area(xy, rings[1])
+    assert ring_area(xy, rings[0]) < 0 < ring_area(xy, rings[1])
 
 
 def test_two_pieces_and_a_bow_tie_give_simple_rings():
