@@ -7,30 +7,11 @@ from pathlib import Path
 from qgis.core import (
     QgsCoordinateReferenceSystem,
     QgsProcessingContext,
-    QgsProcessingLayerPostProcessorInterface,
     QgsProcessingUtils,
 )
 
 from ..core import adh
-
-# Post-processors must outlive processAlgorithm(); QGIS holds only a pointer to them.
-_KEEP_ALIVE = []
-
-
-class MeshLayerPostProcessor(QgsProcessingLayerPostProcessorInterface):
-    """Gives the loaded AdH mesh layer its CRS (2DM files store none) and a bed-elevation style."""
-
-    def __init__(self, crs: QgsCoordinateReferenceSystem) -> None:
-        super().__init__()
-        self.crs = QgsCoordinateReferenceSystem(crs)
-
-    def postProcessLayer(self, layer, context, feedback):  # noqa: N802 (QGIS's name)
-        if layer is None or not layer.isValid():
-            return
-        layer.setCrs(self.crs)
-        from .styles import style_mesh_layer
-
-        style_mesh_layer(layer)
+from .styles import StylePostProcessor, kept_alive, style_mesh_layer
 
 
 def mesh_layer_hint():
@@ -44,9 +25,13 @@ def load_mesh_on_completion(path: str, name: str, crs, context) -> None:
         details = QgsProcessingContext.LayerDetails(name, context.project(), name, hint)
     except TypeError:  # a QGIS whose layer-type hints moved: it then guesses the type from the file
         details = QgsProcessingContext.LayerDetails(name, context.project(), name)
-    processor = MeshLayerPostProcessor(crs)
-    _KEEP_ALIVE.append(processor)
-    details.setPostProcessor(processor)
+    crs = QgsCoordinateReferenceSystem(crs)
+
+    def give_crs_and_style(layer) -> None:  # 2DM files store no CRS
+        layer.setCrs(crs)
+        style_mesh_layer(layer)
+
+    details.setPostProcessor(kept_alive(StylePostProcessor(give_crs_and_style)))
     context.addLayerToLoadOnCompletion(path, details)
 
 

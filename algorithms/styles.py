@@ -9,7 +9,13 @@ from qgis.core import (
     QgsSingleSymbolRenderer,
 )
 
+# Post-processors must outlive processAlgorithm(); QGIS holds only a pointer to them.
 _KEEP_ALIVE = []
+
+
+def kept_alive(processor):
+    _KEEP_ALIVE.append(processor)
+    return processor
 
 
 def style_boundary_layer(layer) -> None:
@@ -75,6 +81,8 @@ def style_mesh_layer(layer) -> None:
 
 
 class StylePostProcessor(QgsProcessingLayerPostProcessorInterface):
+    """Calls ``style(layer)`` on a layer Processing loaded."""
+
     def __init__(self, style) -> None:
         super().__init__()
         self.style = style
@@ -88,6 +96,4 @@ def style_on_load(context, destination_id: str, style) -> None:
     """Apply ``style`` to output ``destination_id`` when Processing loads it (also in models)."""
     if not destination_id or not context.willLoadLayerOnCompletion(destination_id):
         return
-    processor = StylePostProcessor(style)
-    _KEEP_ALIVE.append(processor)
-    context.layerToLoadOnCompletionDetails(destination_id).setPostProcessor(processor)
+    context.layerToLoadOnCompletionDetails(destination_id).setPostProcessor(kept_alive(StylePostProcessor(style)))

@@ -102,23 +102,16 @@ def validate_xy(xy: np.ndarray) -> None:
 
 
 def first_of_duplicates(xy: np.ndarray, candidates: np.ndarray) -> tuple:
-    """Split ``candidates`` (ascending indices into ``xy (n, 2)``) into firsts and duplicates.
-
-    Returns ``(kept, duplicates, twin_of_duplicate)``: the first index of every distinct
-    position, the later ones, and for each later one the kept index with the same position.
-    """
+    """Split ``candidates`` (ascending indices into ``xy (n, 2)``) into ``(kept, duplicates)``:
+    the first index of every distinct position, and the later ones."""
     pts = xy[candidates]
     order = np.lexsort((candidates, pts[:, 1], pts[:, 0]))
     sorted_pts = pts[order]
     same_as_previous = np.zeros(order.size, dtype=bool)
     same_as_previous[1:] = (sorted_pts[1:] == sorted_pts[:-1]).all(axis=1)
-    group_start = np.maximum.accumulate(np.where(~same_as_previous, np.arange(order.size), 0))
-    first = candidates[order[group_start]]
     is_duplicate = np.zeros(candidates.size, dtype=bool)
     is_duplicate[order] = same_as_previous
-    twin = np.empty(candidates.size, dtype=np.int64)
-    twin[order] = first
-    return candidates[~is_duplicate], candidates[is_duplicate], twin[is_duplicate]
+    return candidates[~is_duplicate], candidates[is_duplicate]
 
 
 def check_not_collinear(xy: np.ndarray) -> None:
@@ -154,7 +147,7 @@ def read_scatter_set(
             "no node has a depth (every z is missing or not a number); choose the field that "
             "holds the depths, or give the points a Z value"
         )
-    kept, duplicates, _ = first_of_duplicates(array[:, :2], np.flatnonzero(has_depth))
+    kept, duplicates = first_of_duplicates(array[:, :2], np.flatnonzero(has_depth))
     check_not_collinear(array[kept, :2])
     dropped = np.concatenate([no_depth, duplicates])
     reasons: Sequence[str] = [NO_DEPTH] * no_depth.size + [DUPLICATE] * duplicates.size

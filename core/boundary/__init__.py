@@ -16,7 +16,7 @@ from scipy.spatial import cKDTree
 
 from ..progress import Progress, as_progress
 from ..topology import ring_area as signed_area
-from .adaptive import carve
+from .adaptive import carve, triangle_neighbours
 from .chetn import chetn_boundary
 
 BOUNDARY_METHODS = ("chetn", "adaptive")
@@ -105,13 +105,11 @@ def detect_boundary(xy: np.ndarray, method: str = "chetn", progress: Optional[Pr
 
         triangulation = triangulate(xy)
         triangles, neighbours = triangulation.triangles, triangulation.neighbours
+    if neighbours is None:
+        neighbours = triangle_neighbours(triangles)
     kept = carve(xy, triangles, tightness=tightness, progress=progress, neighbours=neighbours)
     from ..topology import boundary_edges_of, boundary_rings
 
-    if neighbours is None:
-        from .adaptive import triangle_neighbours
-
-        neighbours = triangle_neighbours(triangles)
     rings = boundary_rings(xy, triangles[kept], boundary_edges_of(triangles, neighbours, kept))
     boundary = boundary_from_rings(polygon_xy, rings)
     return Boundary(rings=boundary.rings, polygon=boundary.polygon, kept=kept)

@@ -161,7 +161,7 @@ def rough_boundary(xy: np.ndarray, progress: Optional[Progress] = None) -> np.nd
 # --- step 3 -------------------------------------------------------------------------------------
 
 class _Tightener:
-    """The state of step 3: the ring as successor/predecessor maps, the node tree and edge grid."""
+    """The state of step 3: the ring as a successor map, the node tree and edge grid."""
 
     def __init__(self, xy: np.ndarray, ring: np.ndarray, tree: Optional[cKDTree]) -> None:
         self.xy = xy
@@ -170,7 +170,6 @@ class _Tightener:
         self.is_boundary[ring] = True
         order = [int(i) for i in ring]
         self.nxt: Dict[int, int] = {u: v for u, v in zip(order, order[1:] + order[:1])}
-        self.prv: Dict[int, int] = {v: u for u, v in self.nxt.items()}
         self.mean_nn = np.full(xy.shape[0], np.nan)
         # Segments that can never change again: no candidate in their triangle and nothing the
         # failsafe may take. Candidates only ever leave (nodes join the boundary, never leave it)
@@ -229,7 +228,6 @@ class _Tightener:
         previous = b
         for node in list(chain) + [f]:
             self.nxt[previous] = node
-            self.prv[node] = previous
             self.grid.add(previous, self.pt(previous), self.pt(node))
             previous = node
         self.is_boundary[list(chain)] = True
