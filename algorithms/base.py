@@ -18,21 +18,8 @@ PAPER = (
 )
 PAPER_URL = "https://dx.doi.org/10.21079/11681/26530"
 ICON = Path(__file__).resolve().parent.parent / "icons" / "automesh.svg"
-
-BOUNDARY_METHOD_OPTIONS = (
-    ("chetn", "CHETN-VI-47 boundary tracing (the paper)"),
-    ("adaptive", "Adaptive: islands, separate water bodies, local spacing (default)"),
-)
-DEFAULT_BOUNDARY_METHOD = 1
-FILTER_OPTIONS = (
-    ("boundary-nodes", "Delete elements with three boundary nodes (CHETN-VI-47)"),
-    ("centroid", "Keep elements whose centroid is inside the boundary (the paper's proposed fix)"),
-)
-DEPTH_OPTIONS = (
-    (True, "Depth, positive down (soundings)"),
-    (False, "Elevation, positive up (bed level)"),
-)
-
+# The one message of a cancelled run, wherever it stopped.
+CANCELLED = "the run was cancelled; no AdH file was written and any layer it started is incomplete"
 
 def dependency_problem():
     """Why the core cannot run in this QGIS, or None: shapely must be 2.x and use QGIS's GEOS.
@@ -61,7 +48,8 @@ def dependency_problem():
 class AutoMeshAlgorithm(QgsProcessingAlgorithm):
     """Holds name, group, help and icon; subclasses define ``NAME``, ``DISPLAY_NAME``, ``HELP``
     and ``run_algorithm()`` (not ``run``, which QgsProcessingAlgorithm has). Core errors
-    (``ValueError``) and cancellation become ``QgsProcessingException`` with the core's message."""
+    (``ValueError``) and cancellation (the core's ``Cancelled``, which the adapter raises too)
+    become ``QgsProcessingException`` with the core's message."""
 
     NAME = ""
     DISPLAY_NAME = ""
@@ -116,7 +104,7 @@ class AutoMeshAlgorithm(QgsProcessingAlgorithm):
         except ValueError as error:
             raise QgsProcessingException(str(error)) from None
         except Cancelled:
-            raise QgsProcessingException("the run was cancelled; no output was written") from None
+            raise QgsProcessingException(CANCELLED) from None
 
     def run_algorithm(self, parameters, context, feedback) -> dict:
         raise NotImplementedError

@@ -4,13 +4,11 @@ from __future__ import annotations
 
 from qgis.core import QgsProcessingOutputNumber, QgsProcessingParameterFeatureSink
 
-from ..core import read_scatter_set
-from ..core.boundary import detect_boundary
-from ..core.triangulate import centre_of
+from ..core import find_boundary
 from . import compat
 from .base import AutoMeshAlgorithm
-from .generatemesh import add_boundary_parameters, add_scatter_parameters, boundary_choice
 from .layers import BOUNDARY_FIELDS, core_progress, fields_of, multi_step, read_scatter, write_boundary
+from .parameters import add_boundary_parameters, add_scatter_parameters, boundary_choice
 from .styles import style_boundary_layer, style_on_load
 
 
@@ -56,14 +54,11 @@ class DetectBoundary(AutoMeshAlgorithm):
         steps.setCurrentStep(0)
         points = read_scatter(source, z_field, requested, context, steps)
         steps.setCurrentStep(1)
-        scatter = read_scatter_set(points.xyz)
-        xy = scatter.usable_xy
-        found = detect_boundary(xy - centre_of(xy), method, core_progress(steps), tightness=tightness,
-                                polygon_xy=xy)
+        found = find_boundary(points.xyz, method, tightness=tightness, progress=core_progress(steps))
         steps.setCurrentStep(2)
         sink, dest = self.sink(parameters, self.OUTPUT, context, fields_of(BOUNDARY_FIELDS),
                                compat.WKB_POLYGON_Z, points.crs)
-        write_boundary(sink, found.polygon, points.xyz)
+        write_boundary(sink, found.polygon)
         style_on_load(context, dest, style_boundary_layer)
-        feedback.pushInfo(f"boundary: {found.nodes.size} boundary nodes of {xy.shape[0]}")
+        feedback.pushInfo(f"boundary: {found.nodes.size} boundary nodes of {points.xyz.shape[0]}")
         return {self.OUTPUT: dest, "BOUNDARY_NODE_COUNT": int(found.nodes.size)}

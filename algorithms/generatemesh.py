@@ -7,45 +7,39 @@ import time
 from qgis.core import (
     QgsProcessingOutputNumber,
     QgsProcessingOutputString,
-    QgsProcessingParameterCrs,
-    QgsProcessingParameterEnum,
     QgsProcessingParameterFeatureSink,
-    QgsProcessingParameterFeatureSource,
-    QgsProcessingParameterField,
     QgsProcessingParameterFileDestination,
-    QgsProcessingParameterNumber,
 )
 
-from ..core import generate_mesh, quality_summary, triangle_quality
+from ..core import generate_mesh
 from . import compat
 from .adh_output import export_adh_files
-from .base import (
-    BOUNDARY_METHOD_OPTIONS,
-    DEFAULT_BOUNDARY_METHOD,
-    DEPTH_OPTIONS,
-    FILTER_OPTIONS,
-    AutoMeshAlgorithm,
-)
+from .base import AutoMeshAlgorithm
 from .layers import (
     BOUNDARY_FIELDS,
     DROPPED_FIELDS,
     MESH_FIELDS,
     core_progress,
     crs_for_core,
-    dropped_rows,
+    dropped_count,
     fields_of,
     multi_step,
     read_scatter,
     write_boundary,
-    write_points,
+    write_dropped,
     write_triangles,
 )
-from .styles import style_boundary_layer, style_dropped_layer, style_mesh_triangles, style_on_load
-
-MESH_FILE_FILTER = (
-    "AdH / SMS 2D mesh, AdH 4.31 and later (*.2dm);;"
-    "Same mesh named .3dm, for older AdH 4.x and SMS projects (*.3dm)"
+from .parameters import (
+    MESH_FILE_FILTER,
+    add_adh_parameters,
+    add_boundary_parameters,
+    add_filter_parameters,
+    add_scatter_parameters,
+    adh_choice,
+    boundary_choice,
+    filter_choice,
 )
+from .styles import style_boundary_layer, style_dropped_layer, style_mesh_triangles, style_on_load
 
 PARAMETERS_HELP = """
 <h3>Parameters</h3>
@@ -89,49 +83,6 @@ name it .3dm. The mesh is loaded as a QGIS mesh layer.</li>
 """
 
 
-def add_scatter_parameters(alg) -> None:
-    """INPUT, Z_FIELD and TARGET_CRS: the same three for every algorithm reading depth nodes."""
-    alg.addParameter(QgsProcessingParameterFeatureSource(
-        alg.INPUT, alg.tr("Input point layer (depth nodes)"), [compat.SOURCE_POINT]))
-    alg.addParameter(QgsProcessingParameterField(
-        alg.Z_FIELD, alg.tr("Depth field (empty: the points' Z value)"), parentLayerParameterName=alg.INPUT,
-        type=compat.FIELD_NUMERIC, optional=True))
-    alg.addParameter(QgsProcessingParameterCrs(
-        alg.TARGET_CRS, alg.tr("Target CRS, projected in metres (empty: input CRS or UTM zone)"), optional=True))
-
-
-def add_boundary_parameters(alg) -> None:
-    """BOUNDARY_METHOD and TIGHTNESS."""
-    alg.addParameter(QgsProcessingParameterEnum(
-        alg.BOUNDARY_METHOD, alg.tr("Boundary method"), [label for _, label in BOUNDARY_METHOD_OPTIONS],
-        defaultValue=DEFAULT_BOUNDARY_METHOD))
-    tightness = QgsProcessingParameterNumber(
-        alg.TIGHTNESS, alg.tr("Boundary tightness (adaptive method; below 1 tighter, above 1 looser)"),
-        type=compat.NUMBER_DOUBLE, defaultValue=1.0, minValue=0.2, maxValue=5.0)
-    tightness.setFlags(tightness.flags() | compat.PARAMETER_ADVANCED)
-    alg.addParameter(tightness)
-
-
-def boundary_choice(alg, parameters, context):
-    """``(method name, tightness)`` from BOUNDARY_METHOD and TIGHTNESS."""
-    method = BOUNDARY_METHOD_OPTIONS[alg.parameterAsEnum(parameters, alg.BOUNDARY_METHOD, context)][0]
-    return method, alg.parameterAsDouble(parameters, alg.TIGHTNESS, context)
-
-
-def add_adh_parameters(alg, advanced: bool = True) -> None:
-    """DEPTH_CONVENTION and WATER_SURFACE for the AdH files."""
-    depth = QgsProcessingParameterEnum(
-        alg.DEPTH_CONVENTION, alg.tr("Depth convention of z"), [label for _, label in DEPTH_OPTIONS],
-        defaultValue=0)
-    surface = QgsProcessingParameterNumber(
-        alg.WATER_SURFACE, alg.tr("Initial water surface elevation for the hotstart"),
-        type=compat.NUMBER_DOUBLE, defaultValue=0.0)
-    for parameter in (depth, surface):
-        if advanced:
-            parameter.setFlags(parameter.flags() | compat.PARAMETER_ADVANCED)
-        alg.addParameter(parameter)
-
-
 class GenerateMesh(AutoMeshAlgorithm):
     INPUT = "INPUT"
     Z_FIELD = "Z_FIELD"
@@ -164,11 +115,7 @@ class GenerateMesh(AutoMeshAlgorithm):
     def initAlgorithm(self, config=None):  # noqa: N802
         add_scatter_parameters(self)
         add_boundary_parameters(self)
-        self.addParameter(QgsProcessingParameterEnum(
-            self.FILTER, self.tr("Element filter"), [label for _, label in FILTER_OPTIONS], defaultValue=1))
-        self.addParameter(QgsProcessingParameterNumber(
-            self.MATERIAL, self.tr("Material number of the elements"), type=compat.NUMBER_INTEGER,
-            defaultValue=1, minValue=1))
+        add_filter_parameters(self)
         add_adh_parameters(self)
         self.addParameter(QgsProcessingParameterFeatureSink(
             self.OUTPUT_BOUNDARY, self.tr("Boundary"), compat.SOURCE_POLYGON, optional=True, createByDefault=True))
@@ -190,10 +137,8 @@ class GenerateMesh(AutoMeshAlgorithm):
         z_field = self.parameterAsString(parameters, self.Z_FIELD, context)
         requested = self.parameterAsCrs(parameters, self.TARGET_CRS, context)
         method, tightness = boundary_choice(self, parameters, context)
-        rule = FILTER_OPTIONS[self.parameterAsEnum(parameters, self.FILTER, context)][0]
-        material = self.parameterAsInt(parameters, self.MATERIAL, context)
-        positive_down = DEPTH_OPTIONS[self.parameterAsEnum(parameters, self.DEPTH_CONVENTION, context)][0]
-        surface = self.parameterAsDouble(parameters, self.WATER_SURFACE, context)
+        rule, material = filter_choice(self, parameters, context)
+        z_is_depth, surface = adh_choice(self, parameters, context)
         adh_path = self.parameterAsFileOutput(parameters, self.OUTPUT_ADH, context)
 
         steps = multi_step(4, feedback)
@@ -205,29 +150,23 @@ class GenerateMesh(AutoMeshAlgorithm):
         steps.setCurrentStep(1)
         stage = time.perf_counter()
         mesh = generate_mesh(points.xyz, boundary_method=method, filter=rule, material=material,
-                             progress=core_progress(steps), crs=crs_for_core(target), tightness=tightness)
-        used = mesh.mesh_nodes
-        node_ids = mesh.node_ids
-        quality = triangle_quality(mesh.nodes, mesh.triangles)
-        feedback.pushInfo(
-            f"mesh: {used.size} nodes, {mesh.triangles.shape[0]} elements, {mesh.dropped.size} dropped "
-            f"({time.perf_counter() - stage:.1f} s); quality: {quality_summary(quality)}")
+                             progress=core_progress(steps), crs=crs_for_core(target), tightness=tightness,
+                             z_is_depth=z_is_depth)
+        feedback.pushInfo(f"mesh: {mesh.summary()} ({time.perf_counter() - stage:.1f} s)")
 
         steps.setCurrentStep(2)
         stage = time.perf_counter()
         boundary_sink, boundary_id = self.sink(parameters, self.OUTPUT_BOUNDARY, context,
                                                fields_of(BOUNDARY_FIELDS), compat.WKB_POLYGON_Z, target)
         if boundary_sink is not None:
-            write_boundary(boundary_sink, mesh.boundary, mesh.nodes)
+            write_boundary(boundary_sink, mesh.boundary)
         mesh_sink, mesh_id = self.sink(parameters, self.OUTPUT_MESH, context,
                                        fields_of(MESH_FIELDS), compat.WKB_POLYGON_Z, target)
-        write_triangles(mesh_sink, mesh.nodes, mesh.triangles, node_ids, mesh.element_ids,
-                        mesh.materials, quality, steps)
+        write_triangles(mesh_sink, mesh, steps)
         dropped_sink, dropped_id = self.sink(parameters, self.OUTPUT_DROPPED, context,
                                              fields_of(DROPPED_FIELDS), compat.WKB_POINT_Z, target)
-        xyz, rows = dropped_rows(points, mesh.dropped, mesh.dropped_reasons)
         if dropped_sink is not None:
-            write_points(dropped_sink, xyz, rows, "dropped nodes")
+            write_dropped(dropped_sink, mesh, points)
         for dest, style in ((boundary_id, style_boundary_layer), (mesh_id, style_mesh_triangles),
                             (dropped_id, style_dropped_layer)):
             style_on_load(context, dest, style)
@@ -237,17 +176,14 @@ class GenerateMesh(AutoMeshAlgorithm):
             self.OUTPUT_BOUNDARY: boundary_id,
             self.OUTPUT_MESH: mesh_id,
             self.OUTPUT_DROPPED: dropped_id,
-            "NODE_COUNT": int(used.size),
+            "NODE_COUNT": int(mesh.nodes.shape[0]),
             "ELEMENT_COUNT": int(mesh.triangles.shape[0]),
-            "DROPPED_COUNT": len(rows),
+            "DROPPED_COUNT": dropped_count(mesh, points),
             "OUTPUT_CRS": target.authid(),
         }
         steps.setCurrentStep(3)
         if adh_path:
-            files = export_adh_files(
-                adh_path, mesh.nodes[used], node_ids[mesh.triangles] - 1, mesh.materials,
-                crs=target, crs_text=crs_for_core(target), depth_positive_down=positive_down,
-                water_surface=surface, context=context, feedback=feedback)
+            files = export_adh_files(adh_path, mesh, water_surface=surface, context=context, feedback=feedback)
             results[self.OUTPUT_ADH] = files["mesh"]
         feedback.setProgress(100)
         feedback.pushInfo(f"done in {time.perf_counter() - started:.1f} s")

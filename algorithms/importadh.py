@@ -4,19 +4,17 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import numpy as np
 from qgis.core import (
-    QgsCoordinateReferenceSystem,
     QgsProcessingOutputNumber,
     QgsProcessingParameterCrs,
     QgsProcessingParameterFeatureSink,
     QgsProcessingParameterFile,
 )
 
-from ..core import adh, quality_summary, triangle_quality
+from ..core import adh
 from . import compat
 from .base import AutoMeshAlgorithm
-from .layers import MESH_FIELDS, NODE_FIELDS, fields_of, write_points, write_triangles
+from .layers import MESH_FIELDS, NODE_FIELDS, crs_for_core, fields_of, qgis_crs, write_nodes, write_triangles
 from .styles import style_mesh_triangles, style_on_load
 
 
@@ -53,21 +51,17 @@ class ImportAdh(AutoMeshAlgorithm):
 
     def run_algorithm(self, parameters, context, feedback):
         path = Path(self.parameterAsFile(parameters, self.INPUT, context))
-        crs = self.parameterAsCrs(parameters, self.CRS, context)
-        if not crs.isValid() and path.with_suffix(".prj").exists():
-            crs = QgsCoordinateReferenceSystem.fromWkt(path.with_suffix(".prj").read_text(errors="replace").strip())
-            feedback.pushInfo(f"CRS from {path.with_suffix('.prj').name}: {crs.authid() or crs.description()}")
-        if not crs.isValid():
-            feedback.pushInfo("no CRS given and no .prj found: the layers have no CRS")
-        mesh = adh.read_mesh(path)
-        quality = triangle_quality(mesh.nodes, mesh.triangles)
-        feedback.pushInfo(f"{mesh.nodes.shape[0]} nodes, {mesh.triangles.shape[0]} elements; {quality_summary(quality)}")
-        node_ids = np.arange(1, mesh.nodes.shape[0] + 1)
+        requested = self.parameterAsCrs(parameters, self.CRS, context)
+        mesh = adh.read(path, crs=crs_for_core(requested) if requested.isValid() else None)
+        crs = qgis_crs(mesh.crs)
+        if not requested.isValid():
+            feedback.pushInfo(f"CRS from {path.with_suffix('.prj').name}: {crs.authid() or crs.description()}"
+                              if crs.isValid() else "no CRS given and no .prj found: the layers have no CRS")
+        feedback.pushInfo(mesh.summary())
         sink, mesh_id = self.sink(parameters, self.OUTPUT_MESH, context, fields_of(MESH_FIELDS), compat.WKB_POLYGON_Z, crs)
-        write_triangles(sink, mesh.nodes, mesh.triangles, node_ids, np.arange(1, mesh.triangles.shape[0] + 1),
-                        mesh.materials, quality, feedback)
+        write_triangles(sink, mesh, feedback)
         node_sink, nodes_id = self.sink(parameters, self.OUTPUT_NODES, context, fields_of(NODE_FIELDS), compat.WKB_POINT_Z, crs)
-        write_points(node_sink, mesh.nodes, [[int(i), float(z)] for i, z in zip(node_ids, mesh.nodes[:, 2])], "nodes")
+        write_nodes(node_sink, mesh)
         style_on_load(context, mesh_id, style_mesh_triangles)
         return {self.OUTPUT_MESH: mesh_id, self.OUTPUT_NODES: nodes_id,
                 "NODE_COUNT": int(mesh.nodes.shape[0]), "ELEMENT_COUNT": int(mesh.triangles.shape[0])}

@@ -1,9 +1,11 @@
-"""The one adapter between QGIS and the core: point layers to arrays, arrays to feature sinks,
-and the feedback bridge. Nothing else in the plugin converts between the two worlds."""
+"""The one adapter between QGIS and the core: layers to arrays, a core Mesh to feature sinks, CRS
+objects to the core's CRS strings, and the feedback bridge. Nothing else in the plugin converts
+between the two worlds."""
 
 from __future__ import annotations
 
 import math
+import struct
 from dataclasses import dataclass, field
 from typing import List, Optional, Sequence, Tuple
 
@@ -22,12 +24,14 @@ from qgis.core import (
 )
 
 from ..core import crs as core_crs
-from ..core.progress import Progress
+from ..core.mesh import Mesh
+from ..core.progress import Cancelled, Progress
 from ..core.scatter import NO_GEOMETRY
 from . import compat
 
 WGS84 = "EPSG:4326"
 SINK_BATCH = 20000
+CHECK_EVERY = 10000  # features between two looks at the cancel button
 
 
 # --- feedback --------------------------------------------------------------------------------
@@ -50,6 +54,35 @@ def core_progress(feedback) -> Progress:
             feedback.pushInfo(message)
 
     return Progress(on_progress, feedback.isCanceled)
+
+
+def check_cancelled(feedback) -> None:
+    """Raise the core's :class:`Cancelled` (reported by the base class) once the user cancels."""
+    if feedback.isCanceled():
+        raise Cancelled()
+
+
+# --- CRS -------------------------------------------------------------------------------------
+
+def crs_for_core(crs: QgsCoordinateReferenceSystem) -> str:
+    """An authority id, or WKT2 where there is none, for the core (never ``authid().split``)."""
+    return crs.authid() if crs.authid() else crs.toWkt(compat.WKT2)
+
+
+def qgis_crs(text: Optional[str]) -> QgsCoordinateReferenceSystem:
+    """The QGIS CRS of a core CRS string (authority id or WKT); an invalid CRS for None."""
+    if not text:
+        return QgsCoordinateReferenceSystem()
+    crs = QgsCoordinateReferenceSystem(text)
+    return crs if crs.isValid() else QgsCoordinateReferenceSystem.fromWkt(text)
+
+
+def _is_metres(crs: QgsCoordinateReferenceSystem) -> bool:
+    return not crs.isGeographic() and crs.mapUnits() == compat.METRES
+
+
+def _describe(crs: QgsCoordinateReferenceSystem) -> str:
+    return crs.authid() or crs.description()
 
 
 # --- reading points --------------------------------------------------------------------------
@@ -113,12 +146,15 @@ def depth_field_index(source: QgsProcessingFeatureSource, z_field: str) -> int:
     return -1
 
 
-def read_points(source: QgsProcessingFeatureSource, z_field: str, target: QgsCoordinateReferenceSystem,
-                context, feedback) -> PointSet:
-    """Every point of ``source`` in ``target``; depth from ``z_field`` or the geometry's Z."""
-    index = depth_field_index(source, z_field)
+def _is_null(value) -> bool:
+    is_null = getattr(value, "isNull", None)
+    return bool(is_null()) if callable(is_null) else False
+
+
+def read_points(source: QgsProcessingFeatureSource, index: int, feedback) -> PointSet:
+    """Every point of ``source`` in its own CRS, in one pass; depth from field ``index`` (or the
+    geometry's Z for -1)."""
     request = QgsFeatureRequest()
-    request.setDestinationCrs(target, context.transformContext())
     if index >= 0:
         request.setSubsetOfAttributes([index])
     else:
@@ -128,9 +164,8 @@ def read_points(source: QgsProcessingFeatureSource, z_field: str, target: QgsCoo
     fids: List[int] = []
     empty: List[int] = []
     for number, feature in enumerate(source.getFeatures(request)):
-        if number % 10000 == 0:
-            if feedback.isCanceled():
-                raise QgsProcessingException("the run was cancelled; nothing was written")
+        if number % CHECK_EVERY == 0:
+            check_cancelled(feedback)
             feedback.setProgress(100.0 * number / total)
         points = _points_of(feature.geometry())
         if not points:
@@ -146,33 +181,22 @@ def read_points(source: QgsProcessingFeatureSource, z_field: str, target: QgsCoo
         rows.extend(points)
         fids.extend([feature.id()] * len(points))
     xyz = np.asarray(rows, dtype=np.float64).reshape(-1, 3)
-    return PointSet(xyz=xyz, fids=np.asarray(fids, dtype=np.int64), crs=target, empty_fids=empty)
+    return PointSet(xyz=xyz, fids=np.asarray(fids, dtype=np.int64), crs=source.sourceCrs(), empty_fids=empty)
 
 
-def _is_null(value) -> bool:
-    is_null = getattr(value, "isNull", None)
-    return bool(is_null()) if callable(is_null) else False
-
-
-# --- the target CRS ----------------------------------------------------------------------------
-
-def _is_metres(crs: QgsCoordinateReferenceSystem) -> bool:
-    return not crs.isGeographic() and crs.mapUnits() == compat.METRES
-
-
-def choose_target_crs(source: QgsProcessingFeatureSource, requested: QgsCoordinateReferenceSystem,
-                      context, feedback) -> QgsCoordinateReferenceSystem:
-    """The CRS to mesh in: ``requested`` when valid (and not in degrees); else the input CRS when
-    it is projected in metres; else the WGS 84 UTM zone that pyproj picks for the points."""
+def choose_target_crs(points: PointSet, requested: QgsCoordinateReferenceSystem,
+                      feedback) -> QgsCoordinateReferenceSystem:
+    """The CRS to mesh in: ``requested`` when valid (and not in degrees); else the points' CRS
+    when it is projected in metres; else the WGS 84 UTM zone that pyproj picks for the points."""
     if requested is not None and requested.isValid():
         if requested.isGeographic():
             raise QgsProcessingException(
-                f"TARGET_CRS {requested.authid() or requested.description()} is in degrees; a mesh is "
-                "made in a projected CRS in metres: choose one (e.g. the local UTM zone) or leave "
-                "TARGET_CRS empty to let AutoMesh pick the UTM zone"
+                f"TARGET_CRS {_describe(requested)} is in degrees; a mesh is made in a projected CRS in "
+                "metres: choose one (e.g. the local UTM zone) or leave TARGET_CRS empty to let AutoMesh "
+                "pick the UTM zone"
             )
         return requested
-    source_crs = source.sourceCrs()
+    source_crs = points.crs
     if not source_crs.isValid():
         raise QgsProcessingException(
             "the input layer has no CRS; set it in the layer's properties (Source > Assigned "
@@ -180,48 +204,41 @@ def choose_target_crs(source: QgsProcessingFeatureSource, requested: QgsCoordina
         )
     if _is_metres(source_crs):
         return source_crs
-    lonlat = read_lonlat(source, context, feedback)
-    if lonlat.shape[0] == 0:
+    if points.xyz.shape[0] == 0:
         raise QgsProcessingException("the input layer has no points; give a layer with at least three depth points")
-    if (np.abs(lonlat[:, 0]) > 180).any() or (np.abs(lonlat[:, 1]) > 90).any():
+    xy = points.xyz[:, :2]
+    if source_crs.isGeographic() and ((np.abs(xy[:, 0]) > 360).any() or (np.abs(xy[:, 1]) > 90).any()):
         raise QgsProcessingException(
-            f"the input layer's CRS is {source_crs.authid() or source_crs.description()}, but its coordinates "
-            "are not longitudes and latitudes (they reach "
-            f"{float(np.abs(lonlat).max()):.6g}); set the layer's real CRS in its properties")
+            f"the input layer's CRS is {_describe(source_crs)}, but its coordinates are not longitudes "
+            f"and latitudes (they reach {float(np.abs(xy).max()):.6g}); set the layer's real CRS in its properties")
+    lonlat = core_crs.transform_xy(xy, crs_for_core(source_crs), WGS84)
+    lonlat = lonlat[np.isfinite(lonlat).all(axis=1)]
+    if lonlat.shape[0] == 0 or (np.abs(lonlat[:, 1]) > 90).any():
+        raise QgsProcessingException(
+            f"the input layer's coordinates are not positions in its CRS {_describe(source_crs)}; "
+            "set the layer's real CRS in its properties")
     try:
         authid = core_crs.utm_crs_for_lonlat(lonlat[:, 0], lonlat[:, 1])
     except ValueError as error:
         raise QgsProcessingException(str(error)) from None
     target = QgsCoordinateReferenceSystem(authid)
     feedback.pushInfo(
-        f"input CRS {source_crs.authid() or source_crs.description()} is not projected in metres; "
-        f"meshing in {authid} ({target.description()})"
+        f"input CRS {_describe(source_crs)} is not projected in metres; meshing in {authid} ({target.description()})"
     )
     return target
 
 
-def read_lonlat(source: QgsProcessingFeatureSource, context, feedback) -> np.ndarray:
-    """``(n, 2)`` longitude/latitude of every point, for choosing a UTM zone."""
-    request = QgsFeatureRequest()
-    request.setNoAttributes()
-    wgs84 = QgsCoordinateReferenceSystem(WGS84)
-    if source.sourceCrs() != wgs84:
-        request.setDestinationCrs(wgs84, context.transformContext())
-    coords: List[Tuple[float, float]] = []
-    for number, feature in enumerate(source.getFeatures(request)):
-        if number % 10000 == 0 and feedback.isCanceled():
-            raise QgsProcessingException("the run was cancelled; nothing was written")
-        coords.extend((x, y) for x, y, _ in _points_of(feature.geometry()))
-    lonlat = np.asarray(coords, dtype=np.float64).reshape(-1, 2)
-    return lonlat[np.isfinite(lonlat).all(axis=1)]
-
-
 def read_scatter(source, z_field: str, requested_crs, context, feedback) -> PointSet:
-    """Check the layer, choose the CRS, read the nodes: the start of every algorithm."""
+    """Check the layer, read its nodes once, choose the CRS and transform the arrays to it: the
+    start of every algorithm that reads depth nodes."""
     check_point_source(source)
-    depth_field_index(source, z_field)
-    target = choose_target_crs(source, requested_crs, context, feedback)
-    points = read_points(source, z_field, target, context, feedback)
+    index = depth_field_index(source, z_field)
+    points = read_points(source, index, feedback)
+    target = choose_target_crs(points, requested_crs, feedback)
+    if points.xyz.shape[0] and target != points.crs:
+        xy = core_crs.transform_xy(points.xyz[:, :2], crs_for_core(points.crs), crs_for_core(target))
+        points.xyz = np.column_stack([xy, points.xyz[:, 2]])
+    points.crs = target
     if points.xyz.shape[0] < 3:
         missing = f" ({len(points.empty_fids)} features have none: null, empty or non-finite)" if points.empty_fids else ""
         raise QgsProcessingException(
@@ -251,8 +268,48 @@ def read_polygons(source, target: QgsCoordinateReferenceSystem, context):
     polygons = [p for p in parts if p.geom_type in ("Polygon", "MultiPolygon")]
     if not polygons:
         raise QgsProcessingException("the boundary layer has no polygon; draw or choose a polygon round the nodes")
-    merged = shapely.union_all(shapely.force_2d(np.asarray(polygons, dtype=object)))
-    return merged
+    return shapely.union_all(shapely.force_2d(np.asarray(polygons, dtype=object)))
+
+
+def read_triangle_layer(source, feedback) -> Tuple[np.ndarray, Optional[np.ndarray], np.ndarray]:
+    """``(corner_xyz (M, 3, 3), corner_ids (M, 3) or None, materials (M,) float)`` of a
+    triangle layer: corners with z (NaN where absent), node ids from fields n1, n2, n3 where the
+    layer has them (the AutoMesh mesh output), materials from a ``material`` field (NaN where
+    absent or empty)."""
+    fields = source.fields()
+    id_fields = [fields.lookupField(name) for name in ("n1", "n2", "n3")]
+    has_ids = all(i >= 0 for i in id_fields)
+    material_field = fields.lookupField("material")
+    corners: List[List[Tuple[float, float, float]]] = []
+    ids: List[List[int]] = []
+    materials: List[float] = []
+    for number, feature in enumerate(source.getFeatures(QgsFeatureRequest())):
+        if number % CHECK_EVERY == 0:
+            check_cancelled(feedback)
+        geometry = feature.geometry()
+        if geometry is None or geometry.isNull() or geometry.isEmpty():
+            raise QgsProcessingException(
+                f"feature {feature.id()} of the mesh layer has no geometry; delete it or redraw the triangle")
+        vertices = [(v.x(), v.y(), v.z() if v.is3D() else math.nan) for v in geometry.vertices()]
+        if len(vertices) == 4 and vertices[0][:2] == vertices[-1][:2]:
+            vertices = vertices[:3]
+        if len(vertices) != 3:
+            raise QgsProcessingException(
+                f"feature {feature.id()} of the mesh layer is not a triangle ({len(vertices)} vertices); "
+                "AdH meshes here are made of triangles only")
+        corners.append(vertices)
+        if has_ids:
+            try:
+                ids.append([int(feature.attribute(i)) for i in id_fields])
+            except (TypeError, ValueError):
+                raise QgsProcessingException(f"feature {feature.id()} has an empty n1, n2 or n3; fill in its node ids") from None
+        value = feature.attribute(material_field) if material_field >= 0 else None
+        try:
+            materials.append(float(value) if value is not None and not _is_null(value) else math.nan)
+        except (TypeError, ValueError):
+            materials.append(math.nan)
+    return (np.asarray(corners, dtype=np.float64).reshape(-1, 3, 3),
+            np.asarray(ids, dtype=np.int64) if has_ids else None, np.asarray(materials, dtype=np.float64))
 
 
 # --- writing ---------------------------------------------------------------------------------
@@ -282,8 +339,6 @@ def _add_all(sink, features: List[QgsFeature], name: str) -> None:
 
 def polygon_z_wkb(rings_xyz: Sequence[np.ndarray]) -> bytes:
     """ISO WKB of a PolygonZ from closed rings of ``(k, 3)`` coordinates."""
-    import struct
-
     chunks = [struct.pack("<BII", 1, 1003, len(rings_xyz))]
     for ring in rings_xyz:
         ring = np.asarray(ring, dtype="<f8")
@@ -298,20 +353,18 @@ def _geometry_from_wkb(wkb: bytes) -> QgsGeometry:
     return geometry
 
 
-def write_boundary(sink, polygon, xyz: np.ndarray, name: str = "boundary") -> int:
-    """One PolygonZ feature per part of ``polygon`` (vertices at nodes; z from ``xyz (n, 3)``)."""
-    lookup = {(float(x), float(y)): float(z) for x, y, z in xyz}
-    parts = list(getattr(polygon, "geoms", [polygon]))
+def _ring_xyz(ring) -> np.ndarray:
+    """``(k, 3)`` coordinates of a shapely ring, z NaN where it has none."""
+    coords = shapely.get_coordinates(ring, include_z=True)
+    return coords if coords.shape[1] == 3 else np.column_stack([coords, np.full(coords.shape[0], math.nan)])
+
+
+def write_boundary(sink, polygon, name: str = "boundary") -> int:
+    """One PolygonZ feature per part of ``polygon`` (vertices at nodes, with their z)."""
     features = []
-    for number, part in enumerate(parts, start=1):
-        rings = [part.exterior, *part.interiors]
-        rings_xyz = []
-        for ring in rings:
-            coords = np.asarray(ring.coords)[:, :2]
-            z = np.array([lookup.get((float(x), float(y)), math.nan) for x, y in coords])
-            rings_xyz.append(np.column_stack([coords, z]))
+    for number, part in enumerate(getattr(polygon, "geoms", [polygon]), start=1):
         feature = QgsFeature()
-        feature.setGeometry(_geometry_from_wkb(polygon_z_wkb(rings_xyz)))
+        feature.setGeometry(_geometry_from_wkb(polygon_z_wkb([_ring_xyz(r) for r in (part.exterior, *part.interiors)])))
         feature.setAttributes([number, int(len(part.exterior.coords) - 1), len(part.interiors),
                                float(part.area), float(part.length)])
         features.append(feature)
@@ -319,22 +372,22 @@ def write_boundary(sink, polygon, xyz: np.ndarray, name: str = "boundary") -> in
     return len(features)
 
 
-def write_triangles(sink, nodes: np.ndarray, triangles: np.ndarray, node_ids: np.ndarray,
-                    element_ids: np.ndarray, materials: np.ndarray, quality: dict, feedback,
-                    name: str = "mesh") -> int:
-    """One PolygonZ triangle per element with its ids (AdH numbering), material and quality."""
+def write_triangles(sink, mesh: Mesh, feedback, name: str = "mesh") -> int:
+    """One PolygonZ triangle per element of ``mesh`` with its AdH ids, material and quality."""
+    triangles = mesh.triangles
     count = triangles.shape[0]
-    corners = nodes[triangles[:, [0, 1, 2, 0]]]  # (m, 4, 3): closed ring
+    corners = mesh.nodes[triangles[:, [0, 1, 2, 0]]]  # (m, 4, 3): closed ring
     header = np.frombuffer(
         np.array([1], "<u1").tobytes() + np.array([1003, 1, 4], "<u4").tobytes(), dtype=np.uint8
     )
     ring_bytes = np.ascontiguousarray(corners, dtype="<f8").view(np.uint8).reshape(count, -1)
     blob = np.hstack([np.broadcast_to(header, (count, header.size)), ring_bytes])
-    ids = node_ids[triangles]
+    ids = triangles + 1
+    quality = mesh.quality
     area, angle, aspect = quality["area"], quality["min_angle"], quality["aspect_ratio"]
+    element_ids, materials = mesh.element_ids, mesh.materials
     for start in range(0, count, SINK_BATCH):
-        if feedback.isCanceled():
-            raise QgsProcessingException("the run was cancelled; the outputs are incomplete")
+        check_cancelled(feedback)
         stop = min(start + SINK_BATCH, count)
         features = []
         for k in range(start, stop):
@@ -348,15 +401,13 @@ def write_triangles(sink, nodes: np.ndarray, triangles: np.ndarray, node_ids: np
     return count
 
 
-def write_points(sink, xyz: np.ndarray, attributes: Sequence[list], name: str) -> int:
+def _write_points(sink, xyz: np.ndarray, attributes: Sequence[list], name: str) -> int:
     """One PointZ per row of ``xyz`` (rows with NaN x or y get no geometry)."""
     features = []
     for (x, y, z), attrs in zip(xyz.tolist(), attributes):
         feature = QgsFeature()
         if math.isfinite(x) and math.isfinite(y):
-            feature.setGeometry(_geometry_from_wkb(
-                np.array([1], "<u1").tobytes() + np.array([1001], "<u4").tobytes()
-                + np.array([x, y, z], "<f8").tobytes()))
+            feature.setGeometry(_geometry_from_wkb(struct.pack("<BIddd", 1, 1001, x, y, z)))
         feature.setAttributes(list(attrs))
         features.append(feature)
         if len(features) >= SINK_BATCH:
@@ -366,21 +417,26 @@ def write_points(sink, xyz: np.ndarray, attributes: Sequence[list], name: str) -
     return len(attributes)
 
 
-def dropped_rows(points: PointSet, dropped: np.ndarray, reasons: Sequence[str]):
-    """``(xyz, attribute rows)`` of the dropped-nodes output: the core's dropped nodes (with
-    their 1-based input number) and the features that had no point at all."""
-    xyz = points.xyz[dropped] if dropped.size else np.zeros((0, 3))
-    rows = [[int(i) + 1, int(points.fids[i]), _finite_or_none(points.xyz[i, 2]), reason]
-            for i, reason in zip(dropped.tolist(), reasons)]
-    empty_xyz = np.full((len(points.empty_fids), 3), math.nan)
+def write_nodes(sink, mesh: Mesh, name: str = "nodes") -> int:
+    """One PointZ per node of ``mesh`` with its AdH id and z."""
+    rows = [[i, z] for i, z in zip(range(1, mesh.nodes.shape[0] + 1), mesh.nodes[:, 2].tolist())]
+    return _write_points(sink, mesh.nodes, rows, name)
+
+
+def write_dropped(sink, mesh: Mesh, points: PointSet, name: str = "dropped nodes") -> int:
+    """The dropped-nodes output: every input point in no element of ``mesh`` (node_id is its
+    1-based input number) with its reason, and the features of ``points`` that had no point."""
+    rows = [[row + 1, int(points.fids[row]), _finite_or_none(z), reason]
+            for row, z, reason in zip(mesh.dropped_rows.tolist(), mesh.dropped_xyz[:, 2].tolist(), mesh.dropped_reasons)]
     rows += [[None, int(fid), None, NO_GEOMETRY] for fid in points.empty_fids]
-    return np.vstack([xyz, empty_xyz]), rows
+    xyz = np.vstack([mesh.dropped_xyz, np.full((len(points.empty_fids), 3), math.nan)])
+    return _write_points(sink, xyz, rows, name)
+
+
+def dropped_count(mesh: Mesh, points: PointSet) -> int:
+    """Input points in no element: the core's dropped nodes and the features without a point."""
+    return int(mesh.dropped_rows.size + len(points.empty_fids))
 
 
 def _finite_or_none(value: float):
     return float(value) if math.isfinite(value) else None
-
-
-def crs_for_core(crs: QgsCoordinateReferenceSystem) -> str:
-    """An authority id, or WKT2 where there is none, for the core (never ``authid().split``)."""
-    return crs.authid() if crs.authid() else crs.toWkt(compat.WKT2)

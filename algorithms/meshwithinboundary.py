@@ -5,29 +5,27 @@ from __future__ import annotations
 from qgis.core import (
     QgsProcessingOutputNumber,
     QgsProcessingOutputString,
-    QgsProcessingParameterEnum,
     QgsProcessingParameterFeatureSink,
     QgsProcessingParameterFeatureSource,
-    QgsProcessingParameterNumber,
 )
 
-from ..core import mesh_within_boundary, quality_summary, triangle_quality
+from ..core import mesh_within_boundary
 from . import compat
-from .base import FILTER_OPTIONS, AutoMeshAlgorithm
-from .generatemesh import add_scatter_parameters
+from .base import AutoMeshAlgorithm
 from .layers import (
     DROPPED_FIELDS,
     MESH_FIELDS,
     core_progress,
     crs_for_core,
-    dropped_rows,
+    dropped_count,
     fields_of,
     multi_step,
     read_polygons,
     read_scatter,
-    write_points,
+    write_dropped,
     write_triangles,
 )
+from .parameters import add_filter_parameters, add_scatter_parameters, filter_choice
 from .styles import style_dropped_layer, style_mesh_triangles, style_on_load
 
 
@@ -65,11 +63,7 @@ class MeshWithinBoundary(AutoMeshAlgorithm):
         add_scatter_parameters(self)
         self.addParameter(QgsProcessingParameterFeatureSource(
             self.BOUNDARY, self.tr("Boundary polygon layer"), [compat.SOURCE_POLYGON]))
-        self.addParameter(QgsProcessingParameterEnum(
-            self.FILTER, self.tr("Element filter"), [label for _, label in FILTER_OPTIONS], defaultValue=1))
-        self.addParameter(QgsProcessingParameterNumber(
-            self.MATERIAL, self.tr("Material number of the elements"), type=compat.NUMBER_INTEGER,
-            defaultValue=1, minValue=1))
+        add_filter_parameters(self)
         self.addParameter(QgsProcessingParameterFeatureSink(self.OUTPUT_MESH, self.tr("Mesh"), compat.SOURCE_POLYGON))
         self.addParameter(QgsProcessingParameterFeatureSink(
             self.OUTPUT_DROPPED, self.tr("Dropped nodes"), compat.SOURCE_POINT, optional=True, createByDefault=True))
@@ -83,8 +77,7 @@ class MeshWithinBoundary(AutoMeshAlgorithm):
         z_field = self.parameterAsString(parameters, self.Z_FIELD, context)
         requested = self.parameterAsCrs(parameters, self.TARGET_CRS, context)
         boundary_source = self.parameterAsSource(parameters, self.BOUNDARY, context)
-        rule = FILTER_OPTIONS[self.parameterAsEnum(parameters, self.FILTER, context)][0]
-        material = self.parameterAsInt(parameters, self.MATERIAL, context)
+        rule, material = filter_choice(self, parameters, context)
         steps = multi_step(3, feedback)
         steps.setCurrentStep(0)
         points = read_scatter(source, z_field, requested, context, steps)
@@ -92,21 +85,17 @@ class MeshWithinBoundary(AutoMeshAlgorithm):
         steps.setCurrentStep(1)
         mesh = mesh_within_boundary(points.xyz, polygon, filter=rule, material=material,
                                     progress=core_progress(steps), crs=crs_for_core(points.crs))
-        quality = triangle_quality(mesh.nodes, mesh.triangles)
-        feedback.pushInfo(f"mesh: {mesh.mesh_nodes.size} nodes, {mesh.triangles.shape[0]} elements, "
-                          f"{mesh.dropped.size} dropped; quality: {quality_summary(quality)}")
+        feedback.pushInfo(f"mesh: {mesh.summary()}")
         steps.setCurrentStep(2)
         mesh_sink, mesh_id = self.sink(parameters, self.OUTPUT_MESH, context, fields_of(MESH_FIELDS),
                                        compat.WKB_POLYGON_Z, points.crs)
-        write_triangles(mesh_sink, mesh.nodes, mesh.triangles, mesh.node_ids, mesh.element_ids,
-                        mesh.materials, quality, steps)
+        write_triangles(mesh_sink, mesh, steps)
         dropped_sink, dropped_id = self.sink(parameters, self.OUTPUT_DROPPED, context,
                                              fields_of(DROPPED_FIELDS), compat.WKB_POINT_Z, points.crs)
-        xyz, rows = dropped_rows(points, mesh.dropped, mesh.dropped_reasons)
         if dropped_sink is not None:
-            write_points(dropped_sink, xyz, rows, "dropped nodes")
+            write_dropped(dropped_sink, mesh, points)
         style_on_load(context, mesh_id, style_mesh_triangles)
         style_on_load(context, dropped_id, style_dropped_layer)
         return {self.OUTPUT_MESH: mesh_id, self.OUTPUT_DROPPED: dropped_id,
-                "NODE_COUNT": int(mesh.mesh_nodes.size), "ELEMENT_COUNT": int(mesh.triangles.shape[0]),
-                "DROPPED_COUNT": len(rows), "OUTPUT_CRS": points.crs.authid()}
+                "NODE_COUNT": int(mesh.nodes.shape[0]), "ELEMENT_COUNT": int(mesh.triangles.shape[0]),
+                "DROPPED_COUNT": dropped_count(mesh, points), "OUTPUT_CRS": points.crs.authid()}

@@ -60,14 +60,14 @@ def concave(ratio: float):
     def run(xyz):
         polygon = shapely.concave_hull(shapely.multipoints(xyz[:, :2]), ratio=ratio)
         mesh = mesh_within_boundary(xyz, polygon)
-        return mesh.triangles, mesh.dropped.size
+        return mesh.node_rows[mesh.triangles], mesh.dropped_rows.size
     return run
 
 
 def via_generate(**options):
     def run(xyz):
         mesh = generate_mesh(xyz, **options)
-        return mesh.triangles, mesh.dropped.size
+        return mesh.node_rows[mesh.triangles], mesh.dropped_rows.size
     return run
 
 

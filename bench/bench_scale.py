@@ -31,7 +31,7 @@ def core_run(n: int, method: str) -> dict:
     started = time.perf_counter()
     mesh = generate_mesh(xyz, boundary_method=method)
     return {"what": f"core generate_mesh, {n:,} uniform random nodes", "seconds": time.perf_counter() - started,
-            "elements": int(mesh.triangles.shape[0]), "dropped": int(mesh.dropped.size),
+            "elements": int(mesh.triangles.shape[0]), "dropped": int(mesh.dropped_rows.size),
             "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
 
 

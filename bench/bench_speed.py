@@ -73,7 +73,7 @@ def run_one(n: int, repeats: int, method: str) -> dict:
         began = time.perf_counter()
         Delaunay(xyz[:, :2])
         stages["delaunay"].append(time.perf_counter() - began)
-        result = {"elements": int(mesh.triangles.shape[0]), "dropped": int(mesh.dropped.size),
+        result = {"elements": int(mesh.triangles.shape[0]), "dropped": int(mesh.dropped_rows.size),
                   "boundary_nodes": int(len(mesh.boundary_nodes))}
     result.update({k: statistics.median(v) for k, v in stages.items()})
     result["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0

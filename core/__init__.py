@@ -1,13 +1,14 @@
 """AutoMesh core: the CHETN-VI-47 mesh generator in numpy, scipy, shapely and pyproj.
 
 Nothing here imports QGIS. The public entry point is :func:`generate_mesh`; each step of the
-paper is also a public function so that the Processing step algorithms can chain them.
+paper is also a public function so that the Processing step algorithms can chain them. Every
+producer returns a :class:`Mesh`, which every writer takes.
 """
 
 from .boundary import BOUNDARY_METHODS, Boundary, detect_boundary
 from .filtering import FILTERS, filter_elements
-from .mesh import Mesh, format_elements, quality_summary, triangle_quality
-from .pipeline import generate_mesh, mesh_within_boundary
+from .mesh import Mesh, element_materials, mesh_from_corners, quality_summary, triangle_quality
+from .pipeline import find_boundary, generate_mesh, mesh_within_boundary
 from .progress import Cancelled, Progress
 from .scatter import DROP_REASONS, ScatterSet, read_scatter_set
 from .topology import boundary_rings
@@ -25,9 +26,11 @@ __all__ = [
     "Triangulation",
     "boundary_rings",
     "detect_boundary",
+    "element_materials",
     "filter_elements",
-    "format_elements",
+    "find_boundary",
     "generate_mesh",
+    "mesh_from_corners",
     "mesh_within_boundary",
     "quality_summary",
     "read_scatter_set",

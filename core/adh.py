@@ -1,5 +1,7 @@
-"""AdH input files: the mesh (``.2dm`` / ``.3dm``), the hotstart (``.hot``), a boundary-condition
-skeleton (``.bc``) and a ``.prj`` beside the mesh, since 2DM stores no CRS.
+"""AdH input files as a read/write pair on :class:`Mesh`: ``write(path, mesh)`` writes the mesh
+(``.2dm`` / ``.3dm``), the hotstart (``.hot``), a boundary-condition skeleton (``.bc``) and a
+``.prj`` beside the mesh, since 2DM stores no CRS; ``read(path) -> Mesh`` reads a mesh and its
+``.prj``.
 
 The rules come from AdH's own readers (see ``docs/adh-format.md`` in the project's shared
 material): ids run 1..N with no gaps, elements are counter-clockwise with an area of at least
@@ -13,27 +15,17 @@ from __future__ import annotations
 import os
 import re
 import tempfile
-from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Iterable, List, Optional, Sequence, Tuple
+from typing import Dict, Iterable, List, Optional, Sequence, Tuple
 
 import numpy as np
+
+from .mesh import Mesh
+from .topology import boundary_rings, signed_areas
 
 MIN_ELEMENT_AREA = 1e-6  # AdH: "Improperly numbered triangle" below this (coordinate units squared)
 MESH_EXTENSIONS = (".2dm", ".3dm")
 IDS_PER_LINE = 10
-
-
-@dataclass
-class AdhMesh:
-    """``nodes (N, 3) float64``; ``triangles (M, 3) int64`` 0-based; ``materials (M,) int64``;
-    ``node_strings``: list of ``(ids (k,) int64 0-based, name)``; ``name``."""
-
-    nodes: np.ndarray
-    triangles: np.ndarray
-    materials: np.ndarray
-    node_strings: List[Tuple[np.ndarray, str]] = field(default_factory=list)
-    name: str = "mesh"
 
 
 def _element_list(bad: np.ndarray, limit: int = 5) -> str:
@@ -42,40 +34,33 @@ def _element_list(bad: np.ndarray, limit: int = 5) -> str:
     return text + (f" and {ids.size - limit} more" if ids.size > limit else "")
 
 
-def validate_mesh(nodes: np.ndarray, triangles: np.ndarray, materials: np.ndarray,
-                  node_ids: Optional[np.ndarray] = None, crs: Optional[str] = None) -> None:
+def validate(mesh: Mesh) -> None:
     """Raise ``ValueError`` on anything AdH would reject, naming the element or node and the fix."""
-    nodes = np.asarray(nodes, dtype=np.float64)
-    triangles = np.asarray(triangles)
-    materials = np.asarray(materials)
+    nodes, triangles, materials = mesh.nodes, mesh.triangles, mesh.materials
     if nodes.ndim != 2 or nodes.shape[1] != 3 or nodes.shape[0] < 3:
         raise ValueError("an AdH mesh needs an (N, 3) node array with at least three nodes")
     if triangles.ndim != 2 or triangles.shape[1] != 3 or triangles.shape[0] == 0:
         raise ValueError("an AdH mesh needs at least one triangle, as an (M, 3) array of node indices")
     if materials.shape != (triangles.shape[0],):
         raise ValueError("give one material number per element")
-    if crs is not None:
+    if mesh.crs is not None:
         from .crs import is_geographic
 
-        if is_geographic(crs):
+        if is_geographic(mesh.crs):
             raise ValueError(
                 "the mesh coordinates are in degrees; AdH needs a projected CRS in metres: "
                 "reproject (for example to the UTM zone) before exporting"
             )
     if not np.isfinite(nodes).all():
         raise ValueError("some node coordinates or depths are not finite numbers; AdH cannot read them")
-    if node_ids is not None:
-        node_ids = np.asarray(node_ids)
-        expected = np.arange(1, nodes.shape[0] + 1)
-        if node_ids.shape != expected.shape or not np.array_equal(node_ids, expected):
-            missing = np.isin(expected, np.setdiff1d(expected, node_ids))
-            problem = f"missing ids: {_element_list(missing)}" if missing.any() else "ids are out of order"
-            raise ValueError(
-                "node ids must run 1..N in order with no gaps (AdH stops with 'Ghost node being "
-                f"added after node count!'); {problem}; renumber the nodes"
-            )
     if triangles.min() < 0 or triangles.max() >= nodes.shape[0]:
         raise ValueError("an element refers to a node that does not exist; every element must use nodes of the mesh")
+    used = np.zeros(nodes.shape[0], dtype=bool)
+    used[triangles.ravel()] = True
+    if not used.all():
+        # AdH numbers nodes 1..N and stops with 'Ghost node being added after node count!'
+        # when one is in no element.
+        raise ValueError(f"{int((~used).sum())} node(s) are in no element; AdH needs every node in an element")
     if not np.issubdtype(materials.dtype, np.integer) and not np.array_equal(materials, np.round(materials)):
         raise ValueError("material numbers must be whole numbers")
     if materials.min() < 1:
@@ -83,8 +68,6 @@ def validate_mesh(nodes: np.ndarray, triangles: np.ndarray, materials: np.ndarra
             f"element(s) {_element_list(materials < 1)} have a material below 1; AdH stops with "
             "'Element material value less than one.': use material numbers from 1"
         )
-    from .triangulate import signed_areas
-
     area = signed_areas(nodes[:, :2] - nodes[:, :2].mean(axis=0), triangles)
     clockwise = area < 0
     if clockwise.any():
@@ -99,6 +82,9 @@ def validate_mesh(nodes: np.ndarray, triangles: np.ndarray, materials: np.ndarra
             "(AdH stops with 'Improperly numbered triangle'); remove near-duplicate nodes, and "
             "make sure the mesh is in metres, not degrees"
         )
+    for ring in mesh.rings:
+        if ring.size < 2 or ring.min() < 0 or ring.max() >= nodes.shape[0]:
+            raise ValueError("a boundary ring must list at least two existing nodes")
 
 
 def _atomic_write(path: Path, lines: Iterable[str]) -> None:
@@ -143,43 +129,67 @@ def _safe_name(name: str) -> str:
     return re.sub(r"[^A-Za-z0-9_.-]+", "_", name.strip()) or "mesh"
 
 
-def mesh_lines(mesh: AdhMesh) -> Iterable[str]:
+def ring_names(rings: Sequence[np.ndarray]) -> List[str]:
+    """The node-string name of each ring: the outer boundary first, then islands."""
+    return [f"{'boundary' if k == 1 else 'island'}_{k}" for k in range(1, len(rings) + 1)]
+
+
+def mesh_lines(mesh: Mesh, name: str) -> Iterable[str]:
+    """The 2DM text: header, ``E3T`` elements, ``ND`` nodes (bed elevation), one ``NS`` per ring."""
     yield "MESH2D\n"
-    yield f'MESHNAME "{_safe_name(mesh.name)}"\n'
+    yield f'MESHNAME "{_safe_name(name)}"\n'
     yield "NUM_MATERIALS_PER_ELEM 1\n"
+    materials = mesh.materials.tolist()
     for i, (a, b, c) in enumerate(mesh.triangles.tolist(), start=1):
-        yield f"E3T {i} {a + 1} {b + 1} {c + 1} {int(mesh.materials[i - 1])}\n"
-    for i, (x, y, z) in enumerate(mesh.nodes.tolist(), start=1):
+        yield f"E3T {i} {a + 1} {b + 1} {c + 1} {int(materials[i - 1])}\n"
+    bed = mesh.bed_elevation.tolist()
+    for i, (x, y) in enumerate(mesh.nodes[:, :2].tolist(), start=1):
         # repr: the shortest text that reads back to the same double (UTM keeps far below a mm).
-        yield f"ND {i} {x!r} {y!r} {z!r}\n"
-    for ids, name in mesh.node_strings:
-        yield from _string_lines("NS", np.asarray(ids) + 1, _safe_name(name))
+        yield f"ND {i} {x!r} {y!r} {bed[i - 1]!r}\n"
+    for ring, ring_name in zip(mesh.rings, ring_names(mesh.rings)):
+        yield from _string_lines("NS", np.r_[ring, ring[:1]] + 1, ring_name)
 
 
-def write_mesh(path, mesh: AdhMesh, *, crs: Optional[str] = None) -> Path:
-    """Validate and write ``mesh`` to ``path`` (``.2dm`` or ``.3dm``), and a ``.prj`` beside it
-    when ``crs`` (authority id or WKT) is given. Returns the mesh path."""
+def adh_paths(mesh_path) -> Dict[str, Path]:
+    """The files of one AdH run sharing the mesh file's base name: mesh, hot, bc, prj."""
+    mesh_path = Path(mesh_path)
+    return {
+        "mesh": mesh_path,
+        "hot": mesh_path.with_suffix(".hot"),
+        "bc": mesh_path.with_suffix(".bc"),
+        "prj": mesh_path.with_suffix(".prj"),
+    }
+
+
+def write(path, mesh: Mesh, *, water_surface: float = 0.0, name: Optional[str] = None) -> Dict[str, Path]:
+    """Write the mesh (``.2dm`` or ``.3dm``), ``.hot``, ``.bc`` and, when the mesh has a CRS,
+    ``.prj`` of one AdH run. z in the file is the bed elevation. Everything is validated before
+    the first file is written. Returns the paths by kind (mesh, hot, bc, prj)."""
     path = Path(path)
     if path.suffix.lower() not in MESH_EXTENSIONS:
         raise ValueError(f"the mesh file must end in .2dm or .3dm, not {path.suffix or 'nothing'!r}")
-    validate_mesh(mesh.nodes, mesh.triangles, mesh.materials, crs=crs)
-    for ids, name in mesh.node_strings:
-        ids = np.asarray(ids)
-        if ids.size < 2 or ids.min() < 0 or ids.max() >= mesh.nodes.shape[0]:
-            raise ValueError(f"node string {name!r} must list at least two existing nodes")
+    validate(mesh)
+    if not np.isfinite(water_surface):
+        raise ValueError("the initial water surface elevation must be a finite number")
+    paths = adh_paths(path)
     prj_text = None
-    if crs is not None:
+    if mesh.crs is not None:
         from .crs import crs_wkt
 
-        prj_text = crs_wkt(crs)
-    _atomic_write(path, mesh_lines(mesh))
+        prj_text = crs_wkt(mesh.crs)
+    else:
+        paths.pop("prj")
+    _atomic_write(paths["mesh"], mesh_lines(mesh, name or path.stem))
+    _atomic_write(paths["hot"], hotstart_lines(mesh, water_surface))
+    _atomic_write(paths["bc"], bc_lines(mesh.materials, mesh.rings, title="AutoMesh"))
     if prj_text is not None:
-        _atomic_write(path.with_suffix(".prj"), [prj_text + "\n"])
-    return path
+        _atomic_write(paths["prj"], [prj_text + "\n"])
+    return paths
 
 
-def read_mesh(path) -> AdhMesh:
-    """Read a 2DM/3DM mesh (``ND``, ``E3T``, ``NS``; ``E4Q`` quads are split in two triangles).
+def parse_2dm(path) -> Tuple[np.ndarray, np.ndarray, np.ndarray, List[Tuple[np.ndarray, str]], str]:
+    """The cards of a 2DM/3DM file: ``(nodes (N, 3), triangles (M, 3) 0-based, materials (M,),
+    node strings as (0-based ids, name), mesh name)``. ``E4Q`` quads are split in two triangles.
 
     Node ids may come in any order but must run 1..N with no gaps.
     """
@@ -223,7 +233,7 @@ def read_mesh(path) -> AdhMesh:
                         if value < 0:
                             rest = parts[parts.index(token) + 1 :]
                             label = rest[0] if rest else f"string_{len(strings) + 1}"
-                            strings.append((np.asarray(current, dtype=np.int64), label))
+                            strings.append((np.asarray(current, dtype=np.int64) - 1, label))
                             current = []
                             break
             except (IndexError, ValueError):
@@ -242,13 +252,19 @@ def read_mesh(path) -> AdhMesh:
     triangles = element_array[:, :3] - 1
     if triangles.min() < 0 or triangles.max() >= ids.size:
         raise ValueError(f"{path}: an element uses a node id that is not defined by an ND card")
-    return AdhMesh(
-        nodes=rows[order, 1:4].copy(),
-        triangles=triangles,
-        materials=element_array[:, 3].copy(),
-        node_strings=[(ids_ - 1, label) for ids_, label in strings],
-        name=name,
-    )
+    return rows[order, 1:4].copy(), triangles, element_array[:, 3].copy(), strings, name
+
+
+def read(path, crs: Optional[str] = None) -> Mesh:
+    """The :class:`Mesh` of a 2DM/3DM file (z: bed elevation), in ``crs`` or else the CRS of the
+    ``.prj`` beside it (an authority id where pyproj recognises it, else its WKT), or None."""
+    nodes, triangles, materials, _, _ = parse_2dm(path)
+    if crs is None:
+        from .crs import crs_of_prj
+
+        crs = crs_of_prj(Path(path).with_suffix(".prj"))
+    return Mesh(nodes=nodes, triangles=triangles, materials=materials,
+                rings=tuple(boundary_rings(nodes[:, :2], triangles)), crs=crs, z_is_depth=False)
 
 
 def initial_depths(bed_elevation: np.ndarray, water_surface: float = 0.0) -> np.ndarray:
@@ -256,28 +272,20 @@ def initial_depths(bed_elevation: np.ndarray, water_surface: float = 0.0) -> np.
     return np.maximum(float(water_surface) - np.asarray(bed_elevation, dtype=np.float64), 0.0)
 
 
-def write_hotstart(path, bed_elevation: np.ndarray, n_elements: int, water_surface: float = 0.0) -> Path:
+def hotstart_lines(mesh: Mesh, water_surface: float = 0.0) -> Iterable[str]:
     """The ``.hot`` file: dataset ``ioh``, the initial depth per node in node-id order."""
-    path = Path(path)
-    depths = initial_depths(bed_elevation, water_surface)
-    if not np.isfinite(depths).all():
-        raise ValueError("some bed elevations are not finite numbers; the hotstart needs one per node")
-
-    def lines():
-        yield "DATASET\n"
-        yield 'OBJTYPE "mesh2d"\n'
-        yield "BEGSCL\n"
-        yield f"ND {depths.size}\n"
-        yield f"NC {int(n_elements)}\n"
-        yield 'NAME "ioh"\n'
-        yield "TIMEUNITS seconds\n"
-        yield "TS 0 0\n"
-        for value in depths.tolist():
-            yield f"{value!r}\n"
-        yield "ENDDS\n"
-
-    _atomic_write(path, lines())
-    return path
+    depths = initial_depths(mesh.bed_elevation, water_surface)
+    yield "DATASET\n"
+    yield 'OBJTYPE "mesh2d"\n'
+    yield "BEGSCL\n"
+    yield f"ND {depths.size}\n"
+    yield f"NC {int(mesh.triangles.shape[0])}\n"
+    yield 'NAME "ioh"\n'
+    yield "TIMEUNITS seconds\n"
+    yield "TS 0 0\n"
+    for value in depths.tolist():
+        yield f"{value!r}\n"
+    yield "ENDDS\n"
 
 
 def bc_lines(materials: np.ndarray, rings: Sequence[np.ndarray], *, run_hours: float = 1.0,
@@ -333,60 +341,3 @@ def bc_lines(materials: np.ndarray, rings: Sequence[np.ndarray], *, run_hours: f
         "END\n",
     ]
     return out
-
-
-def write_bc(path, materials: np.ndarray, rings: Sequence[np.ndarray], **options) -> Path:
-    path = Path(path)
-    _atomic_write(path, bc_lines(materials, rings, **options))
-    return path
-
-
-def adh_paths(mesh_path) -> dict:
-    """The files of one AdH run sharing the mesh file's base name: mesh, hot, bc, prj."""
-    mesh_path = Path(mesh_path)
-    return {
-        "mesh": mesh_path,
-        "hot": mesh_path.with_suffix(".hot"),
-        "bc": mesh_path.with_suffix(".bc"),
-        "prj": mesh_path.with_suffix(".prj"),
-    }
-
-
-def export_adh(mesh_path, nodes: np.ndarray, triangles: np.ndarray, materials: np.ndarray, *,
-               crs: Optional[str] = None, depth_positive_down: bool = True,
-               water_surface: float = 0.0, name: Optional[str] = None, rings=None) -> dict:
-    """Write the mesh, ``.prj``, ``.hot`` and ``.bc`` of one AdH run.
-
-    ``nodes (N, 3)`` with z as given (``depth_positive_down``: z is a depth, so the bed
-    elevation written is ``-z``), ``triangles (M, 3)`` 0-based into ``nodes``, every node used.
-    ``rings``: boundary rings (0-based), from the mesh's own edges when not given. Everything is
-    validated before the first file is written. Returns the paths by kind.
-    """
-    from .topology import boundary_rings
-
-    paths = adh_paths(mesh_path)
-    nodes = np.asarray(nodes, dtype=np.float64)
-    triangles = np.asarray(triangles, dtype=np.int64)
-    used = np.zeros(nodes.shape[0], dtype=bool)
-    used[triangles.ravel()] = True
-    if not used.all():
-        raise ValueError(f"{int((~used).sum())} node(s) are in no element; AdH needs every node in an element")
-    bed = -nodes[:, 2] if depth_positive_down else nodes[:, 2]
-    adh_nodes = np.column_stack([nodes[:, :2], bed])
-    if rings is None:
-        rings = boundary_rings(nodes[:, :2], triangles)
-    strings = [
-        (np.r_[ring, ring[:1]], f"{'boundary' if k == 1 else 'island'}_{k}")
-        for k, ring in enumerate(rings, start=1)
-    ]
-    mesh = AdhMesh(adh_nodes, triangles, np.asarray(materials, dtype=np.int64), strings,
-                   name or Path(mesh_path).stem)
-    validate_mesh(mesh.nodes, mesh.triangles, mesh.materials, crs=crs)
-    if not np.isfinite(water_surface):
-        raise ValueError("the initial water surface elevation must be a finite number")
-    write_mesh(paths["mesh"], mesh, crs=crs)
-    write_hotstart(paths["hot"], bed, triangles.shape[0], water_surface)
-    write_bc(paths["bc"], mesh.materials, rings, title="AutoMesh")
-    if crs is None:
-        paths.pop("prj")
-    return paths

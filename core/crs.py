@@ -7,7 +7,7 @@ in metres) the mesh is made in the WGS 84 UTM zone that pyproj chooses for the d
 
 from __future__ import annotations
 
-from typing import Tuple
+from typing import Optional, Tuple
 
 import numpy as np
 from pyproj import CRS
@@ -84,3 +84,33 @@ def crs_wkt(crs: str) -> str:
     """``crs`` (authority id or WKT) as WKT1 (ESRI flavour), the form a ``.prj`` file holds."""
     parsed = CRS.from_user_input(crs)
     return parsed.to_wkt("WKT1_ESRI") or parsed.to_wkt()
+
+
+def crs_of_prj(path) -> Optional[str]:
+    """The CRS of a ``.prj`` file: its authority id where pyproj recognises it, else its WKT;
+    None when there is no such file."""
+    from pathlib import Path
+
+    path = Path(path)
+    if not path.is_file():
+        return None
+    text = path.read_text(errors="replace").strip()
+    if not text:
+        return None
+    try:
+        authority = CRS.from_user_input(text).to_authority(min_confidence=90)
+    except Exception:  # pyproj raises CRSError, or others for WKT dialects it half understands
+        return text
+    return f"{authority[0]}:{authority[1]}" if authority else text
+
+
+def transform_xy(xy: np.ndarray, source: str, target: str) -> np.ndarray:
+    """``(n, 2)`` coordinates from ``source`` to ``target`` (authority ids or WKT), x/y order
+    (longitude first for geographic CRSs). The input array is left as it is."""
+    if source == target:
+        return np.array(xy, dtype=np.float64, copy=True)
+    from pyproj import Transformer
+
+    transformer = Transformer.from_crs(CRS.from_user_input(source), CRS.from_user_input(target), always_xy=True)
+    x, y = transformer.transform(xy[:, 0], xy[:, 1])
+    return np.column_stack([x, y])

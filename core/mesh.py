@@ -1,61 +1,173 @@
-"""Step 6 of CHETN-VI-47 and the result of the pipeline: the :class:`Mesh`."""
+"""Step 6 of CHETN-VI-47 and the one object the plugin trades in: the AdH-ready :class:`Mesh`.
+
+Every producer (the pipeline, the AdH reader, a user's triangle layer) makes a ``Mesh`` through
+the constructors here, and every consumer (the layer writers, the AdH writer, routing) reads it.
+Compaction (only the nodes that are in an element, 0-based triangles, rings remapped), the
+counter-clockwise orientation, the boundary rings and the element quality live here once.
+"""
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-from typing import Optional
+from dataclasses import dataclass, replace
+from functools import cached_property
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from .topology import boundary_rings, orient_counter_clockwise, rings_polygon, signed_areas
 
-@dataclass(frozen=True)
+NO_ROW = -1  # node_rows of a node the mesher made (not an input point)
+
+
+@dataclass(frozen=True, eq=False)
 class Mesh:
-    """A finite-element triangle mesh made from a scatter set.
+    """A finite-element triangle mesh, ready for AdH.
 
-    ``nodes (n, 3) float64``: the input nodes, in input order. ``triangles (m, 3) int64``:
-    0-based indices into ``nodes``, counter-clockwise. ``boundary``: shapely (Multi)Polygon.
-    ``boundary_rings``: tuple of ``(k,) int64`` node-index arrays, exterior rings clockwise,
-    holes counter-clockwise; ``boundary_nodes`` is the first ring. ``dropped (d,) int64``: the
-    nodes in no element, with ``dropped_reasons`` (d strings). ``element_ids (m,)`` run 1..m and
-    ``materials (m,)`` are >= 1. ``crs``: authority id or WKT of x and y, where known.
+    ``nodes (N, 3) float64``: x, y, z of every node, each one in an element; node ``i`` has AdH
+    id ``i + 1``. ``triangles (M, 3) int64``: 0-based into ``nodes``, counter-clockwise.
+    ``materials (M,) int64``: >= 1. ``rings``: tuple of ``(k,) int64`` node-index arrays, the
+    boundary rings of the mesh's own edges (exteriors clockwise, largest first, then holes
+    counter-clockwise). ``boundary``: shapely (Multi)Polygon of the domain the mesh was made in,
+    z at its vertices where known. ``node_rows (N,) int64``: the input row of each node
+    (:data:`NO_ROW` for a node the mesher made). ``dropped_rows (d,) int64``,
+    ``dropped_xyz (d, 3)`` and ``dropped_reasons`` (d strings): the input points in no element.
+    ``crs``: authority id (or WKT) of x and y. ``z_is_depth``: z is a depth, positive down (else
+    a bed elevation, positive up).
     """
 
     nodes: np.ndarray
     triangles: np.ndarray
-    boundary: object
-    boundary_rings: tuple
-    dropped: np.ndarray
-    dropped_reasons: tuple
-    element_ids: np.ndarray
     materials: np.ndarray
+    rings: tuple
+    boundary: object = None
+    node_rows: Optional[np.ndarray] = None
+    dropped_rows: np.ndarray = None
+    dropped_xyz: np.ndarray = None
+    dropped_reasons: tuple = ()
     crs: Optional[str] = None
+    z_is_depth: bool = True
+
+    def __post_init__(self) -> None:
+        n = self.nodes.shape[0]
+        if self.node_rows is None:
+            object.__setattr__(self, "node_rows", np.arange(n, dtype=np.int64))
+        if self.dropped_rows is None:
+            object.__setattr__(self, "dropped_rows", np.zeros(0, dtype=np.int64))
+            object.__setattr__(self, "dropped_xyz", np.zeros((0, 3)))
+        if self.boundary is None:
+            object.__setattr__(self, "boundary", rings_polygon(self.nodes, self.rings))
+
+    @property
+    def element_ids(self) -> np.ndarray:
+        """``(M,) int64``: 1..M, the AdH element ids."""
+        return np.arange(1, self.triangles.shape[0] + 1, dtype=np.int64)
 
     @property
     def boundary_nodes(self) -> np.ndarray:
-        return self.boundary_rings[0] if self.boundary_rings else np.zeros(0, np.int64)
+        """``(b,) int64``: every node on a boundary ring, ascending."""
+        return np.unique(np.concatenate(self.rings)) if self.rings else np.zeros(0, np.int64)
 
     @property
-    def mesh_nodes(self) -> np.ndarray:
-        """``(N,) int64``: indices of the nodes used by an element, ascending (AdH order)."""
-        return np.unique(self.triangles)
+    def bed_elevation(self) -> np.ndarray:
+        """``(N,)``: the bed elevation (positive up) of each node."""
+        return -self.nodes[:, 2] if self.z_is_depth else self.nodes[:, 2].copy()
 
-    @property
-    def node_ids(self) -> np.ndarray:
-        """``(n,) int64``: the 1-based AdH id of every input node, 0 for dropped nodes."""
-        ids = np.zeros(self.nodes.shape[0], dtype=np.int64)
-        used = self.mesh_nodes
-        ids[used] = np.arange(1, used.size + 1)
-        return ids
+    @cached_property
+    def quality(self) -> dict:
+        """Per element ``area``, ``min_angle`` (degrees) and ``aspect_ratio``, each ``(M,)``."""
+        return triangle_quality(self.nodes, self.triangles)
+
+    def summary(self) -> str:
+        """One log line: counts and element quality."""
+        return (f"{self.nodes.shape[0]} nodes, {self.triangles.shape[0]} elements, {self.dropped_rows.size} dropped; "
+                f"quality: {quality_summary(self.quality)}")
+
+    def renumbered(self, order: np.ndarray) -> Mesh:
+        """The same mesh with its nodes in ``order (N,)`` (new node ``i`` is old ``order[i]``)."""
+        order = np.asarray(order, dtype=np.int64)
+        new_index = np.empty_like(order)
+        new_index[order] = np.arange(order.size)
+        return replace(self, nodes=self.nodes[order], triangles=new_index[self.triangles],
+                       rings=tuple(new_index[r] for r in self.rings), node_rows=self.node_rows[order])
+
+    @classmethod
+    def from_input(cls, xyz: np.ndarray, triangles: np.ndarray, *, material=1, boundary=None, rings=None,
+                   dropped_rows: Optional[np.ndarray] = None, dropped_reasons: Sequence[str] = (),
+                   crs: Optional[str] = None, z_is_depth: bool = True) -> Mesh:
+        """Compact a mesh made on input points: ``triangles (M, 3)`` index ``xyz (n, 3)``; the
+        nodes used by an element keep their input order, ``dropped_rows`` are the rest.
+        ``rings``: the triangles' boundary rings as input rows, where already known."""
+        used = np.unique(triangles)
+        new_index = np.full(xyz.shape[0], -1, dtype=np.int64)
+        new_index[used] = np.arange(used.size)
+        compact = new_index[triangles]
+        if rings is None:
+            rings = boundary_rings(xyz[used, :2], compact)
+        else:
+            rings = [new_index[r] for r in rings]
+        dropped_rows = np.zeros(0, np.int64) if dropped_rows is None else np.asarray(dropped_rows, np.int64)
+        return cls(
+            nodes=xyz[used], triangles=compact, materials=element_materials(compact.shape[0], material),
+            rings=tuple(rings), boundary=boundary, node_rows=used,
+            dropped_rows=dropped_rows, dropped_xyz=xyz[dropped_rows], dropped_reasons=tuple(dropped_reasons),
+            crs=crs, z_is_depth=z_is_depth,
+        )
 
 
-def format_elements(triangles: np.ndarray, material=1) -> tuple:
-    """Step 6: ``(element_ids (m,), materials (m,))`` for ``triangles (m, 3)``: ids 1..m and a
-    material number per element (one number for all, or an ``(m,)`` array)."""
-    count = triangles.shape[0]
+def element_materials(count: int, material=1) -> np.ndarray:
+    """Step 6: ``(count,) int64`` material numbers from one number for all or an ``(count,)`` array."""
     materials = np.broadcast_to(np.asarray(material, dtype=np.int64), (count,)).copy()
     if count and materials.min() < 1:
         raise ValueError("material numbers must be integers of at least 1 (AdH rejects 0 and negatives)")
-    return np.arange(1, count + 1, dtype=np.int64), materials
+    return materials
+
+
+def mesh_from_corners(corner_xyz: np.ndarray, corner_ids: Optional[np.ndarray] = None,
+                      materials: Optional[np.ndarray] = None, *, default_material: int = 1,
+                      crs: Optional[str] = None, z_is_depth: bool = True,
+                      tolerance: float = 1e-6) -> Tuple[Mesh, List[str]]:
+    """A :class:`Mesh` from a user's triangles, and notes on what was changed.
+
+    ``corner_xyz (M, 3, 3)``: the three corners of each triangle. ``corner_ids (M, 3)``: node
+    ids of the corners (any integers, e.g. the n1, n2, n3 fields of an AutoMesh layer), or None
+    to make nodes of the distinct corner positions. ``materials (M,)`` with NaN where missing.
+    Nodes are renumbered 0..N-1 in id (or position) order, triangles turned counter-clockwise.
+    """
+    corner_xyz = np.asarray(corner_xyz, dtype=np.float64)
+    if corner_xyz.ndim != 3 or corner_xyz.shape[1:] != (3, 3) or corner_xyz.shape[0] == 0:
+        raise ValueError("the mesh layer has no triangles; give a layer of triangles (three corners each)")
+    notes: List[str] = []
+    flat = corner_xyz.reshape(-1, 3)
+    if corner_ids is None:
+        _, first, inverse = np.unique(flat[:, :2], axis=0, return_index=True, return_inverse=True)
+    else:
+        ids = np.asarray(corner_ids, dtype=np.int64).ravel()
+        unique_ids, first, inverse = np.unique(ids, return_index=True, return_inverse=True)
+        moved = np.abs(flat[:, :2] - flat[first[inverse.ravel()], :2]).max(axis=1) > tolerance
+        if moved.any():
+            k = int(np.flatnonzero(moved)[0])
+            known, other = flat[first[inverse.ravel()[k]]], flat[k]
+            raise ValueError(
+                f"node {int(ids[k])} has two positions in the mesh layer ({known[0]}, {known[1]}) and "
+                f"({other[0]}, {other[1]}); fix the edited triangles so that shared nodes coincide")
+        if not np.array_equal(unique_ids, np.arange(1, unique_ids.size + 1)):
+            notes.append(f"node ids renumbered 1..{unique_ids.size} (the layer's ids had gaps)")
+    nodes = flat[first]
+    if np.isnan(nodes[:, 2]).any():
+        raise ValueError("the mesh layer's vertices have no Z (depth); export the mesh output of AutoMesh, which keeps z")
+    triangles = inverse.ravel().reshape(-1, 3).astype(np.int64)
+    clockwise = signed_areas(nodes[:, :2] - nodes[:, :2].mean(axis=0), triangles) < 0
+    if clockwise.any():
+        triangles = orient_counter_clockwise(nodes[:, :2], triangles)
+        notes.append(f"{int(clockwise.sum())} clockwise triangles turned counter-clockwise")
+    if materials is None:
+        element_material = np.full(triangles.shape[0], default_material, dtype=np.int64)
+    else:
+        values = np.asarray(materials, dtype=np.float64)
+        element_material = np.where(np.isfinite(values), values, default_material).astype(np.int64)
+    mesh = Mesh(nodes=nodes, triangles=triangles, materials=element_materials(triangles.shape[0], element_material),
+                rings=tuple(boundary_rings(nodes[:, :2], triangles)), crs=crs, z_is_depth=z_is_depth)
+    return mesh, notes
 
 
 def triangle_quality(xy: np.ndarray, triangles: np.ndarray) -> dict:

@@ -1,5 +1,7 @@
-"""The CHETN-VI-47 pipeline: ``generate_mesh`` chains the six steps, and ``mesh_within_boundary``
-runs steps 4 to 6 inside a boundary given by the caller."""
+"""The CHETN-VI-47 pipeline: ``generate_mesh`` chains the six steps, ``find_boundary`` runs
+steps 1 to 3 alone, and ``mesh_within_boundary`` runs steps 4 to 6 inside a boundary given by
+the caller. Each returns what the next step or the writers take: a :class:`Boundary` or a
+:class:`Mesh`."""
 
 from __future__ import annotations
 
@@ -9,12 +11,11 @@ import numpy as np
 import shapely
 
 from . import scatter as sc
-from .boundary import BOUNDARY_METHODS, detect_boundary
+from .boundary import BOUNDARY_METHODS, Boundary, detect_boundary
 from .filtering import FILTERS, filter_elements
-from .mesh import Mesh, format_elements
+from .mesh import Mesh
 from .progress import Progress, as_progress
-from .topology import boundary_rings
-from .triangulate import centre_of, triangulate
+from .triangulate import Triangulation, centre_of, triangulate
 
 
 def _check_choices(boundary_method: Optional[str], rule: str, material) -> None:
@@ -28,15 +29,10 @@ def _check_choices(boundary_method: Optional[str], rule: str, material) -> None:
         raise ValueError(f"material must be an integer of at least 1, not {material!r}")
 
 
-def _assemble(scatter: sc.ScatterSet, meshed: np.ndarray, triangles_local: np.ndarray,
-              extra_dropped: Sequence[tuple], boundary, rings_local, material) -> Mesh:
-    """Map step results on the ``meshed`` subset back to input indices and build the Mesh.
-
-    ``extra_dropped``: ``(local indices, reason)`` pairs; every meshed node that is in no
-    triangle and not listed there is dropped as in no element.
-    """
-    n = scatter.xyz.shape[0]
-    triangles = meshed[triangles_local]
+def _dropped(scatter: sc.ScatterSet, meshed: np.ndarray, triangles_local: np.ndarray,
+             extra_dropped: Sequence[tuple]) -> tuple:
+    """``(rows (d,), reasons)``: the scatter set's own drops, then ``extra_dropped`` (pairs of
+    local indices into ``meshed`` and a reason), then every meshed node in no triangle."""
     dropped: List[np.ndarray] = [scatter.dropped]
     reasons: List[str] = list(scatter.dropped_reasons)
     accounted = np.zeros(meshed.size, dtype=bool)
@@ -49,44 +45,73 @@ def _assemble(scatter: sc.ScatterSet, meshed: np.ndarray, triangles_local: np.nd
     orphans = np.flatnonzero(~accounted)
     dropped.append(meshed[orphans])
     reasons.extend([sc.NO_ELEMENT] * orphans.size)
-    all_dropped = np.concatenate(dropped).astype(np.int64)
-    order = np.argsort(all_dropped, kind="stable")
-    element_ids, materials = format_elements(triangles, material)
-    in_mesh = np.zeros(n, dtype=bool)
-    in_mesh[triangles.ravel()] = True
-    assert in_mesh.sum() + all_dropped.size == n, "every node is meshed or dropped"
-    return Mesh(
-        nodes=scatter.xyz,
-        triangles=triangles,
-        boundary=boundary,
-        boundary_rings=tuple(meshed[r] for r in rings_local),
-        dropped=all_dropped[order],
-        dropped_reasons=tuple(reasons[i] for i in order),
-        element_ids=element_ids,
-        materials=materials,
-        crs=scatter.crs,
-    )
+    rows = np.concatenate(dropped).astype(np.int64)
+    order = np.argsort(rows, kind="stable")
+    return rows[order], tuple(reasons[i] for i in order)
+
+
+def _assemble(scatter: sc.ScatterSet, meshed: np.ndarray, triangulation: Triangulation, keep: np.ndarray,
+              boundary_polygon, material, z_is_depth: bool, rings_local=None) -> Mesh:
+    """The Mesh of the kept triangles over the ``meshed`` subset of the scatter set.
+
+    ``rings_local``: the kept triangles' boundary rings on ``meshed``, where already known.
+    """
+    triangles_local = triangulation.triangles[keep]
+    if triangles_local.shape[0] == 0:
+        raise ValueError(
+            "no element is left after filtering: every element lay outside the boundary or had three "
+            "boundary nodes (the paper's rule); use the centroid filter, or give more nodes")
+    rows, reasons = _dropped(scatter, meshed, triangles_local,
+                             [(triangulation.left_out, sc.COINCIDENT), (triangulation.degenerate, sc.DEGENERATE)])
+    mesh = Mesh.from_input(
+        scatter.xyz, meshed[triangles_local], material=material, boundary=boundary_polygon,
+        rings=None if rings_local is None else [meshed[r] for r in rings_local],
+        dropped_rows=rows, dropped_reasons=reasons, crs=scatter.crs, z_is_depth=z_is_depth)
+    assert mesh.nodes.shape[0] + rows.size == scatter.xyz.shape[0], "every node is meshed or dropped"
+    return mesh
+
+
+def find_boundary(xyz, method: str = "adaptive", *, tightness: float = 1.0,
+                  progress: Optional[Progress] = None) -> Boundary:
+    """Steps 1 to 3 on ``xyz (n, 3)``: the boundary, its rings as input rows and its polygon with
+    the nodes' z at its vertices. Nodes without a depth and repeated positions are left out."""
+    _check_choices(method, FILTERS[0], 1)
+    scatter = sc.read_scatter_set(xyz)
+    usable = scatter.usable
+    found = _detect(scatter, method, tightness, as_progress(progress))
+    return Boundary(rings=tuple(usable[r] for r in found.rings), polygon=found.polygon)
+
+
+def _detect(scatter: sc.ScatterSet, method: str, tightness: float, progress: Progress,
+            triangulation: Optional[Triangulation] = None) -> Boundary:
+    """The boundary of the usable nodes, on coordinates shifted to their centre (polygon unshifted)."""
+    xy = scatter.usable_xy
+    local = xy - centre_of(xy)
+    triangles = neighbours = None
+    if triangulation is not None:
+        triangles, neighbours = triangulation.triangles, triangulation.neighbours
+    return detect_boundary(local, method, progress, triangles=triangles, neighbours=neighbours,
+                           tightness=tightness, polygon_xyz=scatter.xyz[scatter.usable])
 
 
 def generate_mesh(xyz, *, boundary_method: str = "adaptive", filter: str = "centroid",
                   material=1, progress: Optional[Progress] = None,
-                  crs: Optional[str] = None, tightness: float = 1.0) -> Mesh:
+                  crs: Optional[str] = None, tightness: float = 1.0, z_is_depth: bool = True) -> Mesh:
     """The whole AutoMesh method on ``xyz (n, 3)``: scatter set, boundary, Delaunay, filter.
 
     ``filter`` is ``"centroid"`` (keep elements whose centroid is inside the boundary) or
     ``"boundary-nodes"`` (the paper's rule: delete elements with three boundary nodes).
     ``boundary_method`` is ``"adaptive"`` (default: islands, separate water bodies, local
     spacing) or ``"chetn"`` (the paper's tracing); ``tightness`` tunes ``"adaptive"``.
+    ``crs`` (authority id or WKT) and ``z_is_depth`` are carried to the Mesh.
     """
     _check_choices(boundary_method, filter, material)
     progress = as_progress(progress)
     scatter = sc.read_scatter_set(xyz, crs=crs)
     progress.report(0.02, f"scatter set: {scatter.usable.size} usable nodes, {scatter.dropped.size} set aside")
-    meshed = scatter.usable
-    xy = scatter.xyz[meshed, :2]
-    local = xy - centre_of(xy)
+    xy = scatter.usable_xy
     if boundary_method == "chetn":
-        found = detect_boundary(local, boundary_method, progress.step(0.02, 0.7), polygon_xy=xy)
+        found = _detect(scatter, boundary_method, tightness, progress.step(0.02, 0.7))
         progress.report(0.7, f"boundary: {found.nodes.size} boundary nodes")
         triangulation = triangulate(xy)
         progress.report(0.9, f"triangulation: {triangulation.triangles.shape[0]} triangles")
@@ -94,27 +119,22 @@ def generate_mesh(xyz, *, boundary_method: str = "adaptive", filter: str = "cent
         # Methods that carve the triangulation get it first, so Delaunay runs once.
         triangulation = triangulate(xy)
         progress.report(0.5, f"triangulation: {triangulation.triangles.shape[0]} triangles")
-        found = detect_boundary(local, boundary_method, progress.step(0.5, 0.9),
-                                triangles=triangulation.triangles, neighbours=triangulation.neighbours,
-                                tightness=tightness, polygon_xy=xy)
+        found = _detect(scatter, boundary_method, tightness, progress.step(0.5, 0.9), triangulation)
         progress.report(0.9, f"boundary: {found.nodes.size} boundary nodes in {len(found.rings)} rings")
-    boundary = found
+    rings = None
     if found.kept is not None:
         # The carved triangles are exactly those whose centroid is inside; the paper's rule then
         # also deletes those of them whose three nodes are boundary nodes.
         keep = found.kept.copy()
         if filter == "boundary-nodes":
             keep &= ~found.node_mask(xy.shape[0])[triangulation.triangles].all(axis=1)
+        else:
+            rings = found.rings
     else:
         keep = filter_elements(xy, triangulation.triangles, rule=filter,
-                               boundary_polygon=boundary.polygon,
-                               boundary_mask=found.node_mask(xy.shape[0]))
+                               boundary_polygon=found.polygon, boundary_mask=found.node_mask(xy.shape[0]))
     progress.report(1.0, f"filter ({filter}): kept {int(keep.sum())} of {keep.size} triangles")
-    return _assemble(
-        scatter, meshed, triangulation.triangles[keep],
-        [(triangulation.left_out, sc.COINCIDENT), (triangulation.degenerate, sc.DEGENERATE)],
-        boundary.polygon, found.rings, material,
-    )
+    return _assemble(scatter, scatter.usable, triangulation, keep, found.polygon, material, z_is_depth, rings)
 
 
 def _rings_on_polygon(xy: np.ndarray, polygon, tolerance: float) -> np.ndarray:
@@ -124,7 +144,8 @@ def _rings_on_polygon(xy: np.ndarray, polygon, tolerance: float) -> np.ndarray:
 
 
 def mesh_within_boundary(xyz, boundary_polygon, *, filter: str = "centroid", material=1,
-                         progress: Optional[Progress] = None, crs: Optional[str] = None) -> Mesh:
+                         progress: Optional[Progress] = None, crs: Optional[str] = None,
+                         z_is_depth: bool = True) -> Mesh:
     """Steps 4 to 6 inside a given boundary: ``xyz (n, 3)`` and a shapely (Multi)Polygon.
 
     Nodes outside the polygon are dropped; nodes on its rings (to within 1e-9 of the extent)
@@ -141,7 +162,7 @@ def mesh_within_boundary(xyz, boundary_polygon, *, filter: str = "centroid", mat
         raise ValueError("the boundary polygon has no area; give a polygon round the nodes")
     scatter = sc.read_scatter_set(xyz, crs=crs)
     usable = scatter.usable
-    xy = scatter.xyz[usable, :2]
+    xy = scatter.usable_xy
     extent = float(np.ptp(xy, axis=0).max())
     tolerance = 1e-9 * max(extent, 1.0)
     shapely.prepare(boundary_polygon)
@@ -162,17 +183,12 @@ def mesh_within_boundary(xyz, boundary_polygon, *, filter: str = "centroid", mat
     keep = filter_elements(mxy, triangulation.triangles, rule=filter,
                            boundary_polygon=boundary_polygon, boundary_mask=on_ring[inside])
     progress.report(1.0, f"filter ({filter}): kept {int(keep.sum())} of {keep.size} triangles")
-    outside = scatter.usable[~inside]
+    outside = usable[~inside]
     # Outside nodes are reported through the scatter set's own list, so add them there.
-    scatter_with_outside = sc.ScatterSet(
+    with_outside = sc.ScatterSet(
         xyz=scatter.xyz, usable=meshed,
         dropped=np.concatenate([scatter.dropped, outside]),
         dropped_reasons=scatter.dropped_reasons + (sc.OUTSIDE_BOUNDARY,) * outside.size,
-        crs=crs, units=scatter.units,
+        crs=crs,
     )
-    kept = triangulation.triangles[keep]
-    return _assemble(
-        scatter_with_outside, meshed, kept,
-        [(triangulation.left_out, sc.COINCIDENT), (triangulation.degenerate, sc.DEGENERATE)],
-        boundary_polygon, boundary_rings(mxy, kept), material,
-    )
+    return _assemble(with_outside, meshed, triangulation, keep, boundary_polygon, material, z_is_depth)

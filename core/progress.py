@@ -48,11 +48,6 @@ class Progress:
             self._on_progress(self._start + (self._end - self._start) * clamped, message)
         self.check()
 
-    def log(self, message: str) -> None:
-        """Pass a message on without moving the progress bar."""
-        if self._on_progress is not None:
-            self._on_progress(None, message)
-
     def check(self) -> None:
         """Raise :class:`Cancelled` if the caller asked to stop."""
         if self._is_cancelled is not None and self._is_cancelled():

@@ -1,6 +1,6 @@
 """Step 1 of CHETN-VI-47: read a depth-node scatter set.
 
-The scatter set is the input ``xyz (n, 3) float64`` with its CRS and units. Validation raises
+The scatter set is the input ``xyz (n, 3) float64`` with its CRS. Validation raises
 ``ValueError`` for what no mesh can be made from (wrong shape, non-finite or absurd x/y, fewer
 than three distinct points, all points on one line). Nodes that are individually unusable are not
 an error: they are set aside with a reason from :data:`DROP_REASONS` and reported as dropped.
@@ -42,8 +42,7 @@ class ScatterSet:
 
     ``xyz (n, 3) float64``: the nodes as given. ``usable (k,) int64``: ascending indices of the
     nodes that go on to meshing (finite z, first of any duplicate position). ``dropped (d,)``
-    with ``dropped_reasons`` (d strings): the rest. ``crs`` is an authority id or WKT, ``units``
-    the linear unit of x and y.
+    with ``dropped_reasons`` (d strings): the rest. ``crs`` is an authority id or WKT.
     """
 
     xyz: np.ndarray
@@ -51,7 +50,6 @@ class ScatterSet:
     dropped: np.ndarray
     dropped_reasons: tuple
     crs: Optional[str] = None
-    units: Optional[str] = "metre"
 
     @property
     def usable_xy(self) -> np.ndarray:
@@ -135,8 +133,7 @@ def check_not_collinear(xy: np.ndarray) -> None:
 
 
 def read_scatter_set(
-    xyz, *, crs: Optional[str] = None, units: Optional[str] = "metre"
-) -> ScatterSet:
+    xyz, *, crs: Optional[str] = None) -> ScatterSet:
     """Step 1: validate ``xyz (n, 3)`` and set aside nodes without a depth or repeated positions."""
     array = as_xyz(xyz)
     validate_xy(array[:, :2])
@@ -158,5 +155,4 @@ def read_scatter_set(
         dropped=dropped[order].astype(np.int64),
         dropped_reasons=tuple(reasons[i] for i in order),
         crs=crs,
-        units=units,
     )

@@ -1,12 +1,45 @@
-"""Mesh topology: the boundary rings of a triangle mesh, from its edges."""
+"""Mesh topology: signed areas, neighbours across edges, the boundary rings of a triangle mesh
+from its edges, and the polygon those rings bound."""
 
 from __future__ import annotations
 
 import math
 from collections import defaultdict
-from typing import Dict, List
+from typing import Dict, List, Sequence
 
 import numpy as np
+import shapely
+
+
+def signed_areas(xy: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """``(m,)``: the signed area of each triangle (> 0 counter-clockwise)."""
+    a, b, c = xy[triangles[:, 0]], xy[triangles[:, 1]], xy[triangles[:, 2]]
+    return 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+
+
+def orient_counter_clockwise(xy: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """``triangles (m, 3)`` reordered so that every one runs counter-clockwise."""
+    triangles = np.array(triangles, dtype=np.int64, copy=True)
+    clockwise = signed_areas(xy, triangles) < 0
+    triangles[clockwise, 1], triangles[clockwise, 2] = triangles[clockwise, 2], triangles[clockwise, 1].copy()
+    return triangles
+
+
+def triangle_neighbours(triangles: np.ndarray) -> np.ndarray:
+    """``(m, 3) int64``: the triangle across the edge opposite each vertex, -1 on the outside."""
+    m = triangles.shape[0]
+    n = int(triangles.max()) + 1 if m else 0
+    a = triangles[:, [1, 2, 0]].ravel().astype(np.int64)  # edge opposite vertex k: (k+1, k+2)
+    b = triangles[:, [2, 0, 1]].ravel().astype(np.int64)
+    key = np.minimum(a, b) * n + np.maximum(a, b)
+    order = np.argsort(key, kind="stable")
+    sorted_key = key[order]
+    same = np.flatnonzero(sorted_key[1:] == sorted_key[:-1])
+    neighbours = np.full(3 * m, -1, dtype=np.int64)
+    first, second = order[same], order[same + 1]
+    neighbours[first] = second // 3
+    neighbours[second] = first // 3
+    return neighbours.reshape(m, 3)
 
 
 def ring_area(xy: np.ndarray, ring: np.ndarray) -> float:
@@ -81,3 +114,42 @@ def boundary_rings(xy: np.ndarray, triangles: np.ndarray, edges: np.ndarray = No
     areas = [ring_area(xy, r) for r in rings]
     order = sorted(range(len(rings)), key=lambda i: (areas[i] >= 0, areas[i] if areas[i] < 0 else -areas[i]))
     return [rings[i] for i in order]
+
+
+def rings_polygon(xyz: np.ndarray, rings: Sequence[np.ndarray]):
+    """The shapely Polygon or MultiPolygon bounded by ``rings`` over ``xyz (n, 2 or 3)``:
+    clockwise exterior rings and counter-clockwise holes (z kept where ``xyz`` has it).
+
+    Each hole goes to the smallest exterior ring that contains it (a lake on an island sits in
+    the island's hole of the outer water, and its own islands belong to the lake).
+    """
+    rings = [np.asarray(r, dtype=np.int64) for r in rings]
+    if not rings:
+        return shapely.Polygon()
+    xy = xyz[:, :2]
+    areas = np.array([ring_area(xy, r) for r in rings])
+    exteriors = [i for i, a in enumerate(areas) if a < 0]
+    holes = [i for i, a in enumerate(areas) if a >= 0]
+    shells = np.array([shapely.Polygon(xy[rings[i]]) for i in exteriors], dtype=object)
+    inner_of = {k: [] for k in range(len(exteriors))}
+    if holes:
+        probes = shapely.points(np.array([_inner_point(xy, rings[i]) for i in holes]))
+        # The shells are the query side, which shapely prepares: a large shell is tested once
+        # against all the holes near it.
+        shell_index, hole_index = shapely.STRtree(probes).query(shells, predicate="contains")
+        owner = {}
+        # Largest shell first, so that the smallest one containing the hole is written last.
+        for h, k in sorted(zip(hole_index.tolist(), shell_index.tolist()), key=lambda p: (p[0], areas[exteriors[p[1]]])):
+            owner[h] = k
+        for h, k in sorted(owner.items()):
+            inner_of[k].append(xyz[rings[holes[h]]])
+    polygons = [shapely.Polygon(xyz[rings[i]], inner_of[k]) for k, i in enumerate(exteriors)]
+    return polygons[0] if len(polygons) == 1 else shapely.MultiPolygon(polygons)
+
+
+def _inner_point(xy: np.ndarray, ring: np.ndarray) -> np.ndarray:
+    """A point just inside a hole ring: the midpoint of its first edge, nudged into the hole."""
+    a, b = xy[ring[0]], xy[ring[1]]
+    middle = 0.5 * (a + b)
+    normal = np.array([-(b - a)[1], (b - a)[0]])  # left of a->b: inside a counter-clockwise ring
+    return middle + 1e-6 * normal

@@ -7,6 +7,8 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.spatial import Delaunay, QhullError
 
+from .topology import signed_areas
+
 
 @dataclass(frozen=True)
 class Triangulation:
@@ -24,20 +26,6 @@ class Triangulation:
 def centre_of(xy: np.ndarray) -> np.ndarray:
     """``(2,)``: the centre of the bounding box, to shift by before any geometry."""
     return 0.5 * (xy.min(axis=0) + xy.max(axis=0))
-
-
-def signed_areas(xy: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-    """``(m,)``: the signed area of each triangle (> 0 counter-clockwise)."""
-    a, b, c = xy[triangles[:, 0]], xy[triangles[:, 1]], xy[triangles[:, 2]]
-    return 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
-
-
-def orient_counter_clockwise(xy: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-    """``triangles (m, 3)`` reordered so that every one runs counter-clockwise."""
-    triangles = np.array(triangles, dtype=np.int64, copy=True)
-    clockwise = signed_areas(xy, triangles) < 0
-    triangles[clockwise, 1], triangles[clockwise, 2] = triangles[clockwise, 2], triangles[clockwise, 1].copy()
-    return triangles
 
 
 def triangulate(xy: np.ndarray) -> Triangulation:

@@ -27,7 +27,7 @@ def build(out: Path = OUT) -> Path:
     )
 
     from automesh.algorithms import compat
-    from automesh.algorithms.base import (
+    from automesh.algorithms.parameters import (
         BOUNDARY_METHOD_OPTIONS,
         DEFAULT_BOUNDARY_METHOD,
         DEPTH_OPTIONS,

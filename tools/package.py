@@ -16,8 +16,9 @@ ROOT = Path(__file__).resolve().parent.parent
 PLUGIN = "automesh"
 INCLUDE = ["metadata.txt", "__init__.py", "LICENSE", "README.md", "automesh_plugin", "algorithms", "core",
            "icons", "models"]
-SKIP_PARTS = {"__pycache__"}
+SKIP_PARTS = {"__pycache__", ".ruff_cache", ".pytest_cache", ".hypothesis"}
 SKIP_SUFFIXES = {".pyc", ".pyo", ".orig", ".rej", ".tmp"}
+SKIP_NAMES = {"ruff.toml"}  # lint settings, not the plugin
 
 
 def plugin_files(root: Path = ROOT):
@@ -27,7 +28,8 @@ def plugin_files(root: Path = ROOT):
             yield path
         elif path.is_dir():
             for file in sorted(path.rglob("*")):
-                if file.is_file() and not (SKIP_PARTS & set(file.parts)) and file.suffix not in SKIP_SUFFIXES:
+                if (file.is_file() and not (SKIP_PARTS & set(file.parts)) and file.suffix not in SKIP_SUFFIXES
+                        and file.name not in SKIP_NAMES):
                     yield file
         else:
             raise SystemExit(f"package: {name} is missing from {root}")

@@ -5,42 +5,45 @@ round: every Delaunay triangle is judged against the node spacing round it, and 
 whatever edges the kept triangles leave. So it finds several water bodies and islands (holes),
 follows meshes whose spacing changes by orders of magnitude, and survey lines whose soundings
 are close along a line and far across. All of it is array work on the triangulation, except the
-repairs, which visit only the few nodes that need them.
+repairs, which visit only the few nodes that need them. The constants named below are defined,
+with their meaning and how they were chosen, at the top of the module.
 
-1. Spacing of a node. Its element size (the longest edge of its smallest well-shaped triangle,
-   no angle over 138 degrees), or the distance to its fourth nearest node where that is larger
-   (in an irregular scatter the smallest triangle round a node is much smaller than the
-   spacing). Land has no nodes, so a shore node's nearest nodes all lie in the water. On a
-   survey track (its eight nearest nodes lie in a line) whose next track is more than
-   ``ANISOTROPIC`` spacings away, the spacing is the distance to that track: the nearest
-   Delaunay neighbour more than 53 degrees off the line, near-duplicates from GPS noise ignored,
-   and at most ``ANISOTROPY`` times the sounding spacing (tracks further apart are separate
-   tracks, not a survey of the water between them).
-2. Too big. A triangle whose circumradius (the empty disk Delaunay guarantees) exceeds ``BIG``
-   times the spacing of its coarsest node, or whose longest edge exceeds ``LONG`` times it. The
-   coarsest node, so that an abrupt change of spacing (a fine channel survey beside a coarse
-   model) does not look like land.
-3. Gaps. Two rows of nodes closer together than the element size (the banks of a levee, a jetty,
-   a breakwater) leave a strip of triangles that are thin for their place: height over the
-   longest edge under ``THIN`` of the element size, and all three nodes with a node across (more
-   than 30 degrees off their line) closer than ``DOUBLE_ROW`` of their element size. They count
-   only in strips of at least ``STRIP`` triangles: a lone thin triangle between two close nodes
-   is common in any scatter.
-4. Carving. Removal starts at the convex hull, at islands (at least ``ISLAND`` neighbouring
-   triangles whose longest edge exceeds ``HOLE`` times their coarsest spacing) and at gap
-   strips, and spreads to neighbouring triangles that are too big or gaps. A big triangle deep
-   in the water with normal water all round stays.
+1. Spacing of a node (:func:`node_spacings`). Its element size (the longest edge of its
+   smallest well-shaped triangle, circumradius under WELL_SHAPED_RADIUS of the longest edge),
+   or the distance to its DENSITY_NEIGHBOUR-th nearest node where that is larger (in an
+   irregular scatter the smallest triangle round a node is much smaller than the spacing).
+   Land has no nodes, so a shore node's nearest nodes all lie in the water. On a survey track
+   (its TRACK_NEIGHBOURS nearest nodes lie in a line, flatness under TRACK_FLATNESS) whose next
+   track is more than TRACK_MIN_ANISOTROPY spacings away, the spacing is the distance to that
+   track: the nearest Delaunay neighbour off the line (sine above TRACK_OFF_LINE_SINE), edges
+   shorter than TRACK_NEAR_DUPLICATE of the along-track spacing (GPS noise) ignored, and at most
+   TRACK_MAX_ANISOTROPY times the sounding spacing (tracks further apart are separate tracks,
+   not a survey of the water between them).
+2. Too big (:func:`too_big`). A triangle whose circumradius (the empty disk Delaunay
+   guarantees) exceeds TOO_BIG_RADIUS times the spacing of its coarsest corner, or whose longest
+   edge exceeds TOO_BIG_EDGE times it. The coarsest corner, so that an abrupt change of spacing
+   (a fine channel survey beside a coarse model) does not look like land.
+3. Levee strips (:func:`levee_strips`). Two rows of nodes closer together than the element size
+   (the banks of a levee, a jetty, a breakwater) leave a strip of triangles that are thin for
+   their place, each corner with its other bank (the nearest node off its line, sine above
+   LEVEE_OFF_ROW_SINE) closer than LEVEE_BANK_DISTANCE of its element size, in strips of at
+   least LEVEE_STRIP_TRIANGLES.
+4. Carving (:func:`carve`). Removal starts at the convex hull, at island seeds
+   (:func:`island_seeds`: at least ISLAND_SEED_TRIANGLES neighbouring triangles whose longest
+   edge exceeds ISLAND_EDGE times their coarsest spacing) and at levee strips, and spreads to
+   neighbouring triangles that are too big or in a levee strip. A big triangle deep in the water
+   with normal water all round stays.
 5. Repair. A lone removed triangle with water all round is kept again. A node left in no
    triangle gets back its best-shaped one (no node in the water is dropped). A node where two
    parts of the mesh touch at one point (a bow-tie, which solvers reject) is mended by the change
-   of least area: keeping a gap of removed triangles, or dropping a dangling fan of one or two.
-   A pocket of removed triangles that such a repair closed off, holding no island or gap, is
-   kept again.
+   of least area: keeping a gap (a run of removed triangles between two kept fans round the
+   node), or dropping a dangling fan of one or two. A pocket of removed triangles that such a
+   repair closed off, holding no island seed or levee strip, is kept again.
 
-``tightness`` (default 1) scales ``BIG``, ``LONG`` and ``HOLE``: the one knob. Below 1 the
-boundary hugs the nodes more tightly (more islands open, more risk of cutting narrow water),
-above 1 it is looser. Ties are broken by coordinates, so the result does not depend on the order
-of the nodes.
+``tightness`` (default 1) scales TOO_BIG_RADIUS, TOO_BIG_EDGE and ISLAND_EDGE: the one knob.
+Below 1 the boundary hugs the nodes more tightly (more islands open, more risk of cutting narrow
+water), above 1 it is looser. Ties are broken by coordinates, so the result does not depend on
+the order of the nodes.
 """
 
 from __future__ import annotations
@@ -52,40 +55,36 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..progress import Progress, as_progress
+from ..topology import boundary_edges_of, triangle_neighbours
 
-BIG = 0.8
-LONG = 1.3
-HOLE = 2.5
-THIN = 0.45
-DOUBLE_ROW = 0.6
-WELL_SHAPED = 0.75  # circumradius over longest edge: 0.75 is a largest angle of about 138 degrees
-LINE_NEIGHBOURS = 8
-ANISOTROPY = 30.0
-ANISOTROPIC = 3.0
-TRACK_FLATNESS = 0.1
-STRIP = 8
-ISLAND = 3
-DENSITY_NEIGHBOUR = 4
-NEAR_DUPLICATE = 0.25
-OFF_ROW = 0.5  # sine of 30 degrees: the other row of a levee
-OFF_TRACK = 0.8  # sine of 53 degrees: the next survey line, clear of the noise along a track
+# Every constant below was chosen on the fidelity benchmark (bench/bench_fidelity.py: the real
+# meshes of ../shared/data/real and the synthetic cases of tools/synthetic.py) as the value that
+# kept every case's iou highest with one setting for all. Ratios are dimensionless: lengths are
+# measured in node spacings, so the rules hold at any survey density.
 
+# 1. Spacing of a node.
+WELL_SHAPED_RADIUS = 0.75  # circumradius / longest edge of a "well-shaped" triangle (largest angle under ~138 deg)
+DENSITY_NEIGHBOUR = 4  # the k-th nearest node whose distance is the spacing floor in an irregular scatter
+TRACK_NEIGHBOURS = 8  # nearest nodes whose main axis is a node's own survey line
+TRACK_FLATNESS = 0.1  # minor / major variance of those nodes below which they lie on a line (a track)
+TRACK_OFF_LINE_SINE = 0.8  # sine of 53 deg: an edge this far off the line reaches the next track
+TRACK_NEAR_DUPLICATE = 0.25  # of the along-track spacing: shorter edges are GPS noise, in any direction
+TRACK_MIN_ANISOTROPY = 3.0  # next track / sounding spacing above which the track spacing sets the scale
+TRACK_MAX_ANISOTROPY = 30.0  # beyond this many sounding spacings tracks are separate, not one survey
 
-def triangle_neighbours(triangles: np.ndarray) -> np.ndarray:
-    """``(m, 3) int64``: the triangle across the edge opposite each vertex, -1 on the hull."""
-    m = triangles.shape[0]
-    n = int(triangles.max()) + 1 if m else 0
-    a = triangles[:, [1, 2, 0]].ravel().astype(np.int64)  # edge opposite vertex k: (k+1, k+2)
-    b = triangles[:, [2, 0, 1]].ravel().astype(np.int64)
-    key = np.minimum(a, b) * n + np.maximum(a, b)
-    order = np.argsort(key, kind="stable")
-    sorted_key = key[order]
-    same = np.flatnonzero(sorted_key[1:] == sorted_key[:-1])
-    neighbours = np.full(3 * m, -1, dtype=np.int64)
-    first, second = order[same], order[same + 1]
-    neighbours[first] = second // 3
-    neighbours[second] = first // 3
-    return neighbours.reshape(m, 3)
+# 2. Too big (both scaled by ``tightness``).
+TOO_BIG_RADIUS = 0.8  # circumradius / coarsest corner spacing above which a triangle is too big
+TOO_BIG_EDGE = 1.3  # longest edge / coarsest corner spacing above which a triangle is too big
+
+# 3. Levee strips: the thin triangles between two close rows of nodes.
+LEVEE_THINNESS = 0.45  # height over the longest edge / median corner element size below which a triangle is thin
+LEVEE_OFF_ROW_SINE = 0.5  # sine of 30 deg: an edge this far off a node's line reaches the other bank
+LEVEE_BANK_DISTANCE = 0.6  # other bank / element size below which a node's other bank is close
+LEVEE_STRIP_TRIANGLES = 8  # thin triangles side by side that make a strip (fewer are scatter quirks)
+
+# 4. Island seeds (the edge ratio scaled by ``tightness``).
+ISLAND_EDGE = 2.5  # longest edge / coarsest corner spacing of a triangle that can seed an island
+ISLAND_SEED_TRIANGLES = 3  # such triangles side by side that make an island (one alone is a quirk)
 
 
 def triangle_shape(xy: np.ndarray, triangles: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -319,18 +318,18 @@ def _groups(flags: np.ndarray, neighbours: np.ndarray) -> Tuple[np.ndarray, np.n
     return members, connected_components(graph, directed=False)[1]
 
 
-def _in_strips(flags: np.ndarray, neighbours: np.ndarray, least: int = 0) -> np.ndarray:
-    """``flags`` restricted to edge-connected groups of at least ``least`` (default STRIP) triangles."""
+def _in_groups(flags: np.ndarray, neighbours: np.ndarray, least: int) -> np.ndarray:
+    """``flags`` restricted to edge-connected groups of at least ``least`` triangles."""
     members, label = _groups(flags, neighbours)
     out = np.zeros_like(flags)
     if members.size:
-        out[members[np.bincount(label)[label] >= (least or STRIP)]] = True
+        out[members[np.bincount(label)[label] >= least]] = True
     return out
 
 
 def _refill_pockets(neighbours: np.ndarray, keep: np.ndarray, seeds: np.ndarray) -> None:
-    """Keep again every enclosed group of removed triangles that holds no island or gap seed: a
-    pocket of the outside that a bow-tie repair closed off, not an island."""
+    """Keep again every enclosed group of removed triangles that holds no island seed or levee
+    strip: a pocket of the outside that a bow-tie repair closed off, not an island."""
     removed, label = _groups(~keep, neighbours)
     if removed.size == 0:
         return
@@ -344,8 +343,6 @@ def _refill_pockets(neighbours: np.ndarray, keep: np.ndarray, seeds: np.ndarray)
 
 def _bow_tie_nodes(triangles: np.ndarray, neighbours: np.ndarray, keep: np.ndarray, n: int) -> np.ndarray:
     """Nodes with more than two boundary edges of the kept triangles."""
-    from ..topology import boundary_edges_of
-
     degree = np.bincount(boundary_edges_of(triangles, neighbours, keep).ravel(), minlength=n)
     return np.flatnonzero(degree > 2)
 
@@ -363,14 +360,14 @@ def node_spacings(xy: np.ndarray, triangles: np.ndarray, longest: np.ndarray, ra
     nearest node off its own line, and the spacing its triangles are judged by."""
     n = xy.shape[0]
     corners = corners if corners is not None else _Corners(triangles, n)
-    well = np.where(radius <= WELL_SHAPED * longest, longest, np.inf)
+    well = np.where(radius <= WELL_SHAPED_RADIUS * longest, longest, np.inf)
     element = corners.per_node(well, np.minimum, np.inf)
     element = np.where(np.isfinite(element), element, corners.per_node(longest, np.minimum, np.inf))
 
     # Each node's own line: the main axis of its nearest nodes (tree over a canonical order, so
     # the result does not depend on the order of the input rows).
     order = np.lexsort((xy[:, 1], xy[:, 0]))
-    k = min(LINE_NEIGHBOURS + 1, n)
+    k = min(TRACK_NEIGHBOURS + 1, n)
     sorted_xy = xy[order]
     distance, near = cKDTree(sorted_xy).query(sorted_xy, k=k, workers=-1)
     offsets = sorted_xy[near[:, 1:]] - sorted_xy[:, None, :]
@@ -393,20 +390,48 @@ def node_spacings(xy: np.ndarray, triangles: np.ndarray, longest: np.ndarray, ra
     length = np.hypot(vector[:, 0], vector[:, 1])
     sine = np.abs(vector[:, 0] * axis[start, 1] - vector[:, 1] * axis[start, 0]) / np.where(length > 0, length, 1)
     # A near-duplicate (GPS noise along a track) lies in any direction: it is not "across".
-    real = length >= NEAR_DUPLICATE * along[start]
-    across = corners.reduce(np.where(real & (sine > OFF_ROW), length, np.inf), np.minimum, np.inf)
+    real = length >= TRACK_NEAR_DUPLICATE * along[start]
+    across = corners.reduce(np.where(real & (sine > LEVEE_OFF_ROW_SINE), length, np.inf), np.minimum, np.inf)
     across = np.where(np.isfinite(across), across, element)
-    next_track = corners.reduce(np.where(real & (sine > OFF_TRACK), length, np.inf), np.minimum, np.inf)
+    next_track = corners.reduce(np.where(real & (sine > TRACK_OFF_LINE_SINE), length, np.inf), np.minimum, np.inf)
     next_track = np.where(np.isfinite(next_track), next_track, element)
     # Only on a survey track, where the next track is much further than the soundings are
-    # apart, does the next track set the spacing; tracks further apart than ANISOTROPY times
+    # apart, does the next track set the spacing; tracks further apart than TRACK_MAX_ANISOTROPY times
     # their sounding spacing are separate tracks, not a survey of the water between them. Land
     # has no nodes, so a shore node's nearest nodes are all in the water.
     density = np.empty(n)
     density[order] = base_scale(distance, element[order])
-    on_track = (flatness < TRACK_FLATNESS) & (next_track > ANISOTROPIC * density)
-    spacing = np.where(on_track, np.minimum(next_track, ANISOTROPY * along), density)
+    on_track = (flatness < TRACK_FLATNESS) & (next_track > TRACK_MIN_ANISOTROPY * density)
+    spacing = np.where(on_track, np.minimum(next_track, TRACK_MAX_ANISOTROPY * along), density)
     return element, across, spacing
+
+
+def too_big(radius: np.ndarray, longest: np.ndarray, coarsest: np.ndarray, tightness: float) -> np.ndarray:
+    """Rule 2, ``(m,) bool``: triangles too big for their place. ``radius``, ``longest`` and
+    ``coarsest`` (the spacing of the coarsest corner) are ``(m,)``."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return (radius / coarsest > TOO_BIG_RADIUS * tightness) | (longest / coarsest > TOO_BIG_EDGE * tightness)
+
+
+def island_seeds(longest: np.ndarray, coarsest: np.ndarray, neighbours: np.ndarray, tightness: float) -> np.ndarray:
+    """Rule 4, ``(m,) bool``: triangles that start an island: long for their place, in groups of
+    at least ISLAND_SEED_TRIANGLES (one alone is a quirk of the scatter)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        long = longest / coarsest > ISLAND_EDGE * tightness
+    return _in_groups(long, neighbours, ISLAND_SEED_TRIANGLES)
+
+
+def levee_strips(triangles: np.ndarray, height: np.ndarray, element: np.ndarray, across: np.ndarray,
+                 neighbours: np.ndarray) -> np.ndarray:
+    """Rule 3, ``(m,) bool``: the triangles of levee strips. A triangle is thin for its place
+    (``height`` over its longest edge under LEVEE_THINNESS of its corners' median element size)
+    with every corner's other bank (``across``, ``(n,)``) closer than LEVEE_BANK_DISTANCE of its
+    ``element`` size; it counts in strips of at least LEVEE_STRIP_TRIANGLES (a lone thin
+    triangle between two close nodes is common in any scatter and means nothing)."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        thin = height / np.median(element[triangles], axis=1) < LEVEE_THINNESS
+        banks_close = (across / element)[triangles].max(axis=1) < LEVEE_BANK_DISTANCE
+    return _in_groups(thin & banks_close, neighbours, LEVEE_STRIP_TRIANGLES)
 
 
 def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
@@ -425,24 +450,14 @@ def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
     longest, radius, height = triangle_shape(xy, triangles)
     element, across, spacing = node_spacings(xy, triangles, longest, radius, corners)
     progress.report(0.3)
-    corner_spacing = spacing[triangles]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        # Size is judged against the coarsest of the three nodes, so that an abrupt change of
-        # spacing (a fine channel survey in a coarse model) does not look like land.
-        coarsest = corner_spacing.max(axis=1)
-        round_size = radius / coarsest
-        long_size = longest / coarsest
-        hole = long_size > HOLE * tightness
-        gap = (height / np.median(element[triangles], axis=1) < THIN) & \
-              ((across / element)[triangles].max(axis=1) < DOUBLE_ROW)
-    # An island leaves several such triangles side by side; one alone is a quirk of the scatter.
-    hole = _in_strips(hole, neighbours, ISLAND)
-    # Gaps count where they form strips: a lone thin triangle between two close nodes is common
-    # in any scatter and means nothing.
-    gap = _in_strips(gap, neighbours)
-    removable = (round_size > BIG * tightness) | (long_size > LONG * tightness) | gap
+    # Size is judged against the coarsest of the three nodes, so that an abrupt change of
+    # spacing (a fine channel survey in a coarse model) does not look like land.
+    coarsest = spacing[triangles].max(axis=1)
+    islands = island_seeds(longest, coarsest, neighbours, tightness)
+    levees = levee_strips(triangles, height, element, across, neighbours)
+    removable = too_big(radius, longest, coarsest, tightness) | levees
     on_hull = (neighbours < 0).any(axis=1)
-    front = removable & (on_hull | hole | gap)
+    front = removable & (on_hull | islands | levees)
     keep = np.ones(triangles.shape[0], dtype=bool)
     while front.any():
         keep[front] = False
@@ -455,7 +470,9 @@ def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
     _refill_specks(neighbours, keep)
     rank = np.empty(n, dtype=np.int64)
     rank[np.lexsort((xy[:, 1], xy[:, 0]))] = np.arange(n)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        long_size = longest / coarsest
     keep = _repair(triangles, neighbours, keep, long_size, 0.5 * height * longest, corners, rank, progress)
-    _refill_pockets(neighbours, keep, hole | gap)
+    _refill_pockets(neighbours, keep, islands | levees)
     progress.report(1.0)
     return keep

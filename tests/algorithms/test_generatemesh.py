@@ -56,7 +56,7 @@ def test_memory_pointz_layer_gives_the_core_mesh(automesh_provider, projected_xy
     layer = memory_points(projected_xyz)
     result, context = run({"INPUT": layer})
     expected = generate_mesh(projected_xyz)
-    assert result["NODE_COUNT"] == expected.mesh_nodes.size
+    assert result["NODE_COUNT"] == expected.nodes.shape[0]
     assert result["ELEMENT_COUNT"] == expected.triangles.shape[0]
     assert result["DROPPED_COUNT"] == 0
     assert result["OUTPUT_CRS"] == "EPSG:32618"
@@ -69,7 +69,7 @@ def test_memory_pointz_layer_gives_the_core_mesh(automesh_provider, projected_xy
     for feature in mesh.getFeatures():
         ids.update(int(feature[k]) for k in ("n1", "n2", "n3"))
         assert feature.geometry().constGet().is3D()
-    assert ids == set(range(1, expected.mesh_nodes.size + 1))
+    assert ids == set(range(1, expected.nodes.shape[0] + 1))
     boundary = layer_of(result, "OUTPUT_BOUNDARY", context)
     assert boundary.featureCount() == 1 and boundary.crs().authid() == "EPSG:32618"
     assert boundary.getFeature(1).geometry().isGeosValid()
@@ -80,9 +80,9 @@ def test_depth_from_a_field_and_the_paper_filter(automesh_provider, projected_xy
     result, context = run({"INPUT": layer, "Z_FIELD": "depth", "FILTER": 0})
     expected = generate_mesh(projected_xyz, filter="boundary-nodes")
     assert result["ELEMENT_COUNT"] == expected.triangles.shape[0]
-    assert result["DROPPED_COUNT"] == expected.dropped.size
+    assert result["DROPPED_COUNT"] == expected.dropped_rows.size > 0, "the paper's filter drops nodes here"
     dropped = layer_of(result, "OUTPUT_DROPPED", context)
-    assert dropped.featureCount() == expected.dropped.size
+    assert dropped.featureCount() == expected.dropped_rows.size
     for feature in dropped.getFeatures():
         assert feature["reason"] == sc.NO_ELEMENT
         assert projected_xyz[feature["node_id"] - 1, 2] == pytest.approx(feature["z"])

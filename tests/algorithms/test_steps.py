@@ -81,7 +81,7 @@ def test_export_then_import_round_trip(automesh_provider, points, tmp_path):
     exported, _ = run("automesh:exportadh", {"INPUT": mesh_layer, "WATER_SURFACE": 1.0, "OUTPUT": str(target)})
     assert exported["OUTPUT"] == str(target)
     assert exported["HOTSTART"].endswith("base.hot") and exported["BOUNDARY_CONDITIONS"].endswith("base.bc")
-    written = adh.read_mesh(target)
+    written = adh.read(target)
     assert written.triangles.shape[0] == whole["ELEMENT_COUNT"]
     np.testing.assert_allclose(written.nodes[:, 2], -points[written_order(points, written), 2])
     mdal = QgsMeshLayer(str(target), "base", "mdal")
@@ -119,9 +119,10 @@ def test_export_of_a_triangle_layer_without_ids(automesh_provider, tmp_path):
         features.append(feature)
     layer.dataProvider().addFeatures(features)
     run("automesh:exportadh", {"INPUT": layer, "OUTPUT": str(tmp_path / "two.2dm")})
-    written = adh.read_mesh(tmp_path / "two.2dm")
+    written = adh.read(tmp_path / "two.2dm")
     assert written.nodes.shape == (4, 3) and written.triangles.shape == (2, 3)
-    assert [name for _, name in written.node_strings] == ["boundary_1"]
+    assert len(written.rings) == 1
+    assert [name for _, name in adh.parse_2dm(tmp_path / "two.2dm")[3]] == ["boundary_1"]
 
 
 def test_import_of_a_broken_file_says_which_line(automesh_provider, tmp_path):

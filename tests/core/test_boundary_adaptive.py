@@ -6,7 +6,7 @@ import pytest
 import shapely
 import synthetic
 
-from automesh.core import generate_mesh
+from automesh.core import find_boundary, generate_mesh
 from automesh.core.boundary import detect_boundary
 from automesh.core.boundary.adaptive import carve
 from automesh.core.topology import boundary_edges
@@ -41,16 +41,16 @@ def test_the_sample_island_is_open_and_the_inlet_and_river_are_meshed(harbour_me
     assert area.contains(shapely.Point(-900 + 150 * np.sin(500 / 200), 2500)), "the river is water"
     land = shapely.box(-1500, 100, -300, 250)
     assert shapely.intersection(area, land).area < 0.01 * land.area, "no web across the barrier"
-    assert harbour_mesh.dropped.size == 0
+    assert harbour_mesh.dropped_rows.size == 0
     assert bow_ties(harbour_mesh) == 0
-    assert len(harbour_mesh.boundary_rings) >= 2 and harbour_mesh.boundary.is_valid
+    assert len(harbour_mesh.rings) >= 2 and harbour_mesh.boundary.is_valid
 
 
 def test_the_default_is_adaptive_and_the_paper_stays_selectable(sample_xyz, harbour_mesh):
     paper = generate_mesh(sample_xyz, boundary_method="chetn")
-    assert len(paper.boundary_rings) == 1
+    assert len(paper.rings) == 1
     assert domain(paper).contains(shapely.Point(500, 1400)), "the paper's method webs the island"
-    assert len(harbour_mesh.boundary_rings) > len(paper.boundary_rings)
+    assert len(harbour_mesh.rings) > len(paper.rings)
 
 
 def test_separate_water_bodies_are_separate_polygons():
@@ -60,7 +60,7 @@ def test_separate_water_bodies_are_separate_polygons():
     xyz = np.column_stack([np.vstack([west, east]), np.ones(1600)])
     mesh = generate_mesh(xyz)
     assert mesh.boundary.geom_type == "MultiPolygon" and len(mesh.boundary.geoms) == 2
-    assert mesh.dropped.size == 0 and bow_ties(mesh) == 0
+    assert mesh.dropped_rows.size == 0 and bow_ties(mesh) == 0
     gap = shapely.box(600, 0, 1400, 500)
     assert shapely.intersection(domain(mesh), gap).area == 0
 
@@ -71,7 +71,7 @@ def test_synthetic_cases_fit_their_water(case, floor):
     xyz, truth = synthetic.CASES[case]()
     mesh = generate_mesh(xyz)
     assert fit(mesh, truth) >= floor
-    assert mesh.dropped.size == 0 and bow_ties(mesh) == 0
+    assert mesh.dropped_rows.size == 0 and bow_ties(mesh) == 0
 
 
 def test_the_narrow_channel_stays_and_the_land_strip_is_not_webbed():
@@ -84,14 +84,14 @@ def test_the_narrow_channel_stays_and_the_land_strip_is_not_webbed():
 
 def test_uniform_random_nodes_get_no_hole():
     mesh = generate_mesh(random_xyz(5000, seed=8))
-    holes = [r for r in mesh.boundary_rings[1:]]
-    assert not holes and mesh.dropped.size == 0
+    holes = [r for r in mesh.rings[1:]]
+    assert not holes and mesh.dropped_rows.size == 0
 
 
 def test_a_stray_node_far_out_is_meshed_not_dropped():
     xyz = np.vstack([random_xyz(2000, seed=1), [[5000.0, 5000.0, 1.0]]])
     mesh = generate_mesh(xyz)
-    assert mesh.dropped.size == 0 and bow_ties(mesh) == 0
+    assert mesh.dropped_rows.size == 0 and bow_ties(mesh) == 0
 
 
 def test_tightness_moves_the_boundary_and_is_checked(sample_xyz):
@@ -112,5 +112,12 @@ def test_carve_keeps_a_node_in_every_triangle_set():
 
 def test_detect_boundary_on_its_own_matches_the_pipeline(sample_xyz):
     xy = sample_xyz[:, :2]
-    alone = detect_boundary(xy - xy.mean(axis=0), "adaptive", polygon_xy=xy)
-    assert alone.polygon.equals(generate_mesh(sample_xyz).boundary)
+    alone = detect_boundary(xy - xy.mean(axis=0), "adaptive", polygon_xyz=xy)
+    mesh = generate_mesh(sample_xyz)
+    assert alone.polygon.equals(mesh.boundary)
+    found = find_boundary(sample_xyz)
+    assert found.polygon.equals(mesh.boundary)
+    assert [r.tolist() for r in found.rings] == [mesh.node_rows[r].tolist() for r in mesh.rings]
+    z = shapely.get_coordinates(found.polygon.exterior, include_z=True)[:, 2]
+    np.testing.assert_array_equal(z, sample_xyz[np.r_[found.rings[0], found.rings[0][:1]], 2],
+                                  "the polygon's z comes from its ring nodes")

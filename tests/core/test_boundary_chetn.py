@@ -4,8 +4,9 @@ import numpy as np
 import pytest
 import shapely
 
-from automesh.core.boundary import boundary_from_rings, chetn, signed_area
+from automesh.core.boundary import boundary_from_rings, chetn
 from automesh.core.boundary.chetn import chetn_boundary, rough_boundary, tighten_boundary
+from automesh.core.topology import ring_area as signed_area
 
 
 def ring_coords(xy, ring):

@@ -4,66 +4,73 @@ import numpy as np
 import pytest
 import shapely
 
-from automesh.core import generate_mesh, mesh_within_boundary, triangulate
+from automesh.core import find_boundary, generate_mesh, mesh_within_boundary, triangulate
 from automesh.core import scatter as sc
 from automesh.core.filtering import filter_elements
-from automesh.core.mesh import format_elements, triangle_quality
+from automesh.core.mesh import element_materials, triangle_quality
 from automesh.core.progress import Cancelled, Progress
-from automesh.core.triangulate import signed_areas
+from automesh.core.topology import boundary_rings, signed_areas
 
 from ..conftest import random_xyz
 
 
-def assert_valid_mesh(mesh):
+def assert_valid_mesh(mesh, xyz):
+    """The invariants of a Mesh made from the input ``xyz (n, 3)``."""
     xy = mesh.nodes[:, :2]
     areas = signed_areas(xy - xy.mean(axis=0), mesh.triangles)
     assert (areas > 0).all(), "counter-clockwise, no zero area"
     assert np.array_equal(mesh.element_ids, np.arange(1, mesh.triangles.shape[0] + 1))
     assert (mesh.materials >= 1).all()
-    in_mesh = np.zeros(mesh.nodes.shape[0], bool)
-    in_mesh[mesh.triangles.ravel()] = True
-    assert not (in_mesh[mesh.dropped]).any(), "a dropped node is not in an element"
-    assert in_mesh.sum() + mesh.dropped.size == mesh.nodes.shape[0], "every node accounted for"
-    assert len(mesh.dropped_reasons) == mesh.dropped.size
+    assert np.array_equal(np.unique(mesh.triangles), np.arange(mesh.nodes.shape[0])), "every node in an element"
+    np.testing.assert_array_equal(mesh.nodes, xyz[mesh.node_rows], "nodes are the input rows they came from")
+    assert not np.isin(mesh.dropped_rows, mesh.node_rows).any(), "a dropped node is not in an element"
+    assert mesh.nodes.shape[0] + mesh.dropped_rows.size == xyz.shape[0], "every node accounted for"
+    np.testing.assert_array_equal(mesh.dropped_xyz, xyz[mesh.dropped_rows])
+    assert len(mesh.dropped_reasons) == mesh.dropped_rows.size
     assert set(mesh.dropped_reasons) <= set(sc.DROP_REASONS)
+    rings = boundary_rings(xy, mesh.triangles)
+    assert [r.tolist() for r in mesh.rings] == [r.tolist() for r in rings], "rings of the mesh's own edges"
     # no two triangles overlap: their areas add up to the area of their union
     union = shapely.union_all(shapely.polygons(xy[mesh.triangles]))
     assert union.area == pytest.approx(areas.sum(), rel=1e-9)
 
 
 def test_uniform_set_meshes_every_node_with_the_centroid_filter(uniform_xyz):
+    before = uniform_xyz.copy()
     mesh = generate_mesh(uniform_xyz)
-    assert_valid_mesh(mesh)
-    assert mesh.dropped.size == 0
+    assert_valid_mesh(mesh, uniform_xyz)
+    assert mesh.dropped_rows.size == 0
     assert mesh.boundary.is_valid
     assert np.array_equal(mesh.nodes, uniform_xyz)
+    np.testing.assert_array_equal(uniform_xyz, before, "the core leaves its input as it is")
 
 
 def test_paper_filter_never_keeps_an_element_of_three_boundary_nodes(uniform_xyz):
     mesh = generate_mesh(uniform_xyz, filter="boundary-nodes")
-    assert_valid_mesh(mesh)
-    on_boundary = np.zeros(len(uniform_xyz), bool)
-    on_boundary[mesh.boundary_nodes] = True
-    assert not on_boundary[mesh.triangles].all(axis=1).any()
+    assert_valid_mesh(mesh, uniform_xyz)
+    traced = np.zeros(len(uniform_xyz), bool)
+    traced[np.concatenate(find_boundary(uniform_xyz).rings)] = True
+    assert not traced[mesh.node_rows][mesh.triangles].all(axis=1).any()
 
 
 def test_paper_filter_drops_nodes_on_sparse_sets_and_says_why():
     # The paper: "lower-density scatter sets displayed a tendency to drop a small number of nodes".
-    dropped = [generate_mesh(random_xyz(64, seed=s), filter="boundary-nodes") for s in range(10)]
-    assert sum(m.dropped.size for m in dropped) > 0
-    for mesh in dropped:
-        assert_valid_mesh(mesh)
+    sets = [random_xyz(64, seed=s) for s in range(10)]
+    meshes = [generate_mesh(xyz, filter="boundary-nodes") for xyz in sets]
+    assert sum(m.dropped_rows.size for m in meshes) > 0
+    for mesh, xyz in zip(meshes, sets):
+        assert_valid_mesh(mesh, xyz)
         assert set(mesh.dropped_reasons) <= {sc.NO_ELEMENT}
 
 
 def test_centroid_filter_removes_webbing_across_a_bay(sample_xyz):
     mesh = generate_mesh(sample_xyz)
-    assert_valid_mesh(mesh)
-    centroids = sample_xyz[mesh.triangles, :2].mean(axis=1)
+    assert_valid_mesh(mesh, sample_xyz)
+    centroids = mesh.nodes[mesh.triangles, :2].mean(axis=1)
     assert shapely.contains_xy(mesh.boundary, centroids[:, 0], centroids[:, 1]).all()
     # the land between sea and basin (y 60..300, away from the inlet) is not meshed
     land = shapely.box(-1500, 80, -200, 280)
-    triangles = shapely.polygons(sample_xyz[mesh.triangles, :2])
+    triangles = shapely.polygons(mesh.nodes[mesh.triangles, :2])
     assert shapely.area(shapely.intersection(triangles, land)).sum() < 0.02 * land.area
 
 
@@ -72,8 +79,8 @@ def test_dropped_nodes_keep_input_positions():
     xyz = np.vstack([xyz, xyz[:5]])
     xyz[10, 2] = np.nan
     mesh = generate_mesh(xyz)
-    assert_valid_mesh(mesh)
-    reasons = dict(zip(mesh.dropped.tolist(), mesh.dropped_reasons))
+    assert_valid_mesh(mesh, xyz)
+    reasons = dict(zip(mesh.dropped_rows.tolist(), mesh.dropped_reasons))
     assert reasons[10] == sc.NO_DEPTH
     assert all(reasons[i] == sc.DUPLICATE for i in range(300, 305))
 
@@ -127,11 +134,13 @@ def test_bad_options_say_what_to_choose(uniform_xyz, kwargs, words):
         generate_mesh(uniform_xyz, **kwargs)
 
 
-def test_elements_are_numbered_with_materials():
-    ids, materials = format_elements(np.zeros((4, 3), np.int64), 3)
-    assert ids.tolist() == [1, 2, 3, 4] and materials.tolist() == [3, 3, 3, 3]
+def test_elements_are_numbered_with_materials(uniform_xyz):
+    assert element_materials(4, 3).tolist() == [3, 3, 3, 3]
     with pytest.raises(ValueError, match="at least 1"):
-        format_elements(np.zeros((2, 3), np.int64), 0)
+        element_materials(2, 0)
+    mesh = generate_mesh(uniform_xyz, material=3)
+    assert mesh.element_ids.tolist() == list(range(1, mesh.triangles.shape[0] + 1))
+    assert set(mesh.materials.tolist()) == {3}
 
 
 def test_quality_of_an_equilateral_triangle():
@@ -170,11 +179,12 @@ def test_cancel_inside_the_boundary_loop_is_prompt():
 def test_mesh_within_a_given_boundary_drops_outside_nodes(uniform_xyz):
     square = shapely.box(200, 200, 800, 800)
     mesh = mesh_within_boundary(uniform_xyz, square)
-    assert_valid_mesh(mesh)
+    assert_valid_mesh(mesh, uniform_xyz)
     inside = shapely.intersects_xy(square, uniform_xyz[:, 0], uniform_xyz[:, 1])
-    reasons = dict(zip(mesh.dropped.tolist(), mesh.dropped_reasons))
+    assert (~inside).any()
+    reasons = dict(zip(mesh.dropped_rows.tolist(), mesh.dropped_reasons))
     assert all(reasons[i] == sc.OUTSIDE_BOUNDARY for i in np.flatnonzero(~inside))
-    assert mesh.boundary_rings and len(mesh.boundary_rings[0]) > 10
+    assert mesh.rings and len(mesh.rings[0]) > 10
 
 
 def test_mesh_within_the_detected_boundary_equals_generate_mesh(sample_xyz):

@@ -4,12 +4,12 @@ duplicate-heavy and UTM-offset sets, for every boundary method and filter."""
 import numpy as np
 import pytest
 import shapely
-from hypothesis import HealthCheck, given, settings
+from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
 from automesh.core import BOUNDARY_METHODS, FILTERS, generate_mesh
 from automesh.core.adh import MIN_ELEMENT_AREA
-from automesh.core.triangulate import signed_areas
+from automesh.core.topology import signed_areas
 
 settings.register_profile("automesh", deadline=None, derandomize=True, max_examples=25,
                           suppress_health_check=[HealthCheck.too_slow])
@@ -68,8 +68,8 @@ def mesh_or_none(xyz, **options):
     try:
         return generate_mesh(xyz, **options)
     except ValueError as error:
-        # Only sets that really have no area may be refused.
-        assert "one straight line" in str(error) or "at least three" in str(error)
+        # Only sets that really have no area, or none left by the paper's filter, may be refused.
+        assert any(words in str(error) for words in ("one straight line", "at least three", "no element is left"))
         return None
 
 
@@ -83,10 +83,10 @@ def check_invariants(xyz, mesh, rule):
     union = shapely.union_all(polygons)
     assert union.area == pytest.approx(areas.sum(), rel=1e-7), "no two triangles overlap"
     assert mesh.boundary.is_valid, shapely.is_valid_reason(mesh.boundary)
-    in_mesh = np.zeros(xyz.shape[0], bool)
-    in_mesh[mesh.triangles.ravel()] = True
-    assert in_mesh.sum() + mesh.dropped.size == xyz.shape[0], "every node meshed or dropped"
-    assert not in_mesh[mesh.dropped].any()
+    assert np.array_equal(np.unique(mesh.triangles), np.arange(mesh.nodes.shape[0])), "every node in an element"
+    assert np.array_equal(mesh.nodes, xyz[mesh.node_rows])
+    assert mesh.nodes.shape[0] + mesh.dropped_rows.size == xyz.shape[0], "every node meshed or dropped"
+    assert not np.isin(mesh.dropped_rows, mesh.node_rows).any()
     assert all(mesh.dropped_reasons)
     # every kept element lies inside the boundary (its centroid for the centroid rule; for the
     # paper's rule, it is never made of three boundary nodes)
@@ -94,21 +94,23 @@ def check_invariants(xyz, mesh, rule):
         c = xy[mesh.triangles].mean(axis=1)
         assert shapely.contains_xy(mesh.boundary, c[:, 0], c[:, 1]).all()
     else:
-        on_boundary = np.zeros(xyz.shape[0], bool)
-        on_boundary[np.concatenate(mesh.boundary_rings)] = True
+        vertices = {tuple(v) for v in shapely.get_coordinates(mesh.boundary).tolist()}
+        on_boundary = np.array([tuple(p) in vertices for p in xy.tolist()])
         assert not on_boundary[mesh.triangles].all(axis=1).any()
-    # the boundary encloses every usable node
+    # the boundary encloses every meshed node
     assert shapely.covers(mesh.boundary.buffer(1e-9 * max(1.0, np.ptp(xy, axis=0).max())),
-                          shapely.points(xy[in_mesh])).all()
+                          shapely.points(xy)).all()
 
 
 @pytest.mark.parametrize("method", BOUNDARY_METHODS)
 @pytest.mark.parametrize("rule", FILTERS)
 @given(xyz=scatter_sets())
 def test_invariants(method, rule, xyz):
+    before = xyz.copy()
     mesh = mesh_or_none(xyz, boundary_method=method, filter=rule)
-    if mesh is not None:
-        check_invariants(xyz, mesh, rule)
+    assume(mesh is not None)
+    check_invariants(xyz, mesh, rule)
+    np.testing.assert_array_equal(xyz, before, "the input is left as it is")
 
 
 def triangle_set(mesh):
@@ -124,8 +126,7 @@ def test_same_input_same_mesh_also_shuffled(method, xyz, seed):
     _, first = np.unique(xyz[:, :2], axis=0, return_index=True)
     xyz = xyz[np.sort(first)]
     mesh = mesh_or_none(xyz, boundary_method=method)
-    if mesh is None:
-        return
+    assume(mesh is not None)
     again = generate_mesh(xyz.copy(), boundary_method=method)
     np.testing.assert_array_equal(mesh.triangles, again.triangles)
     order = np.random.default_rng(seed).permutation(xyz.shape[0])

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 import realdata
 
-from automesh.core import adh, generate_mesh
+from automesh.core import Mesh, adh, generate_mesh
 from automesh.core.topology import boundary_edges, boundary_rings
 
 
@@ -19,15 +19,15 @@ def shinnecock():
 
 def test_the_human_shinnecock_mesh_round_trips_through_the_adh_writer(tmp_path):
     xyz, triangles = shinnecock()
-    materials = np.ones(triangles.shape[0], dtype=np.int64)
-    paths = adh.export_adh(tmp_path / "shinnecock.2dm", xyz, triangles, materials, crs="EPSG:32618",
-                           depth_positive_down=True, water_surface=0.0)
-    back = adh.read_mesh(paths["mesh"])
+    mesh = Mesh(nodes=xyz, triangles=triangles, materials=np.ones(triangles.shape[0], dtype=np.int64),
+                rings=tuple(boundary_rings(xyz[:, :2], triangles)), crs="EPSG:32618")
+    paths = adh.write(tmp_path / "shinnecock.2dm", mesh, water_surface=0.0)
+    back = adh.read(paths["mesh"])
     assert back.nodes.shape == (3070, 3) and back.triangles.shape == (5780, 3)
     np.testing.assert_array_equal(back.nodes[:, :2], xyz[:, :2])
     np.testing.assert_array_equal(back.nodes[:, 2], -xyz[:, 2])
     np.testing.assert_array_equal(back.triangles, triangles)
-    assert len(back.node_strings) == 1, "one boundary loop, no islands"
+    assert len(back.rings) == 1, "one boundary loop, no islands"
     hot = paths["hot"].read_text().split()
     depths = np.array(hot[hot.index("0", hot.index("TS")) + 2:-1], dtype=float)
     assert depths.size == 3070 and (depths >= 0).all()
@@ -36,14 +36,13 @@ def test_the_human_shinnecock_mesh_round_trips_through_the_adh_writer(tmp_path):
 
 def test_automesh_of_the_shinnecock_nodes_exports_for_adh(tmp_path):
     xyz, _ = shinnecock()
-    mesh = generate_mesh(xyz)
-    used, ids = mesh.mesh_nodes, mesh.node_ids
-    assert used.size + mesh.dropped.size == 3070
-    paths = adh.export_adh(tmp_path / "auto.2dm", mesh.nodes[used], ids[mesh.triangles] - 1, mesh.materials,
-                           crs="EPSG:32618")
-    back = adh.read_mesh(paths["mesh"])
+    mesh = generate_mesh(xyz, crs="EPSG:32618")
+    assert mesh.nodes.shape[0] + mesh.dropped_rows.size == 3070
+    paths = adh.write(tmp_path / "auto.2dm", mesh)
+    back = adh.read(paths["mesh"])
     assert back.triangles.shape[0] == mesh.triangles.shape[0]
-    assert len(back.node_strings) == len(boundary_rings(mesh.nodes[used, :2], ids[mesh.triangles] - 1))
+    _, _, _, strings, _ = adh.parse_2dm(paths["mesh"])
+    assert len(strings) == len(mesh.rings) == len(boundary_rings(mesh.nodes[:, :2], mesh.triangles))
 
 
 # Measured (bench/bench_fidelity.py): Shinnecock 0.9974 / 0.0026, Mississippi 0.9920 / 0.0078,
@@ -60,10 +59,10 @@ def test_the_adaptive_boundary_fits_the_human_meshes(name, floor, most_web):
     xy = realdata.project(nodes[:, :2], realdata.UTM_OF[name])
     truth = shapely.coverage_union_all(shapely.polygons(xy[triangles]))
     mesh = generate_mesh(np.column_stack([xy, nodes[:, 2]]))
-    domain = shapely.union_all(shapely.polygons(xy[mesh.triangles]))
+    domain = shapely.union_all(shapely.polygons(mesh.nodes[mesh.triangles, :2]))
     iou = shapely.intersection(domain, truth).area / shapely.union(domain, truth).area
     web = shapely.difference(domain, truth).area / truth.area
     assert iou >= floor and web <= most_web
-    assert mesh.dropped.size == 0
-    degree = np.bincount(boundary_edges(mesh.triangles).ravel(), minlength=xy.shape[0])
+    assert mesh.dropped_rows.size == 0
+    degree = np.bincount(boundary_edges(mesh.triangles).ravel(), minlength=mesh.nodes.shape[0])
     assert (degree <= 2).all(), "no bow-tie node"

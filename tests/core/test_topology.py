@@ -2,8 +2,7 @@
 
 import numpy as np
 
-from automesh.core.topology import boundary_edges, boundary_rings, ring_area
-from automesh.core.triangulate import orient_counter_clockwise
+from automesh.core.topology import boundary_edges, boundary_rings, orient_counter_clockwise, ring_area
 
 
 def grid_mesh(nx, ny, skip=()):

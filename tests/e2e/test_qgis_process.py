@@ -121,7 +121,7 @@ def test_sample_mesh_nodes_match_the_csv(tmp_path):
              f"OUTPUT_MESH={tmp_path / 'm.gpkg'}", f"OUTPUT_ADH={tmp_path / 'h.2dm'}")
     from automesh.core import adh
 
-    written = adh.read_mesh(tmp_path / "h.2dm")
+    written = adh.read(tmp_path / "h.2dm")
     depth = np.loadtxt(ROOT / "samples" / "harbour.csv", delimiter=",", skiprows=1, usecols=3)
     np.testing.assert_allclose(np.sort(-written.nodes[:, 2]), np.sort(depth))
 

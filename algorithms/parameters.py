@@ -1,0 +1,101 @@
+"""The parameters several algorithms share: their definitions, option lists and readers.
+
+Each ``add_*`` function adds parameters to an algorithm (names are the algorithm's class
+constants); each ``*_choice`` reads them back. No algorithm imports another algorithm.
+"""
+
+from __future__ import annotations
+
+from qgis.core import (
+    QgsProcessingParameterCrs,
+    QgsProcessingParameterEnum,
+    QgsProcessingParameterFeatureSource,
+    QgsProcessingParameterField,
+    QgsProcessingParameterNumber,
+)
+
+from . import compat
+
+# (core value, label) pairs; the index is the enum value scripts and models use: append, never renumber.
+BOUNDARY_METHOD_OPTIONS = (
+    ("chetn", "CHETN-VI-47 boundary tracing (the paper)"),
+    ("adaptive", "Adaptive: islands, separate water bodies, local spacing (default)"),
+)
+DEFAULT_BOUNDARY_METHOD = 1
+FILTER_OPTIONS = (
+    ("boundary-nodes", "Delete elements with three boundary nodes (CHETN-VI-47)"),
+    ("centroid", "Keep elements whose centroid is inside the boundary (the paper's proposed fix)"),
+)
+DEFAULT_FILTER = 1
+DEPTH_OPTIONS = (
+    (True, "Depth, positive down (soundings)"),
+    (False, "Elevation, positive up (bed level)"),
+)
+MESH_FILE_FILTER = (
+    "AdH / SMS 2D mesh, AdH 4.31 and later (*.2dm);;"
+    "Same mesh named .3dm, for older AdH 4.x and SMS projects (*.3dm)"
+)
+
+
+def add_scatter_parameters(alg) -> None:
+    """INPUT, Z_FIELD and TARGET_CRS: the same three for every algorithm reading depth nodes."""
+    alg.addParameter(QgsProcessingParameterFeatureSource(
+        alg.INPUT, alg.tr("Input point layer (depth nodes)"), [compat.SOURCE_POINT]))
+    alg.addParameter(QgsProcessingParameterField(
+        alg.Z_FIELD, alg.tr("Depth field (empty: the points' Z value)"), parentLayerParameterName=alg.INPUT,
+        type=compat.FIELD_NUMERIC, optional=True))
+    alg.addParameter(QgsProcessingParameterCrs(
+        alg.TARGET_CRS, alg.tr("Target CRS, projected in metres (empty: input CRS or UTM zone)"), optional=True))
+
+
+def add_boundary_parameters(alg) -> None:
+    """BOUNDARY_METHOD and TIGHTNESS."""
+    alg.addParameter(QgsProcessingParameterEnum(
+        alg.BOUNDARY_METHOD, alg.tr("Boundary method"), [label for _, label in BOUNDARY_METHOD_OPTIONS],
+        defaultValue=DEFAULT_BOUNDARY_METHOD))
+    tightness = QgsProcessingParameterNumber(
+        alg.TIGHTNESS, alg.tr("Boundary tightness (adaptive method; below 1 tighter, above 1 looser)"),
+        type=compat.NUMBER_DOUBLE, defaultValue=1.0, minValue=0.2, maxValue=5.0)
+    tightness.setFlags(tightness.flags() | compat.PARAMETER_ADVANCED)
+    alg.addParameter(tightness)
+
+
+def boundary_choice(alg, parameters, context):
+    """``(method name, tightness)`` from BOUNDARY_METHOD and TIGHTNESS."""
+    method = BOUNDARY_METHOD_OPTIONS[alg.parameterAsEnum(parameters, alg.BOUNDARY_METHOD, context)][0]
+    return method, alg.parameterAsDouble(parameters, alg.TIGHTNESS, context)
+
+
+def add_filter_parameters(alg) -> None:
+    """FILTER and MATERIAL."""
+    alg.addParameter(QgsProcessingParameterEnum(
+        alg.FILTER, alg.tr("Element filter"), [label for _, label in FILTER_OPTIONS], defaultValue=DEFAULT_FILTER))
+    alg.addParameter(QgsProcessingParameterNumber(
+        alg.MATERIAL, alg.tr("Material number of the elements"), type=compat.NUMBER_INTEGER,
+        defaultValue=1, minValue=1))
+
+
+def filter_choice(alg, parameters, context):
+    """``(filter name, material)`` from FILTER and MATERIAL."""
+    rule = FILTER_OPTIONS[alg.parameterAsEnum(parameters, alg.FILTER, context)][0]
+    return rule, alg.parameterAsInt(parameters, alg.MATERIAL, context)
+
+
+def add_adh_parameters(alg, advanced: bool = True) -> None:
+    """DEPTH_CONVENTION and WATER_SURFACE for the AdH files."""
+    depth = QgsProcessingParameterEnum(
+        alg.DEPTH_CONVENTION, alg.tr("Depth convention of z"), [label for _, label in DEPTH_OPTIONS],
+        defaultValue=0)
+    surface = QgsProcessingParameterNumber(
+        alg.WATER_SURFACE, alg.tr("Initial water surface elevation for the hotstart"),
+        type=compat.NUMBER_DOUBLE, defaultValue=0.0)
+    for parameter in (depth, surface):
+        if advanced:
+            parameter.setFlags(parameter.flags() | compat.PARAMETER_ADVANCED)
+        alg.addParameter(parameter)
+
+
+def adh_choice(alg, parameters, context):
+    """``(z is a depth, water surface)`` from DEPTH_CONVENTION and WATER_SURFACE."""
+    z_is_depth = DEPTH_OPTIONS[alg.parameterAsEnum(parameters, alg.DEPTH_CONVENTION, context)][0]
+    return z_is_depth, alg.parameterAsDouble(parameters, alg.WATER_SURFACE, context)
