@@ -20,6 +20,7 @@ from typing import Dict, Iterable, List, Optional, Sequence, Tuple
 
 import numpy as np
 
+from .bulk import collector_paused, text_rows
 from .mesh import Mesh
 from .topology import boundary_rings, signed_areas
 
@@ -139,13 +140,10 @@ def mesh_lines(mesh: Mesh, name: str) -> Iterable[str]:
     yield "MESH2D\n"
     yield f'MESHNAME "{_safe_name(name)}"\n'
     yield "NUM_MATERIALS_PER_ELEM 1\n"
-    materials = mesh.materials.tolist()
-    for i, (a, b, c) in enumerate(mesh.triangles.tolist(), start=1):
-        yield f"E3T {i} {a + 1} {b + 1} {c + 1} {int(materials[i - 1])}\n"
-    bed = mesh.bed_elevation.tolist()
-    for i, (x, y) in enumerate(mesh.nodes[:, :2].tolist(), start=1):
-        # repr: the shortest text that reads back to the same double (UTM keeps far below a mm).
-        yield f"ND {i} {x!r} {y!r} {bed[i - 1]!r}\n"
+    ids = mesh.triangles + 1
+    yield from text_rows("E3T %d %d %d %d %d\n", mesh.element_ids, ids[:, 0], ids[:, 1], ids[:, 2], mesh.materials)
+    yield from text_rows("ND %d %r %r %r\n", np.arange(1, mesh.nodes.shape[0] + 1), mesh.nodes[:, 0], mesh.nodes[:, 1],
+                         mesh.bed_elevation)
     for ring, ring_name in zip(mesh.rings, ring_names(mesh.rings)):
         yield from _string_lines("NS", np.r_[ring, ring[:1]] + 1, ring_name)
 
@@ -179,8 +177,9 @@ def write(path, mesh: Mesh, *, water_surface: float = 0.0, name: Optional[str] =
         prj_text = crs_wkt(mesh.crs)
     else:
         paths.pop("prj")
-    _atomic_write(paths["mesh"], mesh_lines(mesh, name or path.stem))
-    _atomic_write(paths["hot"], hotstart_lines(mesh, water_surface))
+    with collector_paused():
+        _atomic_write(paths["mesh"], mesh_lines(mesh, name or path.stem))
+        _atomic_write(paths["hot"], hotstart_lines(mesh, water_surface))
     _atomic_write(paths["bc"], bc_lines(mesh.materials, mesh.rings, title="AutoMesh"))
     if prj_text is not None:
         _atomic_write(paths["prj"], [prj_text + "\n"])
@@ -283,8 +282,7 @@ def hotstart_lines(mesh: Mesh, water_surface: float = 0.0) -> Iterable[str]:
     yield 'NAME "ioh"\n'
     yield "TIMEUNITS seconds\n"
     yield "TS 0 0\n"
-    for value in depths.tolist():
-        yield f"{value!r}\n"
+    yield from text_rows("%r\n", depths)
     yield "ENDDS\n"
 
 

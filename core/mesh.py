@@ -14,7 +14,7 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .topology import boundary_rings, orient_counter_clockwise, rings_polygon, signed_areas
+from .topology import boundary_rings, canonical_rings, orient_counter_clockwise, rings_polygon, signed_areas
 
 NO_ROW = -1  # node_rows of a node the mesher made (not an input point)
 
@@ -97,14 +97,14 @@ class Mesh:
         """Compact a mesh made on input points: ``triangles (M, 3)`` index ``xyz (n, 3)``; the
         nodes used by an element keep their input order, ``dropped_rows`` are the rest.
         ``rings``: the triangles' boundary rings as input rows, where already known."""
-        used = np.unique(triangles)
+        used = np.flatnonzero(np.bincount(triangles.ravel(), minlength=xyz.shape[0]))
         new_index = np.full(xyz.shape[0], -1, dtype=np.int64)
         new_index[used] = np.arange(used.size)
         compact = new_index[triangles]
         if rings is None:
             rings = boundary_rings(xyz[used, :2], compact)
         else:
-            rings = [new_index[r] for r in rings]
+            rings = canonical_rings(xyz[used, :2], [new_index[r] for r in rings])
         dropped_rows = np.zeros(0, np.int64) if dropped_rows is None else np.asarray(dropped_rows, np.int64)
         return cls(
             nodes=xyz[used], triangles=compact, materials=element_materials(compact.shape[0], material),
@@ -173,20 +173,22 @@ def mesh_from_corners(corner_xyz: np.ndarray, corner_ids: Optional[np.ndarray] =
 def triangle_quality(xy: np.ndarray, triangles: np.ndarray) -> dict:
     """Per-triangle ``area``, ``min_angle`` (degrees) and ``aspect_ratio`` (longest edge over the
     shortest altitude; 1.15 for an equilateral triangle), each ``(m,) float64``."""
-    a, b, c = (xy[triangles[:, k], :2] for k in range(3))
-    ab, bc, ca = b - a, c - b, a - c
-    area = 0.5 * np.abs(ab[:, 0] * (-ca[:, 1]) - ab[:, 1] * (-ca[:, 0]))
-    lengths = np.stack([np.hypot(*bc.T), np.hypot(*ca.T), np.hypot(*ab.T)], axis=1)  # opposite a, b, c
+    x, y = xy[:, 0], xy[:, 1]
+    a, b, c = triangles[:, 0], triangles[:, 1], triangles[:, 2]
+    # Squared lengths of the edges opposite each corner.
+    sa = (x[c] - x[b]) ** 2 + (y[c] - y[b]) ** 2
+    sb = (x[a] - x[c]) ** 2 + (y[a] - y[c]) ** 2
+    sc = (x[b] - x[a]) ** 2 + (y[b] - y[a]) ** 2
+    area = 0.5 * np.abs((x[b] - x[a]) * (y[c] - y[a]) - (y[b] - y[a]) * (x[c] - x[a]))
+    shortest = np.minimum(np.minimum(sa, sb), sc)
+    longest = np.maximum(np.maximum(sa, sb), sc)
+    middle = sa + sb + sc - shortest - longest
     with np.errstate(invalid="ignore", divide="ignore"):
-        # Law of cosines for the angle opposite each edge.
-        la, lb, lc = lengths[:, 0], lengths[:, 1], lengths[:, 2]
-        cos_a = (lb**2 + lc**2 - la**2) / (2 * lb * lc)
-        cos_b = (la**2 + lc**2 - lb**2) / (2 * la * lc)
-        cos_c = (la**2 + lb**2 - lc**2) / (2 * la * lb)
-        angles = np.degrees(np.arccos(np.clip(np.stack([cos_a, cos_b, cos_c], axis=1), -1.0, 1.0)))
-        longest = lengths.max(axis=1)
-        aspect = longest / (2.0 * area / longest)
-    return {"area": area, "min_angle": np.nan_to_num(angles.min(axis=1)), "aspect_ratio": aspect}
+        # The smallest angle is opposite the shortest edge (law of cosines).
+        cosine = (middle + longest - shortest) / (2.0 * np.sqrt(middle * longest))
+        min_angle = np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0)))
+        aspect = longest / (2.0 * area)
+    return {"area": area, "min_angle": np.nan_to_num(min_angle), "aspect_ratio": aspect}
 
 
 def quality_summary(quality: dict) -> str:

@@ -15,6 +15,7 @@ from .boundary import BOUNDARY_METHODS, Boundary, detect_boundary
 from .filtering import FILTERS, filter_elements
 from .mesh import Mesh
 from .progress import Progress, as_progress
+from .topology import boundary_edges_of, boundary_rings, canonical_rings, spatial_order
 from .triangulate import Triangulation, centre_of, triangulate
 
 
@@ -54,9 +55,13 @@ def _assemble(scatter: sc.ScatterSet, meshed: np.ndarray, triangulation: Triangu
               boundary_polygon, material, z_is_depth: bool, rings_local=None) -> Mesh:
     """The Mesh of the kept triangles over the ``meshed`` subset of the scatter set.
 
-    ``rings_local``: the kept triangles' boundary rings on ``meshed``, where already known.
+    ``rings_local``: the kept triangles' boundary rings on ``meshed``, where already known; else
+    they are traced from the triangulation's neighbours (linear, unlike matching all edges).
     """
     triangles_local = triangulation.triangles[keep]
+    if rings_local is None and triangles_local.shape[0]:
+        edges = boundary_edges_of(triangulation.triangles, triangulation.neighbours, keep)
+        rings_local = boundary_rings(scatter.xyz[meshed, :2], triangles_local, edges)
     if triangles_local.shape[0] == 0:
         raise ValueError(
             "no element is left after filtering: every element lay outside the boundary or had three "
@@ -72,54 +77,62 @@ def _assemble(scatter: sc.ScatterSet, meshed: np.ndarray, triangulation: Triangu
 
 
 def find_boundary(xyz, method: str = "adaptive", *, tightness: float = 1.0,
-                  progress: Optional[Progress] = None) -> Boundary:
+                  progress: Optional[Progress] = None, engine: str = "auto") -> Boundary:
     """Steps 1 to 3 on ``xyz (n, 3)``: the boundary, its rings as input rows and its polygon with
     the nodes' z at its vertices. Nodes without a depth and repeated positions are left out."""
     _check_choices(method, FILTERS[0], 1)
     scatter = sc.read_scatter_set(xyz)
-    usable = scatter.usable
-    found = _detect(scatter, method, tightness, as_progress(progress))
-    return Boundary(rings=tuple(usable[r] for r in found.rings), polygon=found.polygon)
+    meshed = _in_spatial_order(scatter)
+    triangulation = None if method == "chetn" else triangulate(scatter.xyz[meshed, :2], engine, ordered=True)
+    found = _detect(scatter.xyz[meshed], method, tightness, as_progress(progress), triangulation)
+    rings = canonical_rings(scatter.xyz[:, :2], [meshed[r] for r in found.rings])
+    return Boundary(rings=tuple(rings), polygon=found.polygon)
 
 
-def _detect(scatter: sc.ScatterSet, method: str, tightness: float, progress: Progress,
+def _in_spatial_order(scatter: sc.ScatterSet) -> np.ndarray:
+    """The usable nodes in the canonical spatial order: nodes near in space are near in memory,
+    which makes every step after faster; the order depends on the positions alone."""
+    return scatter.usable[spatial_order(scatter.usable_xy)]
+
+
+def _detect(xyz: np.ndarray, method: str, tightness: float, progress: Progress,
             triangulation: Optional[Triangulation] = None) -> Boundary:
-    """The boundary of the usable nodes, on coordinates shifted to their centre (polygon unshifted)."""
-    xy = scatter.usable_xy
-    local = xy - centre_of(xy)
-    triangles = neighbours = None
-    if triangulation is not None:
-        triangles, neighbours = triangulation.triangles, triangulation.neighbours
-    return detect_boundary(local, method, progress, triangles=triangles, neighbours=neighbours,
-                           tightness=tightness, polygon_xyz=scatter.xyz[scatter.usable])
+    """The boundary of the nodes ``xyz (k, 3)``, found on coordinates shifted to their centre
+    (the polygon unshifted, with z)."""
+    xy = xyz[:, :2]
+    return detect_boundary(xy - centre_of(xy), method, progress, triangulation=triangulation,
+                           tightness=tightness, polygon_xyz=xyz)
 
 
 def generate_mesh(xyz, *, boundary_method: str = "adaptive", filter: str = "centroid",
                   material=1, progress: Optional[Progress] = None,
-                  crs: Optional[str] = None, tightness: float = 1.0, z_is_depth: bool = True) -> Mesh:
+                  crs: Optional[str] = None, tightness: float = 1.0, z_is_depth: bool = True,
+                  engine: str = "auto") -> Mesh:
     """The whole AutoMesh method on ``xyz (n, 3)``: scatter set, boundary, Delaunay, filter.
 
     ``filter`` is ``"centroid"`` (keep elements whose centroid is inside the boundary) or
     ``"boundary-nodes"`` (the paper's rule: delete elements with three boundary nodes).
     ``boundary_method`` is ``"adaptive"`` (default: islands, separate water bodies, local
     spacing) or ``"chetn"`` (the paper's tracing); ``tightness`` tunes ``"adaptive"``.
-    ``crs`` (authority id or WKT) and ``z_is_depth`` are carried to the Mesh.
+    ``crs`` (authority id or WKT) and ``z_is_depth`` are carried to the Mesh. ``engine``: the
+    Delaunay engine (``"auto"``: PythonCDT where installed, else scipy's Qhull).
     """
     _check_choices(boundary_method, filter, material)
     progress = as_progress(progress)
     scatter = sc.read_scatter_set(xyz, crs=crs)
     progress.report(0.02, f"scatter set: {scatter.usable.size} usable nodes, {scatter.dropped.size} set aside")
-    xy = scatter.usable_xy
+    meshed = _in_spatial_order(scatter)
+    xy = scatter.xyz[meshed, :2]
     if boundary_method == "chetn":
-        found = _detect(scatter, boundary_method, tightness, progress.step(0.02, 0.7))
+        found = _detect(scatter.xyz[meshed], boundary_method, tightness, progress.step(0.02, 0.7))
         progress.report(0.7, f"boundary: {found.nodes.size} boundary nodes")
-        triangulation = triangulate(xy)
-        progress.report(0.9, f"triangulation: {triangulation.triangles.shape[0]} triangles")
+        triangulation = triangulate(xy, engine, ordered=True)
+        progress.report(0.9, triangulation.describe())
     else:
         # Methods that carve the triangulation get it first, so Delaunay runs once.
-        triangulation = triangulate(xy)
-        progress.report(0.5, f"triangulation: {triangulation.triangles.shape[0]} triangles")
-        found = _detect(scatter, boundary_method, tightness, progress.step(0.5, 0.9), triangulation)
+        triangulation = triangulate(xy, engine, ordered=True)
+        progress.report(0.5, triangulation.describe())
+        found = _detect(scatter.xyz[meshed], boundary_method, tightness, progress.step(0.5, 0.9), triangulation)
         progress.report(0.9, f"boundary: {found.nodes.size} boundary nodes in {len(found.rings)} rings")
     rings = None
     if found.kept is not None:
@@ -129,12 +142,12 @@ def generate_mesh(xyz, *, boundary_method: str = "adaptive", filter: str = "cent
         if filter == "boundary-nodes":
             keep &= ~found.node_mask(xy.shape[0])[triangulation.triangles].all(axis=1)
         else:
-            rings = found.rings
+            rings = found.rings  # the rings of exactly these triangles
     else:
         keep = filter_elements(xy, triangulation.triangles, rule=filter,
                                boundary_polygon=found.polygon, boundary_mask=found.node_mask(xy.shape[0]))
     progress.report(1.0, f"filter ({filter}): kept {int(keep.sum())} of {keep.size} triangles")
-    return _assemble(scatter, scatter.usable, triangulation, keep, found.polygon, material, z_is_depth, rings)
+    return _assemble(scatter, meshed, triangulation, keep, found.polygon, material, z_is_depth, rings)
 
 
 def _rings_on_polygon(xy: np.ndarray, polygon, tolerance: float) -> np.ndarray:
@@ -145,7 +158,7 @@ def _rings_on_polygon(xy: np.ndarray, polygon, tolerance: float) -> np.ndarray:
 
 def mesh_within_boundary(xyz, boundary_polygon, *, filter: str = "centroid", material=1,
                          progress: Optional[Progress] = None, crs: Optional[str] = None,
-                         z_is_depth: bool = True) -> Mesh:
+                         z_is_depth: bool = True, engine: str = "auto") -> Mesh:
     """Steps 4 to 6 inside a given boundary: ``xyz (n, 3)`` and a shapely (Multi)Polygon.
 
     Nodes outside the polygon are dropped; nodes on its rings (to within 1e-9 of the extent)
@@ -170,6 +183,7 @@ def mesh_within_boundary(xyz, boundary_polygon, *, filter: str = "centroid", mat
     on_ring = _rings_on_polygon(xy, boundary_polygon, tolerance)
     inside |= on_ring
     meshed = usable[inside]
+    meshed = meshed[spatial_order(scatter.xyz[meshed, :2])]
     if meshed.size < 3:
         raise ValueError(
             f"only {meshed.size} node(s) lie inside the boundary polygon; check that the polygon "
@@ -178,10 +192,11 @@ def mesh_within_boundary(xyz, boundary_polygon, *, filter: str = "centroid", mat
     sc.check_not_collinear(scatter.xyz[meshed, :2])
     progress.report(0.1, f"{meshed.size} nodes inside the boundary, {int((~inside).sum())} outside")
     mxy = scatter.xyz[meshed, :2]
-    triangulation = triangulate(mxy)
-    progress.report(0.7, f"triangulation: {triangulation.triangles.shape[0]} triangles")
+    triangulation = triangulate(mxy, engine, ordered=True)
+    progress.report(0.7, triangulation.describe())
+    on_ring = _rings_on_polygon(mxy, boundary_polygon, tolerance)
     keep = filter_elements(mxy, triangulation.triangles, rule=filter,
-                           boundary_polygon=boundary_polygon, boundary_mask=on_ring[inside])
+                           boundary_polygon=boundary_polygon, boundary_mask=on_ring)
     progress.report(1.0, f"filter ({filter}): kept {int(keep.sum())} of {keep.size} triangles")
     outside = usable[~inside]
     # Outside nodes are reported through the scatter set's own list, so add them there.

@@ -17,6 +17,32 @@ def signed_areas(xy: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     return 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
 
 
+def _spread_bits(v: np.ndarray) -> np.ndarray:
+    """Interleave zeros between the 32 low bits of ``v (n,) uint64`` (bit i goes to bit 2i)."""
+    v = v & np.uint64(0xFFFFFFFF)
+    for shift, mask in ((16, 0x0000FFFF0000FFFF), (8, 0x00FF00FF00FF00FF), (4, 0x0F0F0F0F0F0F0F0F),
+                        (2, 0x3333333333333333), (1, 0x5555555555555555)):
+        v = (v | (v << np.uint64(shift))) & np.uint64(mask)
+    return v
+
+
+def spatial_order(xy: np.ndarray) -> np.ndarray:
+    """``(n,) int64``: a canonical order of ``xy (n, 2)`` along a Z-order (Morton) curve, ties by
+    x then y. It depends on the positions alone, and neighbours in space end up near each other
+    in memory, which makes every gather over a mesh faster."""
+    if xy.shape[0] == 0:
+        return np.zeros(0, dtype=np.int64)
+    low = xy.min(axis=0)
+    extent = float((xy.max(axis=0) - low).max()) or 1.0
+    cells = np.floor((xy - low) * ((2**31 - 1) / extent)).astype(np.uint64)
+    key = _spread_bits(cells[:, 0]) | (_spread_bits(cells[:, 1]) << np.uint64(1))
+    order = np.argsort(key)
+    sorted_key = key[order]
+    if (sorted_key[1:] == sorted_key[:-1]).any():  # points closer than 2**-31 of the extent: rare
+        order = np.lexsort((xy[:, 1], xy[:, 0], key))
+    return order
+
+
 def orient_counter_clockwise(xy: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """``triangles (m, 3)`` reordered so that every one runs counter-clockwise."""
     triangles = np.array(triangles, dtype=np.int64, copy=True)
@@ -110,10 +136,22 @@ def boundary_rings(xy: np.ndarray, triangles: np.ndarray, edges: np.ndarray = No
             u, v = v, w
         rings.append(np.asarray(ring, dtype=np.int64))
     # The mesh runs on the left of its boundary edges: exteriors counter-clockwise. Reverse all.
-    rings = [r[::-1].copy() for r in rings]
-    areas = [ring_area(xy, r) for r in rings]
-    order = sorted(range(len(rings)), key=lambda i: (areas[i] >= 0, areas[i] if areas[i] < 0 else -areas[i]))
-    return [rings[i] for i in order]
+    return canonical_rings(xy, [r[::-1] for r in rings])
+
+
+def canonical_rings(xy: np.ndarray, rings: Sequence[np.ndarray]) -> List[np.ndarray]:
+    """``rings`` (simple, over ``xy (n, 2)``) in one canonical form, whatever found them: each
+    ring rotated to end at its smallest node index; exterior (clockwise) rings first, largest
+    first, then holes, largest first; equal areas by smallest node."""
+    rotated = []
+    for ring in rings:
+        ring = np.asarray(ring, dtype=np.int64)
+        last = int(np.argmin(ring))
+        rotated.append(np.roll(ring, ring.size - 1 - last))
+    areas = [ring_area(xy, r) for r in rotated]
+    order = sorted(range(len(rotated)),
+                   key=lambda i: (areas[i] >= 0, areas[i] if areas[i] < 0 else -areas[i], int(rotated[i][-1])))
+    return [rotated[i] for i in order]
 
 
 def rings_polygon(xyz: np.ndarray, rings: Sequence[np.ndarray]):

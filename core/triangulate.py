@@ -1,26 +1,43 @@
-"""Step 4 of CHETN-VI-47: Delaunay triangulation of the nodes (scipy's Qhull)."""
+"""Step 4 of CHETN-VI-47: Delaunay triangulation of the nodes (PythonCDT, or scipy's Qhull)."""
 
 from __future__ import annotations
 
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.spatial import Delaunay, QhullError
+from scipy.spatial import cKDTree
 
-from .topology import signed_areas
+from . import engine as engines
+from .topology import signed_areas, spatial_order
+
+# Nodes closer than this fraction of the extent coincide "to within rounding": the first (in
+# x, y order) is meshed, the rest are reported. Qhull alone would leave them out below about
+# 1e-14; PythonCDT's exact predicates would mesh them into needle triangles. Merging them first
+# gives both engines the same points.
+COINCIDENT_TOLERANCE = 1e-12
 
 
 @dataclass(frozen=True)
 class Triangulation:
     """``triangles (m, 3) int64``: counter-clockwise, indices into the points given, none of zero
     area. ``neighbours (m, 3) int64``: the triangle across the edge opposite each corner, -1 on
-    the outside. ``left_out (c,) int64``: points Qhull did not use as a vertex (coincident to
-    within rounding). ``degenerate (z,) int64``: points whose only triangles had zero area."""
+    the outside. ``left_out (c,) int64``: points left out as coincident with another to within
+    rounding. ``degenerate (z,) int64``: points whose only triangles had zero area. ``engine``:
+    the engine that ran (``"pythoncdt"`` or ``"qhull"``). ``tree``: a KD-tree of the points in
+    the canonical ``order (n,)`` (``tree.data`` is ``xy[order]`` shifted to its centre), built
+    once and reused by the steps after."""
 
     triangles: np.ndarray
     left_out: np.ndarray
     degenerate: np.ndarray
     neighbours: np.ndarray = None
+    engine: str = "qhull"
+    tree: cKDTree = None
+    order: np.ndarray = None
+
+    def describe(self) -> str:
+        """The log line of this step."""
+        return f"triangulation ({engines.describe(self.engine)}): {self.triangles.shape[0]} triangles"
 
 
 def centre_of(xy: np.ndarray) -> np.ndarray:
@@ -28,43 +45,50 @@ def centre_of(xy: np.ndarray) -> np.ndarray:
     return 0.5 * (xy.min(axis=0) + xy.max(axis=0))
 
 
-def triangulate(xy: np.ndarray) -> Triangulation:
+def coincident(tree: cKDTree) -> np.ndarray:
+    """``(n,) bool``: points of ``tree.data`` (in canonical order) within COINCIDENT_TOLERANCE
+    of the extent of an earlier point."""
+    local = tree.data
+    extent = float(np.ptp(local, axis=0).max())
+    pairs = tree.query_pairs(COINCIDENT_TOLERANCE * extent, output_type="ndarray")
+    later = np.zeros(local.shape[0], dtype=bool)
+    if pairs.size:
+        later[pairs.max(axis=1)] = True
+    return later
+
+
+def triangulate(xy: np.ndarray, engine: str = "auto", *, ordered: bool = False) -> Triangulation:
     """Delaunay triangulation of ``xy (n, 2)`` (distinct points, not all on one line), in a
     canonical order of the points, so the same point set always gives the same triangles.
 
-    Coordinates are shifted to their centre first: projected coordinates are ~1e6 m, and Qhull
-    loses digits on large offsets.
+    Coordinates are shifted to their centre first: projected coordinates are ~1e6 m, and the
+    engines lose digits on large offsets. ``engine``: ``"auto"`` (PythonCDT where installed),
+    ``"pythoncdt"`` or ``"qhull"``. ``ordered``: ``xy`` is already in the canonical order of
+    :func:`spatial_order`, which the pipeline sorts its nodes into once.
     """
-    # Qhull's answer for co-circular points (grids) depends on the input order: triangulate the
-    # points in lexicographic order so that the mesh depends on the point set alone.
-    order = np.lexsort((xy[:, 1], xy[:, 0]))
+    name = engines.resolve(engine)
+    # Cocircular points (grids) triangulate by input order: give the engine the points in a
+    # canonical order (along a space-filling curve, ties by x, y) so that the mesh depends on the
+    # point set alone.
+    order = np.arange(xy.shape[0]) if ordered else spatial_order(xy)
     local = (xy - centre_of(xy))[order]
-    try:
-        delaunay = Delaunay(local)
-    except QhullError as error:
-        raise ValueError(
-            "the triangulation failed: the nodes are (nearly) all on one line or coincide "
-            f"({str(error).splitlines()[0] if str(error) else 'Qhull error'}); check the coordinates"
-        ) from None
-    triangles = np.array(delaunay.simplices, dtype=np.int64)
-    neighbours = np.array(delaunay.neighbors, dtype=np.int64)
-    clockwise = signed_areas(local, triangles) < 0
-    # Swap corners 1 and 2 of clockwise triangles, and the neighbours opposite them with them.
-    triangles[clockwise, 1], triangles[clockwise, 2] = triangles[clockwise, 2], triangles[clockwise, 1].copy()
-    neighbours[clockwise, 1], neighbours[clockwise, 2] = neighbours[clockwise, 2], neighbours[clockwise, 1].copy()
+    tree = cKDTree(local)
+    merged = coincident(tree)
+    kept = np.flatnonzero(~merged)
+    triangles, neighbours = engines.delaunay(local[kept], name)
+    triangles = kept[triangles]
     areas = signed_areas(local, triangles)
     triangles = order[triangles]
-    # Zero area relative to the local scale: Qhull can return flat triangles on collinear nodes.
+    # Zero area relative to the local scale: an engine can return flat triangles on collinear nodes.
     extent = float(np.ptp(local, axis=0).max())
     flat = areas <= 1e-14 * extent * extent
     used = np.zeros(xy.shape[0], dtype=bool)
     used[triangles.ravel()] = True
-    kept = triangles[~flat]
-    renumber = np.full(triangles.shape[0] + 1, -1, dtype=np.int64)  # last slot: Qhull's -1
-    renumber[np.flatnonzero(~flat)] = np.arange(kept.shape[0])
-    kept_neighbours = renumber[neighbours[~flat]]
+    good = triangles[~flat]
+    renumber = np.full(triangles.shape[0] + 1, -1, dtype=np.int64)  # last slot: the engines' -1
+    renumber[np.flatnonzero(~flat)] = np.arange(good.shape[0])
+    good_neighbours = renumber[neighbours[~flat]]
     still_used = np.zeros(xy.shape[0], dtype=bool)
-    still_used[kept.ravel()] = True
-    left_out = np.flatnonzero(~used)
-    degenerate = np.flatnonzero(used & ~still_used)
-    return Triangulation(triangles=kept, left_out=left_out, degenerate=degenerate, neighbours=kept_neighbours)
+    still_used[good.ravel()] = True
+    return Triangulation(triangles=good, left_out=np.flatnonzero(~used), degenerate=np.flatnonzero(used & ~still_used),
+                         neighbours=good_neighbours, engine=name, tree=tree, order=order)

@@ -5,7 +5,8 @@
 #   1. QGIS and the scientific Python packages from the distribution (root only; else it prints
 #      the exact command to run and stops).
 #   2. .venv from /usr/bin/python3 with --system-site-packages: the distribution's numpy, scipy,
-#      pyproj, shapely and QGIS bindings stay; pip adds the test tools, and shapely 2 where the
+#      pyproj, shapely and QGIS bindings stay; pip adds the test tools, the plugin's optional
+#      dependencies (requirements-optional.txt: PythonCDT), and shapely 2 where the
 #      distribution's is older (Debian 12). That shapely is compiled here against the
 #      distribution's GEOS: a PyPI wheel brings its own GEOS, whose symbols clash with the GEOS
 #      QGIS links, and qgis_process then segfaults in shapely's predicates.
@@ -90,14 +91,14 @@ if [ ! -x "$VENV/bin/python" ]; then
 fi
 PY="$VENV/bin/python"
 stamp="$VENV/.requirements.stamp"
-want_stamp="$(cat requirements-dev.txt | sha256sum | cut -c1-16)-$("$SYS_PY" -c 'import numpy; print(numpy.__version__)')"
+want_stamp="$(cat requirements-dev.txt requirements-optional.txt | sha256sum | cut -c1-16)-$("$SYS_PY" -c 'import numpy; print(numpy.__version__)')"
 if [ ! -f "$stamp" ] || [ "$(cat "$stamp")" != "$want_stamp" ]; then
     # Pin numpy to the distribution's version so that pip never replaces it: the distribution's
     # GDAL, scipy and QGIS bindings are compiled against it.
     constraints="$VENV/constraints.txt"
     "$SYS_PY" -c 'import numpy; print("numpy==" + numpy.__version__)' > "$constraints"
-    say "installing the test tools into .venv"
-    "$PY" -m pip install -q --disable-pip-version-check -c "$constraints" -r requirements-dev.txt
+    say "installing the test tools and the plugin's optional dependencies into .venv"
+    "$PY" -m pip install -q --disable-pip-version-check -c "$constraints" -r requirements-dev.txt -r requirements-optional.txt
     if ! system_shapely_ok && ! venv_shapely_ok; then
         say "building shapely 2 against the distribution's GEOS (about 30 s, once)"
         "$PY" -m pip install -q --disable-pip-version-check -c "$constraints" --force-reinstall --no-deps \

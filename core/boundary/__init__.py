@@ -11,10 +11,9 @@ from dataclasses import dataclass
 from typing import Optional, Sequence
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ..progress import Progress, as_progress
-from ..topology import boundary_edges_of, boundary_rings, rings_polygon, triangle_neighbours
+from ..topology import boundary_edges_of, boundary_rings, rings_polygon
 from .adaptive import carve
 from .chetn import chetn_boundary
 
@@ -50,17 +49,15 @@ def boundary_from_rings(xy: np.ndarray, rings: Sequence[np.ndarray]) -> Boundary
     return Boundary(rings=rings, polygon=rings_polygon(xy, rings))
 
 
-def detect_boundary(xy: np.ndarray, method: str = "chetn", progress: Optional[Progress] = None,
-                    tree: Optional[cKDTree] = None, triangles: Optional[np.ndarray] = None,
-                    tightness: float = 1.0, neighbours: Optional[np.ndarray] = None,
+def detect_boundary(xy: np.ndarray, method: str = "chetn", progress: Optional[Progress] = None, *,
+                    triangulation=None, tightness: float = 1.0,
                     polygon_xyz: Optional[np.ndarray] = None) -> Boundary:
     """The boundary of ``xy (n, 2)`` (distinct, finite points) by ``method``.
 
     ``"chetn"``: the paper's tracing (one ring). ``"adaptive"``: carved from the Delaunay
-    ``triangles (m, 3)`` (with their ``neighbours``; both computed when not given), with islands
-    and separate water bodies; ``tightness`` is its one knob. The polygon is built on
-    ``polygon_xyz (n, 2 or 3)`` (default ``xy``): the same points in other coordinates, such as
-    unshifted and with their z.
+    ``triangulation`` of ``xy`` (made here when not given), with islands and separate water
+    bodies; ``tightness`` is its one knob. The polygon is built on ``polygon_xyz (n, 2 or 3)``
+    (default ``xy``): the same points in other coordinates, such as unshifted and with their z.
     """
     progress = as_progress(progress)
     if method not in BOUNDARY_METHODS:
@@ -69,16 +66,15 @@ def detect_boundary(xy: np.ndarray, method: str = "chetn", progress: Optional[Pr
         )
     polygon_xyz = xy if polygon_xyz is None else polygon_xyz
     if method == "chetn":
-        ring = chetn_boundary(xy, progress, tree)
+        ring = chetn_boundary(xy, progress)
         return boundary_from_rings(polygon_xyz, [ring])
-    if triangles is None:
+    if triangulation is None:
         from ..triangulate import triangulate
 
         triangulation = triangulate(xy)
-        triangles, neighbours = triangulation.triangles, triangulation.neighbours
-    if neighbours is None:
-        neighbours = triangle_neighbours(triangles)
-    kept = carve(xy, triangles, tightness=tightness, progress=progress, neighbours=neighbours)
+    triangles, neighbours = triangulation.triangles, triangulation.neighbours
+    kept = carve(xy, triangles, tightness=tightness, progress=progress, neighbours=neighbours,
+                 tree=triangulation.tree, order=triangulation.order)
     rings = boundary_rings(xy, triangles[kept], boundary_edges_of(triangles, neighbours, kept))
     boundary = boundary_from_rings(polygon_xyz, rings)
     return Boundary(rings=boundary.rings, polygon=boundary.polygon, kept=kept)

@@ -55,7 +55,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ..progress import Progress, as_progress
-from ..topology import boundary_edges_of, triangle_neighbours
+from ..topology import boundary_edges_of, spatial_order, triangle_neighbours
 
 # Every constant below was chosen on the fidelity benchmark (bench/bench_fidelity.py: the real
 # meshes of ../shared/data/real and the synthetic cases of tools/synthetic.py) as the value that
@@ -89,13 +89,16 @@ ISLAND_SEED_TRIANGLES = 3  # such triangles side by side that make an island (on
 
 def triangle_shape(xy: np.ndarray, triangles: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(longest edge, circumradius, height over the longest edge)``, each ``(m,)``."""
-    p = xy[triangles]
-    edges = np.stack([p[:, 2] - p[:, 1], p[:, 0] - p[:, 2], p[:, 1] - p[:, 0]], axis=1)
-    lengths = np.hypot(edges[..., 0], edges[..., 1])
-    area = 0.5 * np.abs(edges[:, 2, 0] * (-edges[:, 1, 1]) - edges[:, 2, 1] * (-edges[:, 1, 0]))
-    longest = lengths.max(axis=1)
+    x, y = xy[:, 0], xy[:, 1]
+    a, b, c = triangles[:, 0], triangles[:, 1], triangles[:, 2]
+    ax, ay, bx, by, cx, cy = x[a], y[a], x[b], y[b], x[c], y[c]
+    la = np.hypot(cx - bx, cy - by)  # the edge opposite each corner
+    lb = np.hypot(ax - cx, ay - cy)
+    lc = np.hypot(bx - ax, by - ay)
+    area = 0.5 * np.abs((bx - ax) * (cy - ay) - (by - ay) * (cx - ax))
+    longest = np.maximum(np.maximum(la, lb), lc)
     with np.errstate(divide="ignore", invalid="ignore"):
-        radius = lengths.prod(axis=1) / (4.0 * area)
+        radius = la * lb * lc / (4.0 * area)
         height = 2.0 * area / longest
     return longest, np.nan_to_num(radius, nan=np.inf, posinf=np.inf), np.nan_to_num(height)
 
@@ -107,6 +110,8 @@ class _Corners:
 
     def __init__(self, triangles: np.ndarray, n: int) -> None:
         nodes = triangles.ravel()
+        # Stable, so each node's corners keep their triangle order (timsort is near linear on
+        # the runs a spatially ordered mesh has).
         self.order = np.argsort(nodes, kind="stable")
         self.node = nodes[self.order]
         self.starts = np.searchsorted(self.node, np.arange(n + 1))
@@ -203,7 +208,7 @@ def _repair(triangles: np.ndarray, neighbours: np.ndarray, keep: np.ndarray, sco
     drop a dangling fan of one or two triangles (when no node is left without a triangle). A
     triangle changes at most once in that pass; whatever remains is then mended by keeping gaps
     only, so the repair always ends. Nodes are handled in the order of ``rank`` (their place in
-    x, y order), so the result does not depend on how the nodes are numbered.
+    the canonical spatial order), so the result does not depend on how the nodes are numbered.
     """
     n = corners.n
     star = _Star(triangles, neighbours, corners)
@@ -355,9 +360,11 @@ def base_scale(distance: np.ndarray, element: np.ndarray) -> np.ndarray:
 
 
 def node_spacings(xy: np.ndarray, triangles: np.ndarray, longest: np.ndarray, radius: np.ndarray,
-                  corners: Optional[_Corners] = None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+                  corners: Optional[_Corners] = None, tree: Optional[cKDTree] = None,
+                  order: Optional[np.ndarray] = None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(element, across, spacing)``, each ``(n,)``: a node's element size, its distance to the
-    nearest node off its own line, and the spacing its triangles are judged by."""
+    nearest node off its own line, and the spacing its triangles are judged by. ``tree``: a
+    KD-tree of ``xy[order]`` (shifted or not) in a canonical ``order``, where one exists."""
     n = xy.shape[0]
     corners = corners if corners is not None else _Corners(triangles, n)
     well = np.where(radius <= WELL_SHAPED_RADIUS * longest, longest, np.inf)
@@ -365,30 +372,36 @@ def node_spacings(xy: np.ndarray, triangles: np.ndarray, longest: np.ndarray, ra
     element = np.where(np.isfinite(element), element, corners.per_node(longest, np.minimum, np.inf))
 
     # Each node's own line: the main axis of its nearest nodes (tree over a canonical order, so
-    # the result does not depend on the order of the input rows).
-    order = np.lexsort((xy[:, 1], xy[:, 0]))
+    # that ties among equal distances do not depend on the order of the input rows).
+    if tree is None:
+        order = spatial_order(xy)
+        tree = cKDTree(xy[order])
     k = min(TRACK_NEIGHBOURS + 1, n)
-    sorted_xy = xy[order]
-    distance, near = cKDTree(sorted_xy).query(sorted_xy, k=k, workers=-1)
-    offsets = sorted_xy[near[:, 1:]] - sorted_xy[:, None, :]
-    cxx = (offsets[..., 0] ** 2).mean(axis=1)
-    cyy = (offsets[..., 1] ** 2).mean(axis=1)
-    cxy = (offsets[..., 0] * offsets[..., 1]).mean(axis=1)
+    sorted_xy = tree.data
+    distance, near = tree.query(sorted_xy, k=k, workers=-1)
+    # Offsets to all k nearest, the node itself included: its zero offset adds nothing to the sums.
+    sx, sy = sorted_xy[:, 0], sorted_xy[:, 1]
+    dx = sx[near] - sx[:, None]
+    dy = sy[near] - sy[:, None]
+    cxx = (dx * dx).sum(axis=1) / (k - 1)
+    cyy = (dy * dy).sum(axis=1) / (k - 1)
+    cxy = (dx * dy).sum(axis=1) / (k - 1)
     angle = np.empty(n)
     angle[order] = 0.5 * np.arctan2(2.0 * cxy, cxx - cyy)
+    cos_axis, sin_axis = np.cos(angle), np.sin(angle)
     # How flat the nearest nodes lie: minor over major variance (0 on a straight track).
     trace, det = cxx + cyy, cxx * cyy - cxy ** 2
     root = np.sqrt(np.maximum(trace ** 2 / 4 - det, 0))
     flatness = np.empty(n)
     flatness[order] = (trace / 2 - root) / np.maximum(trace / 2 + root, 1e-300)
-    axis = np.column_stack([np.cos(angle), np.sin(angle)])
     along = np.empty(n)
     along[order] = distance[:, min(2, k - 1)]  # the second nearest: one near-duplicate is ignored
 
     start, end = corners.node, corners.edge_end  # every edge out of a node, grouped by node
-    vector = xy[end] - xy[start]
-    length = np.hypot(vector[:, 0], vector[:, 1])
-    sine = np.abs(vector[:, 0] * axis[start, 1] - vector[:, 1] * axis[start, 0]) / np.where(length > 0, length, 1)
+    vx = xy[end, 0] - xy[start, 0]
+    vy = xy[end, 1] - xy[start, 1]
+    length = np.hypot(vx, vy)
+    sine = np.abs(vx * sin_axis[start] - vy * cos_axis[start]) / np.where(length > 0, length, 1)
     # A near-duplicate (GPS noise along a track) lies in any direction: it is not "across".
     real = length >= TRACK_NEAR_DUPLICATE * along[start]
     across = corners.reduce(np.where(real & (sine > LEVEE_OFF_ROW_SINE), length, np.inf), np.minimum, np.inf)
@@ -428,15 +441,19 @@ def levee_strips(triangles: np.ndarray, height: np.ndarray, element: np.ndarray,
     with every corner's other bank (``across``, ``(n,)``) closer than LEVEE_BANK_DISTANCE of its
     ``element`` size; it counts in strips of at least LEVEE_STRIP_TRIANGLES (a lone thin
     triangle between two close nodes is common in any scatter and means nothing)."""
+    a, b, c = element[triangles[:, 0]], element[triangles[:, 1]], element[triangles[:, 2]]
+    middle = np.maximum(np.minimum(a, b), np.minimum(np.maximum(a, b), c))  # the median of three, exactly, without a sort
     with np.errstate(divide="ignore", invalid="ignore"):
-        thin = height / np.median(element[triangles], axis=1) < LEVEE_THINNESS
+        thin = height / middle < LEVEE_THINNESS
         banks_close = (across / element)[triangles].max(axis=1) < LEVEE_BANK_DISTANCE
     return _in_groups(thin & banks_close, neighbours, LEVEE_STRIP_TRIANGLES)
 
 
 def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
-          progress: Optional[Progress] = None, neighbours: Optional[np.ndarray] = None) -> np.ndarray:
+          progress: Optional[Progress] = None, neighbours: Optional[np.ndarray] = None,
+          tree: Optional[cKDTree] = None, order: Optional[np.ndarray] = None) -> np.ndarray:
     """``(m,) bool``: which of the Delaunay ``triangles (m, 3)`` over ``xy (n, 2)`` are water.
+    ``tree`` and ``order``: the triangulation's KD-tree and canonical order, where known.
 
     Every node of ``triangles`` is in a kept triangle, and no node is a bow-tie.
     """
@@ -448,7 +465,10 @@ def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
         neighbours = triangle_neighbours(triangles)
     corners = _Corners(triangles, n)
     longest, radius, height = triangle_shape(xy, triangles)
-    element, across, spacing = node_spacings(xy, triangles, longest, radius, corners)
+    if tree is None:
+        order = spatial_order(xy)
+        tree = cKDTree(xy[order])
+    element, across, spacing = node_spacings(xy, triangles, longest, radius, corners, tree, order)
     progress.report(0.3)
     # Size is judged against the coarsest of the three nodes, so that an abrupt change of
     # spacing (a fine channel survey in a coarse model) does not look like land.
@@ -469,7 +489,7 @@ def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
     progress.report(0.7)
     _refill_specks(neighbours, keep)
     rank = np.empty(n, dtype=np.int64)
-    rank[np.lexsort((xy[:, 1], xy[:, 0]))] = np.arange(n)
+    rank[order] = np.arange(n)
     with np.errstate(divide="ignore", invalid="ignore"):
         long_size = longest / coarsest
     keep = _repair(triangles, neighbours, keep, long_size, 0.5 * height * longest, corners, rank, progress)

@@ -9,6 +9,7 @@ from hypothesis import strategies as st
 
 from automesh.core import BOUNDARY_METHODS, FILTERS, generate_mesh
 from automesh.core.adh import MIN_ELEMENT_AREA
+from automesh.core.engine import pythoncdt_version
 from automesh.core.topology import signed_areas
 
 settings.register_profile("automesh", deadline=None, derandomize=True, max_examples=25,
@@ -51,6 +52,8 @@ def utm_offset(rng, n):
     return rng.random((n, 2)) * 2000 + [583000.0, 4507000.0]
 
 
+ENGINES = ["qhull", pytest.param("pythoncdt", marks=pytest.mark.skipif(
+    pythoncdt_version() is None, reason="PythonCDT is not installed"))]
 KINDS = [uniform, clustered, gridded, collinear_heavy, duplicate_heavy, utm_offset]
 
 
@@ -102,12 +105,13 @@ def check_invariants(xyz, mesh, rule):
                           shapely.points(xy)).all()
 
 
+@pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("method", BOUNDARY_METHODS)
 @pytest.mark.parametrize("rule", FILTERS)
 @given(xyz=scatter_sets())
-def test_invariants(method, rule, xyz):
+def test_invariants(method, rule, engine, xyz):
     before = xyz.copy()
-    mesh = mesh_or_none(xyz, boundary_method=method, filter=rule)
+    mesh = mesh_or_none(xyz, boundary_method=method, filter=rule, engine=engine)
     assume(mesh is not None)
     check_invariants(xyz, mesh, rule)
     np.testing.assert_array_equal(xyz, before, "the input is left as it is")
@@ -118,17 +122,18 @@ def triangle_set(mesh):
     return {tuple(sorted(map(tuple, xy[t].tolist()))) for t in mesh.triangles}
 
 
+@pytest.mark.parametrize("engine", ENGINES)
 @pytest.mark.parametrize("method", BOUNDARY_METHODS)
 @given(xyz=scatter_sets(), seed=st.integers(0, 1000))
-def test_same_input_same_mesh_also_shuffled(method, xyz, seed):
+def test_same_input_same_mesh_also_shuffled(method, engine, xyz, seed):
     # Duplicate positions with different depths are kept first-come; give them one depth so
     # that the shuffled set is the same scatter set.
     _, first = np.unique(xyz[:, :2], axis=0, return_index=True)
     xyz = xyz[np.sort(first)]
-    mesh = mesh_or_none(xyz, boundary_method=method)
+    mesh = mesh_or_none(xyz, boundary_method=method, engine=engine)
     assume(mesh is not None)
-    again = generate_mesh(xyz.copy(), boundary_method=method)
+    again = generate_mesh(xyz.copy(), boundary_method=method, engine=engine)
     np.testing.assert_array_equal(mesh.triangles, again.triangles)
     order = np.random.default_rng(seed).permutation(xyz.shape[0])
-    shuffled = generate_mesh(xyz[order], boundary_method=method)
+    shuffled = generate_mesh(xyz[order], boundary_method=method, engine=engine)
     assert triangle_set(shuffled) == triangle_set(mesh)

@@ -1,0 +1,102 @@
+"""The Delaunay engines behind one function: PythonCDT where it is installed, scipy's Qhull otherwise.
+
+PythonCDT (``pip install pythoncdt``, MPL-2.0; Python bindings of the C++ CDT library) is about
+six times faster than Qhull on a million points, uses exact predicates, releases the GIL, and
+also does constrained edges and Delaunay refinement. scipy's Qhull ships with every QGIS, so the
+plugin works without PythonCDT. Both get the same distinct points in the same canonical order
+(see :func:`..triangulate.triangulate`), so they give the same triangles up to the choice among
+cocircular points.
+"""
+
+from __future__ import annotations
+
+from typing import Optional, Tuple
+
+import numpy as np
+
+ENGINES = ("auto", "pythoncdt", "qhull")
+INSTALL_HINT = "pip install pythoncdt"  # into QGIS's Python (OSGeo4W shell, or the QGIS Python console's pip)
+
+
+def pythoncdt_version() -> Optional[str]:
+    """The installed PythonCDT version, or None when it cannot be imported."""
+    try:
+        import pythoncdt
+    except ImportError:
+        return None
+    return getattr(pythoncdt, "__version__", "?")
+
+
+def resolve(engine: str = "auto") -> str:
+    """``"pythoncdt"`` or ``"qhull"``: the engine that will run for ``engine``."""
+    if engine not in ENGINES:
+        raise ValueError(f"unknown triangulation engine {engine!r}; choose one of {', '.join(ENGINES)}")
+    if engine == "auto":
+        return "pythoncdt" if pythoncdt_version() else "qhull"
+    if engine == "pythoncdt" and not pythoncdt_version():
+        raise ValueError(f"the PythonCDT engine is not installed; install it with: {INSTALL_HINT}")
+    return engine
+
+
+def describe(engine: str) -> str:
+    """A log phrase naming the engine that ran (and, for Qhull, how to get the faster one)."""
+    if engine == "pythoncdt":
+        return f"PythonCDT {pythoncdt_version()}"
+    hint = "" if pythoncdt_version() else f"; {INSTALL_HINT} makes this step about 6x faster"
+    return f"scipy Qhull{hint}"
+
+
+def delaunay(points: np.ndarray, engine: str) -> Tuple[np.ndarray, np.ndarray]:
+    """``(triangles (m, 3) int64, neighbours (m, 3) int64)`` of the Delaunay triangulation of
+    ``points (n, 2)`` (distinct, centred). Triangles run counter-clockwise; ``neighbours[t, k]``
+    is the triangle across the edge opposite corner ``k``, -1 on the outside. Raises
+    ``ValueError`` when the points span no area."""
+    if engine == "pythoncdt":
+        triangles, neighbours = _pythoncdt(points)
+    else:
+        triangles, neighbours = _qhull(points)
+    if triangles.shape[0] == 0:
+        raise ValueError(
+            "the triangulation failed: the nodes are (nearly) all on one line or coincide; check the coordinates")
+    return triangles, neighbours
+
+
+def _pythoncdt(points: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    import pythoncdt as cdt
+
+    # AUTO reorders the points by a KD-tree of their positions: deterministic for the canonical
+    # order the caller gives, and faster than inserting them as given (1.3 s against 2.2 s at 1M).
+    triangulation = cdt.Triangulation(cdt.VertexInsertionOrder.AUTO,
+                                      cdt.IntersectingConstraintEdges.NOT_ALLOWED, 0.0)
+    try:
+        triangulation.insert_vertices(np.ascontiguousarray(points, dtype=np.float64))
+        triangulation.erase_super_triangle()
+    except RuntimeError as error:
+        raise ValueError(f"the triangulation failed ({str(error).splitlines()[0]}); check the coordinates") from None
+    table = triangulation.triangles_array()
+    triangles = table["vertices"].astype(np.int64)
+    neighbours = table["neighbors"].astype(np.int64)
+    neighbours[neighbours == cdt.NO_NEIGHBOR] = -1
+    # CDT's neighbour k lies across edge (k, k+1), which is opposite corner k+2.
+    return triangles, np.ascontiguousarray(neighbours[:, [1, 2, 0]])
+
+
+def _qhull(points: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    from scipy.spatial import Delaunay, QhullError
+
+    from .topology import signed_areas
+
+    try:
+        result = Delaunay(points)
+    except QhullError as error:
+        raise ValueError(
+            "the triangulation failed: the nodes are (nearly) all on one line or coincide "
+            f"({str(error).splitlines()[0] if str(error) else 'Qhull error'}); check the coordinates"
+        ) from None
+    triangles = np.array(result.simplices, dtype=np.int64)
+    neighbours = np.array(result.neighbors, dtype=np.int64)
+    clockwise = signed_areas(points, triangles) < 0
+    # Swap corners 1 and 2 of clockwise triangles, and the neighbours opposite them with them.
+    triangles[clockwise, 1], triangles[clockwise, 2] = triangles[clockwise, 2], triangles[clockwise, 1].copy()
+    neighbours[clockwise, 1], neighbours[clockwise, 2] = neighbours[clockwise, 2], neighbours[clockwise, 1].copy()
+    return triangles, neighbours
