@@ -46,13 +46,10 @@ class DetectBoundary(AutoMeshAlgorithm):
         self.addOutput(QgsProcessingOutputNumber("BOUNDARY_NODE_COUNT", self.tr("Boundary nodes")))
 
     def run_algorithm(self, parameters, context, feedback):
-        source = self.parameterAsSource(parameters, self.INPUT, context)
-        z_field = self.parameterAsString(parameters, self.Z_FIELD, context)
-        requested = self.parameterAsCrs(parameters, self.TARGET_CRS, context)
         method, tightness = boundary_choice(self, parameters, context)
         steps = multi_step(3, feedback)
         steps.setCurrentStep(0)
-        points = read_scatter(source, z_field, requested, context, steps)
+        points = read_scatter(self, parameters, context, steps)
         steps.setCurrentStep(1)
         found = find_boundary(points.xyz, method, tightness=tightness, progress=core_progress(steps))
         steps.setCurrentStep(2)

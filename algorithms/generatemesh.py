@@ -18,16 +18,15 @@ from .base import AutoMeshAlgorithm
 from .layers import (
     BOUNDARY_FIELDS,
     DROPPED_FIELDS,
-    MESH_FIELDS,
     core_progress,
     crs_for_core,
     dropped_count,
     fields_of,
     multi_step,
     read_scatter,
+    triangle_output,
     write_boundary,
     write_dropped,
-    write_triangles,
 )
 from .parameters import (
     MESH_FILE_FILTER,
@@ -133,9 +132,6 @@ class GenerateMesh(AutoMeshAlgorithm):
 
     def run_algorithm(self, parameters, context, feedback):
         started = time.perf_counter()
-        source = self.parameterAsSource(parameters, self.INPUT, context)
-        z_field = self.parameterAsString(parameters, self.Z_FIELD, context)
-        requested = self.parameterAsCrs(parameters, self.TARGET_CRS, context)
         method, tightness = boundary_choice(self, parameters, context)
         rule, material = filter_choice(self, parameters, context)
         z_is_depth, surface = adh_choice(self, parameters, context)
@@ -143,7 +139,7 @@ class GenerateMesh(AutoMeshAlgorithm):
 
         steps = multi_step(4, feedback)
         steps.setCurrentStep(0)
-        points = read_scatter(source, z_field, requested, context, steps)
+        points = read_scatter(self, parameters, context, steps)
         target = points.crs
         feedback.pushInfo(f"reading: {time.perf_counter() - started:.1f} s")
 
@@ -160,9 +156,7 @@ class GenerateMesh(AutoMeshAlgorithm):
                                                fields_of(BOUNDARY_FIELDS), compat.WKB_POLYGON_Z, target)
         if boundary_sink is not None:
             write_boundary(boundary_sink, mesh.boundary)
-        mesh_sink, mesh_id = self.sink(parameters, self.OUTPUT_MESH, context,
-                                       fields_of(MESH_FIELDS), compat.WKB_POLYGON_Z, target)
-        write_triangles(mesh_sink, mesh, steps)
+        mesh_id = triangle_output(self, parameters, self.OUTPUT_MESH, context, mesh, target, steps)
         dropped_sink, dropped_id = self.sink(parameters, self.OUTPUT_DROPPED, context,
                                              fields_of(DROPPED_FIELDS), compat.WKB_POINT_Z, target)
         if dropped_sink is not None:
@@ -183,8 +177,10 @@ class GenerateMesh(AutoMeshAlgorithm):
         }
         steps.setCurrentStep(3)
         if adh_path:
+            stage = time.perf_counter()
             files = export_adh_files(adh_path, mesh, water_surface=surface, context=context, feedback=feedback)
             results[self.OUTPUT_ADH] = files["mesh"]
+            feedback.pushInfo(f"AdH files: {time.perf_counter() - stage:.1f} s")
         feedback.setProgress(100)
         feedback.pushInfo(f"done in {time.perf_counter() - started:.1f} s")
         return results

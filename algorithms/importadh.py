@@ -14,7 +14,7 @@ from qgis.core import (
 from ..core import adh
 from . import compat
 from .base import AutoMeshAlgorithm
-from .layers import MESH_FIELDS, NODE_FIELDS, crs_for_core, fields_of, qgis_crs, write_nodes, write_triangles
+from .layers import NODE_FIELDS, crs_for_core, fields_of, qgis_crs, triangle_output, write_nodes
 from .styles import style_mesh_triangles, style_on_load
 
 
@@ -58,8 +58,7 @@ class ImportAdh(AutoMeshAlgorithm):
             feedback.pushInfo(f"CRS from {path.with_suffix('.prj').name}: {crs.authid() or crs.description()}"
                               if crs.isValid() else "no CRS given and no .prj found: the layers have no CRS")
         feedback.pushInfo(mesh.summary())
-        sink, mesh_id = self.sink(parameters, self.OUTPUT_MESH, context, fields_of(MESH_FIELDS), compat.WKB_POLYGON_Z, crs)
-        write_triangles(sink, mesh, feedback)
+        mesh_id = triangle_output(self, parameters, self.OUTPUT_MESH, context, mesh, crs, feedback)
         node_sink, nodes_id = self.sink(parameters, self.OUTPUT_NODES, context, fields_of(NODE_FIELDS), compat.WKB_POINT_Z, crs)
         write_nodes(node_sink, mesh)
         style_on_load(context, mesh_id, style_mesh_triangles)

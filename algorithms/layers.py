@@ -24,6 +24,7 @@ from qgis.core import (
 )
 
 from ..core import crs as core_crs
+from ..core.bulk import collector_paused
 from ..core.mesh import Mesh
 from ..core.progress import Cancelled, Progress
 from ..core.scatter import NO_GEOMETRY
@@ -152,8 +153,8 @@ def _is_null(value) -> bool:
 
 
 def read_points(source: QgsProcessingFeatureSource, index: int, feedback) -> PointSet:
-    """Every point of ``source`` in its own CRS, in one pass; depth from field ``index`` (or the
-    geometry's Z for -1)."""
+    """Every point of ``source`` in its own CRS, in one pass through QGIS's features; depth from
+    field ``index`` (or the geometry's Z for -1). Works for every provider."""
     request = QgsFeatureRequest()
     if index >= 0:
         request.setSubsetOfAttributes([index])
@@ -182,6 +183,77 @@ def read_points(source: QgsProcessingFeatureSource, index: int, feedback) -> Poi
         fids.extend([feature.id()] * len(points))
     xyz = np.asarray(rows, dtype=np.float64).reshape(-1, 3)
     return PointSet(xyz=xyz, fids=np.asarray(fids, dtype=np.int64), crs=source.sourceCrs(), empty_fids=empty)
+
+
+def ogr_location(alg, parameters, name: str, context) -> Optional[Tuple[str, Optional[str], Optional[int]]]:
+    """``(path, layer name, layer index)`` when parameter ``name`` is a whole layer of a file that
+    GDAL/OGR reads (GeoPackage, shapefile, FlatGeobuf...), so that its columns can be read in
+    bulk; None for other providers, a selection, a feature limit, a filter or a subset string."""
+    from qgis.core import QgsProcessingFeatureSourceDefinition, QgsProviderRegistry
+
+    value = parameters.get(name)  # the raw value: only it tells whether a selection or limit applies
+    if isinstance(value, QgsProcessingFeatureSourceDefinition) and (
+            value.selectedFeaturesOnly or value.featureLimit >= 0 or getattr(value, "filterExpression", "")):
+        return None
+    layer = alg.parameterAsVectorLayer(parameters, name, context)
+    if layer is None or layer.providerType() != "ogr" or layer.subsetString():
+        return None
+    parts = QgsProviderRegistry.instance().decodeUri("ogr", layer.source())
+    path = parts.get("path")
+    if not path:
+        return None
+    return path, parts.get("layerName") or None, parts.get("layerId")
+
+
+def read_points_ogr(location, field: Optional[str], crs: QgsCoordinateReferenceSystem, feedback) -> Optional[PointSet]:
+    """The same as :func:`read_points` for a file layer, read by OGR as whole columns (GDAL's
+    Arrow stream as numpy: ten times faster on big files); None where that is not possible
+    (no GDAL 3.6 bindings, a layer OGR reads otherwise), and the caller reads feature by feature."""
+    try:
+        from osgeo import gdal, ogr  # noqa: F401 (ogr registers the vector drivers)
+    except ImportError:
+        return None
+    path, layer_name, layer_id = location
+    try:
+        dataset = gdal.OpenEx(path, gdal.OF_VECTOR | gdal.OF_READONLY)
+        if dataset is None:
+            return None
+        layer = dataset.GetLayerByName(layer_name) if layer_name else dataset.GetLayer(int(layer_id or 0))
+        if layer is None or not hasattr(layer, "GetArrowStreamAsNumPy"):
+            return None
+        definition = layer.GetLayerDefn()
+        names = [definition.GetFieldDefn(i).GetName() for i in range(definition.GetFieldCount())]
+        if field is not None and field not in names:
+            return None
+        layer.SetIgnoredFields([other for other in names if other != field])
+        fid_name = layer.GetFIDColumn() or "OGC_FID"
+        geometry_name = layer.GetGeometryColumn() or "wkb_geometry"
+        xyz_parts, fid_parts, empty_parts = [], [], []
+        for batch in layer.GetArrowStreamAsNumPy(options=["INCLUDE_FID=YES", "USE_MASKED_ARRAYS=YES"]):
+            check_cancelled(feedback)
+            if fid_name not in batch or geometry_name not in batch:
+                return None
+            fids = np.asarray(batch[fid_name], dtype=np.int64)
+            blobs = np.array(np.ma.getdata(batch[geometry_name]), dtype=object)
+            blobs[np.ma.getmaskarray(batch[geometry_name])] = None  # NULL geometries
+            geometries = shapely.from_wkb(blobs)
+            coords, owner = shapely.get_coordinates(geometries, include_z=True, return_index=True)
+            finite = np.isfinite(coords[:, :2]).all(axis=1)
+            coords, owner = coords[finite], owner[finite]
+            if field is not None:
+                values = np.ma.filled(np.ma.asarray(batch[field], dtype=np.float64), np.nan)
+                coords[:, 2] = values[owner]
+            has_point = np.zeros(fids.size, dtype=bool)
+            has_point[owner] = True
+            xyz_parts.append(coords)
+            fid_parts.append(fids[owner])
+            empty_parts.append(fids[~has_point])
+    except (RuntimeError, ValueError, TypeError, shapely.errors.GEOSException):
+        return None
+    if not xyz_parts:
+        return PointSet(xyz=np.zeros((0, 3)), fids=np.zeros(0, np.int64), crs=crs)
+    return PointSet(xyz=np.vstack(xyz_parts), fids=np.concatenate(fid_parts), crs=crs,
+                    empty_fids=np.concatenate(empty_parts).tolist())
 
 
 def choose_target_crs(points: PointSet, requested: QgsCoordinateReferenceSystem,
@@ -228,13 +300,21 @@ def choose_target_crs(points: PointSet, requested: QgsCoordinateReferenceSystem,
     return target
 
 
-def read_scatter(source, z_field: str, requested_crs, context, feedback) -> PointSet:
-    """Check the layer, read its nodes once, choose the CRS and transform the arrays to it: the
-    start of every algorithm that reads depth nodes."""
+def read_scatter(alg, parameters, context, feedback) -> PointSet:
+    """The depth nodes of ``alg``'s INPUT, Z_FIELD and TARGET_CRS: check the layer, read it once
+    (whole columns through OGR where it is a file, else feature by feature), choose the CRS and
+    transform the arrays to it. The start of every algorithm that reads depth nodes."""
+    source = alg.parameterAsSource(parameters, alg.INPUT, context)
+    z_field = alg.parameterAsString(parameters, alg.Z_FIELD, context)
+    requested = alg.parameterAsCrs(parameters, alg.TARGET_CRS, context)
     check_point_source(source)
     index = depth_field_index(source, z_field)
-    points = read_points(source, index, feedback)
-    target = choose_target_crs(points, requested_crs, feedback)
+    location = ogr_location(alg, parameters, alg.INPUT, context)
+    points = None if location is None else read_points_ogr(location, z_field or None, source.sourceCrs(), feedback)
+    how = " (whole columns through OGR)" if points is not None else ""
+    if points is None:
+        points = read_points(source, index, feedback)
+    target = choose_target_crs(points, requested, feedback)
     if points.xyz.shape[0] and target != points.crs:
         xy = core_crs.transform_xy(points.xyz[:, :2], crs_for_core(points.crs), crs_for_core(target))
         points.xyz = np.column_stack([xy, points.xyz[:, 2]])
@@ -247,6 +327,7 @@ def read_scatter(source, z_field: str, requested_crs, context, feedback) -> Poin
         )
     feedback.pushInfo(
         f"read {points.xyz.shape[0]} nodes in {target.authid()}"
+        + how
         + (f"; {len(points.empty_fids)} features without a point are reported as dropped" if points.empty_fids else "")
     )
     return points
@@ -372,33 +453,208 @@ def write_boundary(sink, polygon, name: str = "boundary") -> int:
     return len(features)
 
 
-def write_triangles(sink, mesh: Mesh, feedback, name: str = "mesh") -> int:
-    """One PolygonZ triangle per element of ``mesh`` with its AdH ids, material and quality."""
-    triangles = mesh.triangles
+def _triangle_rows(mesh: Mesh, start: int, stop: int) -> Tuple[np.ndarray, np.ndarray, List[list]]:
+    """``(wkb (k, 109) uint8, envelope (k, 4), columns)`` of elements ``start:stop``: the ISO WKB
+    PolygonZ of each (a closed ring of its three corners), its min x, max x, min y, max y, and
+    the attribute columns of MESH_FIELDS as lists."""
+    triangles = mesh.triangles[start:stop]
     count = triangles.shape[0]
-    corners = mesh.nodes[triangles[:, [0, 1, 2, 0]]]  # (m, 4, 3): closed ring
-    header = np.frombuffer(
-        np.array([1], "<u1").tobytes() + np.array([1003, 1, 4], "<u4").tobytes(), dtype=np.uint8
-    )
-    ring_bytes = np.ascontiguousarray(corners, dtype="<f8").view(np.uint8).reshape(count, -1)
-    blob = np.hstack([np.broadcast_to(header, (count, header.size)), ring_bytes])
-    ids = triangles + 1
+    header = np.frombuffer(struct.pack("<BIII", 1, 1003, 1, 4), dtype=np.uint8)
+    corners = np.ascontiguousarray(mesh.nodes[triangles[:, [0, 1, 2, 0]]], dtype="<f8")  # (k, 4, 3)
+    wkb = np.hstack([np.broadcast_to(header, (count, header.size)), corners.view(np.uint8).reshape(count, -1)])
+    x, y = corners[:, :3, 0], corners[:, :3, 1]
+    envelope = np.column_stack([x.min(axis=1), x.max(axis=1), y.min(axis=1), y.max(axis=1)])
     quality = mesh.quality
-    area, angle, aspect = quality["area"], quality["min_angle"], quality["aspect_ratio"]
-    element_ids, materials = mesh.element_ids, mesh.materials
-    for start in range(0, count, SINK_BATCH):
-        check_cancelled(feedback)
-        stop = min(start + SINK_BATCH, count)
-        features = []
-        for k in range(start, stop):
-            feature = QgsFeature()
-            feature.setGeometry(_geometry_from_wkb(blob[k].tobytes()))
-            feature.setAttributes([int(element_ids[k]), int(ids[k, 0]), int(ids[k, 1]), int(ids[k, 2]),
-                                   int(materials[k]), float(area[k]), float(angle[k]), float(aspect[k])])
-            features.append(feature)
-        _add_all(sink, features, name)
-        feedback.setProgress(100.0 * stop / max(count, 1))
+    columns = [list(range(start + 1, stop + 1)), *(triangles + 1).T.tolist(), mesh.materials[start:stop].tolist(),
+               *(quality[key][start:stop].tolist() for key in ("area", "min_angle", "aspect_ratio"))]
+    return wkb, envelope, columns
+
+
+def write_triangles(sink, mesh: Mesh, feedback, name: str = "mesh") -> int:
+    """One PolygonZ triangle per element of ``mesh`` into ``sink``, with its AdH ids, material
+    and quality (MESH_FIELDS)."""
+    count = mesh.triangles.shape[0]
+    with collector_paused():
+        for start in range(0, count, SINK_BATCH):
+            check_cancelled(feedback)
+            stop = min(start + SINK_BATCH, count)
+            wkb, _, columns = _triangle_rows(mesh, start, stop)
+            features = []
+            for k in range(stop - start):
+                feature = QgsFeature()
+                feature.setGeometry(_geometry_from_wkb(wkb[k].tobytes()))
+                feature.setAttributes([column[k] for column in columns])
+                features.append(feature)
+            _add_all(sink, features, name)
+            feedback.setProgress(100.0 * stop / max(count, 1))
     return count
+
+
+# --- GeoPackage files written in bulk -------------------------------------------------------------
+
+# A GeoPackage output gets GDAL's R-tree spatial index up to this many features; building it
+# costs about 8 microseconds a feature (16 s for a 2M-element mesh), more than all the rest of
+# the writing, and for big meshes the AdH mesh layer is the faster view anyway.
+GPKG_INDEX_LIMIT = 250_000
+GPKG_BATCH = 100_000
+GPKG_ROWS_PER_STATEMENT = 64  # 64 rows of 9 values stay far below SQLite's 32,766 parameters
+
+
+def gpkg_destination(parameters, name: str) -> Optional[str]:
+    """The file path when output ``name`` is a new GeoPackage given as a plain ``.gpkg`` path
+    (no layer name inside it, no appending), which :func:`write_gpkg` writes in bulk; else None
+    and the output goes through QGIS's feature sink."""
+    from qgis.core import QgsProcessingOutputLayerDefinition
+
+    # The raw value, not parameterAsOutputLayer: that would also register a layer to load.
+    value = parameters.get(name)
+    if isinstance(value, QgsProcessingOutputLayerDefinition):
+        if value.useRemapping() or value.sink.propertyType() != value.sink.StaticProperty:
+            return None
+        value = value.sink.staticValue()
+    if not isinstance(value, str) or "|" in value or value.lower().startswith(("ogr:", "memory:")) \
+            or not value.lower().endswith(".gpkg"):
+        return None
+    return value
+
+
+def load_on_completion(alg, parameters, name: str, path: str, context) -> None:
+    """Ask Processing to load the file written at ``path`` when the run ends, as it does for a
+    sink, when the caller asked for it (the toolbox dialog's 'Open output file')."""
+    from qgis.core import QgsProcessingContext, QgsProcessingOutputLayerDefinition, QgsProcessingUtils
+
+    value = parameters.get(name)
+    if not isinstance(value, QgsProcessingOutputLayerDefinition) or value.destinationProject is None:
+        return
+    label = value.destinationName or alg.parameterDefinition(name).description()
+    hint = getattr(getattr(QgsProcessingUtils, "LayerHint", None), "Vector", None)
+    details = QgsProcessingContext.LayerDetails(label, value.destinationProject, name, hint) if hint is not None \
+        else QgsProcessingContext.LayerDetails(label, value.destinationProject, name)
+    context.addLayerToLoadOnCompletion(path, details)
+
+
+def write_gpkg(path: str, spec: Sequence[Tuple[str, object]], geometry_type: int, crs_text: Optional[str],
+               count: int, rows, feedback, name: str) -> None:
+    """A GeoPackage at ``path`` with one layer named after the file: fields ``spec`` (name, QGIS
+    field type), OGR ``geometry_type`` and ``count`` features. ``rows(start, stop)`` gives those
+    features as ``(wkb (k, w) uint8 ISO WKB, envelope (k, 4) min x, max x, min y, max y,
+    attribute columns)``. GDAL makes the file, its tables and its CRS; the rows go in with bulk
+    SQLite inserts (a QGIS sink converts each feature on its own, three times slower). Written
+    to a temporary file in the same folder and renamed, so a failed run leaves no half file."""
+    import os
+    import sqlite3
+    import tempfile
+    from pathlib import Path
+
+    from osgeo import gdal, ogr, osr
+
+    target = Path(path)
+    if not target.parent.is_dir():
+        raise QgsProcessingException(f"cannot write {path}: the folder {target.parent} does not exist; "
+                                     "create it or choose another path")
+    table = target.stem
+    handle, temporary = tempfile.mkstemp(prefix=f".{target.stem}.", suffix=".gpkg", dir=target.parent)
+    os.close(handle)
+    os.unlink(temporary)
+    kinds = ((compat.FIELD_LONG, ogr.OFTInteger64), (compat.FIELD_INT, ogr.OFTInteger),
+             (compat.FIELD_DOUBLE, ogr.OFTReal), (compat.FIELD_STRING, ogr.OFTString))
+    try:
+        # GDAL's error mode is the process's (QGIS's): check results instead of switching it.
+        dataset = ogr.GetDriverByName("GPKG").CreateDataSource(temporary, options=["ADD_GPKG_OGR_CONTENTS=NO"])
+        srs = None
+        if crs_text:
+            srs = osr.SpatialReference()
+            srs.SetFromUserInput(crs_text)
+            srs.SetAxisMappingStrategy(osr.OAMS_TRADITIONAL_GIS_ORDER)
+        layer = None if dataset is None else dataset.CreateLayer(
+            table, srs, geometry_type, options=["SPATIAL_INDEX=NO", "GEOMETRY_NAME=geom", "FID=fid"])
+        if layer is None:
+            raise QgsProcessingException(f"cannot write {path}: {gdal.GetLastErrorMsg() or 'GDAL could not create it'}; "
+                                         "choose a folder you can write to")
+        for field_name, kind in spec:
+            layer.CreateField(ogr.FieldDefn(field_name, next(v for k, v in kinds if k == kind)))
+        layer = dataset = None  # closes the file
+        database = sqlite3.connect(temporary)
+        try:
+            srs_id = database.execute("SELECT srs_id FROM gpkg_geometry_columns WHERE table_name = ?", (table,)).fetchone()[0]
+            database.execute("PRAGMA synchronous = OFF")
+            database.execute("PRAGMA journal_mode = MEMORY")
+            with collector_paused():
+                extent = _insert_rows(database, table, [field_name for field_name, _ in spec], srs_id, count, rows, feedback)
+            if count:
+                database.execute("UPDATE gpkg_contents SET min_x = ?, max_x = ?, min_y = ?, max_y = ? WHERE table_name = ?",
+                                 (*(float(v) for v in extent), table))
+            database.commit()
+        finally:
+            database.close()
+        if count <= GPKG_INDEX_LIMIT:
+            dataset = gdal.OpenEx(temporary, gdal.OF_VECTOR | gdal.OF_UPDATE)
+            if dataset is not None:
+                dataset.ReleaseResultSet(dataset.ExecuteSQL(f"SELECT CreateSpatialIndex('{table}', 'geom')"))
+            dataset = None
+        else:
+            feedback.pushInfo(
+                f"{target.name}: {count} {name} written without a spatial index (it would take about "
+                f"{count * 8e-6:.0f} s); if you pan and zoom on it a lot, add one with Vector > Data "
+                "Management Tools > Create Spatial Index")
+        os.replace(temporary, path)
+    except BaseException:
+        if os.path.exists(temporary):
+            os.unlink(temporary)
+        raise
+
+
+def _insert_rows(database, table: str, names: Sequence[str], srs_id: int, count: int, rows, feedback) -> List[float]:
+    """Insert ``count`` features from ``rows(start, stop)`` (see :func:`write_gpkg`) into ``table``
+    as GeoPackage blobs and attribute columns ``names``; their extent (min x, max x, min y, max y)."""
+    # GeoPackageBinary header: 'GP', version 0, flags 3 (little endian, xy envelope), srs_id.
+    header = np.frombuffer(b"GP\x00\x03" + struct.pack("<i", srs_id), dtype=np.uint8)
+    per_row = len(names) + 1
+    columns_sql = ", ".join(f'"{name}"' for name in names)
+    row_marks = "(?" + ", ?" * len(names) + ")"
+
+    def insert(row_count: int) -> str:
+        return f'INSERT INTO "{table}" (geom, {columns_sql}) VALUES ' + ", ".join([row_marks] * row_count)
+
+    # Several rows per statement: a third of the time of one row each.
+    many, step = insert(GPKG_ROWS_PER_STATEMENT), GPKG_ROWS_PER_STATEMENT * per_row
+    extent = [np.inf, -np.inf, np.inf, -np.inf]
+    for start in range(0, count, GPKG_BATCH):
+        check_cancelled(feedback)
+        stop = min(start + GPKG_BATCH, count)
+        wkb, envelope, columns = rows(start, stop)
+        blob = np.hstack([np.broadcast_to(header, (stop - start, 8)),
+                          np.ascontiguousarray(envelope, dtype="<f8").view(np.uint8).reshape(-1, 32), wkb])
+        width, view = blob.shape[1], memoryview(blob.reshape(-1))
+        values = [None] * ((stop - start) * per_row)  # row after row: blob, then the attributes
+        values[0::per_row] = [view[k * width:(k + 1) * width] for k in range(stop - start)]
+        for j, column in enumerate(columns, start=1):
+            values[j::per_row] = column
+        whole = len(values) // step * step
+        database.executemany(many, (values[i:i + step] for i in range(0, whole, step)))
+        if whole < len(values):
+            database.execute(insert((len(values) - whole) // per_row), values[whole:])
+        extent = [min(extent[0], envelope[:, 0].min()), max(extent[1], envelope[:, 1].max()),
+                  min(extent[2], envelope[:, 2].min()), max(extent[3], envelope[:, 3].max())]
+        feedback.setProgress(100.0 * stop / max(count, 1))
+    return extent
+
+
+def triangle_output(alg, parameters, name: str, context, mesh: Mesh, crs: QgsCoordinateReferenceSystem,
+                    feedback) -> str:
+    """Write output ``name`` (a triangle layer of MESH_FIELDS) from ``mesh``; its destination id.
+    A plain ``.gpkg`` path is written in bulk, anything else through QGIS's feature sink."""
+    path = gpkg_destination(parameters, name)
+    if path is None:
+        sink, destination = alg.sink(parameters, name, context, fields_of(MESH_FIELDS), compat.WKB_POLYGON_Z, crs)
+        write_triangles(sink, mesh, feedback)
+        return destination
+    from osgeo import ogr
+
+    write_gpkg(path, MESH_FIELDS, ogr.wkbPolygon25D, crs_for_core(crs) if crs.isValid() else None,
+               mesh.triangles.shape[0], lambda start, stop: _triangle_rows(mesh, start, stop), feedback, "elements")
+    load_on_completion(alg, parameters, name, path, context)
+    return path
 
 
 def _write_points(sink, xyz: np.ndarray, attributes: Sequence[list], name: str) -> int:

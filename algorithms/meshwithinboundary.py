@@ -14,7 +14,6 @@ from . import compat
 from .base import AutoMeshAlgorithm
 from .layers import (
     DROPPED_FIELDS,
-    MESH_FIELDS,
     core_progress,
     crs_for_core,
     dropped_count,
@@ -22,8 +21,8 @@ from .layers import (
     multi_step,
     read_polygons,
     read_scatter,
+    triangle_output,
     write_dropped,
-    write_triangles,
 )
 from .parameters import add_filter_parameters, add_scatter_parameters, filter_choice
 from .styles import style_dropped_layer, style_mesh_triangles, style_on_load
@@ -73,23 +72,18 @@ class MeshWithinBoundary(AutoMeshAlgorithm):
         self.addOutput(QgsProcessingOutputString("OUTPUT_CRS", self.tr("CRS of the outputs")))
 
     def run_algorithm(self, parameters, context, feedback):
-        source = self.parameterAsSource(parameters, self.INPUT, context)
-        z_field = self.parameterAsString(parameters, self.Z_FIELD, context)
-        requested = self.parameterAsCrs(parameters, self.TARGET_CRS, context)
         boundary_source = self.parameterAsSource(parameters, self.BOUNDARY, context)
         rule, material = filter_choice(self, parameters, context)
         steps = multi_step(3, feedback)
         steps.setCurrentStep(0)
-        points = read_scatter(source, z_field, requested, context, steps)
+        points = read_scatter(self, parameters, context, steps)
         polygon = read_polygons(boundary_source, points.crs, context)
         steps.setCurrentStep(1)
         mesh = mesh_within_boundary(points.xyz, polygon, filter=rule, material=material,
                                     progress=core_progress(steps), crs=crs_for_core(points.crs))
         feedback.pushInfo(f"mesh: {mesh.summary()}")
         steps.setCurrentStep(2)
-        mesh_sink, mesh_id = self.sink(parameters, self.OUTPUT_MESH, context, fields_of(MESH_FIELDS),
-                                       compat.WKB_POLYGON_Z, points.crs)
-        write_triangles(mesh_sink, mesh, steps)
+        mesh_id = triangle_output(self, parameters, self.OUTPUT_MESH, context, mesh, points.crs, steps)
         dropped_sink, dropped_id = self.sink(parameters, self.OUTPUT_DROPPED, context,
                                              fields_of(DROPPED_FIELDS), compat.WKB_POINT_Z, points.crs)
         if dropped_sink is not None:

@@ -77,6 +77,10 @@ def after_run(ok, results):
     dialog = KEEP[0]
     STATE["ok"] = bool(ok)
     STATE["results"] = {k: (v if isinstance(v, (int, float, str)) else str(v)) for k, v in results.items()}
+    from qgis.PyQt.QtWidgets import QTextEdit
+
+    log = dialog.findChild(QTextEdit, "txtLog")  # the dialog's Log tab: what the worker thread reported
+    STATE["log"] = log.toPlainText() if log is not None else ""
     save("dialog_finished.png", dialog)
     dialog.close()
     layers = []

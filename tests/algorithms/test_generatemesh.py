@@ -327,3 +327,67 @@ def test_data_across_the_antimeridian_are_meshed_in_one_utm_zone(automesh_provid
     result, context = run({"INPUT": memory_points(xyz, crs="EPSG:4326")})
     assert result["OUTPUT_CRS"] in ("EPSG:32760", "EPSG:32701")
     assert result["NODE_COUNT"] == 400 and result["DROPPED_COUNT"] == 0
+
+
+class LogRecorder(QgsProcessingFeedback):
+    def __init__(self):
+        super().__init__()
+        self.infos = []
+
+    def pushInfo(self, info):  # noqa: N802
+        self.infos.append(info)
+
+
+def test_the_log_names_the_engine_and_the_qhull_fallback_says_how_to_get_the_faster_one(automesh_provider, projected_xyz,
+                                                                                        monkeypatch):
+    from automesh.core import engine
+
+    feedback = LogRecorder()
+    run({"INPUT": memory_points(projected_xyz)}, feedback=feedback)
+    expected = "PythonCDT" if engine.pythoncdt_version() else "scipy Qhull"
+    assert any(line.startswith(f"triangulation ({expected}") for line in feedback.infos), feedback.infos
+    monkeypatch.setattr(engine, "pythoncdt_version", lambda: None)
+    feedback = LogRecorder()
+    result, _ = run({"INPUT": memory_points(projected_xyz)}, feedback=feedback)
+    line = next(line for line in feedback.infos if line.startswith("triangulation ("))
+    assert "scipy Qhull; pip install pythoncdt" in line
+    assert result["ELEMENT_COUNT"] == generate_mesh(projected_xyz).triangles.shape[0]
+
+
+def gpkg_rows(path):
+    layer = QgsVectorLayer(str(path), "m", "ogr")
+    assert layer.isValid(), path
+    rows = sorted((tuple(f.attributes()[1:]), f.geometry().asWkt(6)) for f in layer.getFeatures())
+    return rows, layer
+
+
+def test_a_geopackage_mesh_written_in_bulk_equals_what_the_sink_writes(automesh_provider, tmp_path, projected_xyz):
+    from qgis.core import QgsProcessingOutputLayerDefinition
+
+    bulk, _ = run({"INPUT": memory_points(projected_xyz), "OUTPUT_MESH": str(tmp_path / "bulk.gpkg")})
+    # A layer name inside the file goes through QGIS's feature sink.
+    sink_uri = f"ogr:dbname='{tmp_path / 'sink.gpkg'}' table=\"mesh\" (geom)"
+    sink, _ = run({"INPUT": memory_points(projected_xyz), "OUTPUT_MESH": QgsProcessingOutputLayerDefinition(sink_uri)})
+    assert bulk["OUTPUT_MESH"] == str(tmp_path / "bulk.gpkg")
+    bulk_rows, layer = gpkg_rows(tmp_path / "bulk.gpkg")
+    sink_rows, sink_layer = gpkg_rows(f"{tmp_path / 'sink.gpkg'}|layername=mesh")
+    assert bulk_rows == sink_rows and len(bulk_rows) == bulk["ELEMENT_COUNT"]
+    assert [f.name() for f in layer.fields()] == [f.name() for f in sink_layer.fields()]
+    assert layer.crs().authid() == "EPSG:32618" and layer.wkbType() == sink_layer.wkbType()
+    assert layer.extent() == sink_layer.extent()
+    import sqlite3
+
+    tables = {row[0] for row in sqlite3.connect(tmp_path / "bulk.gpkg").execute("SELECT name FROM sqlite_master")}
+    assert "rtree_bulk_geom" in tables, "a small layer gets GDAL's R-tree"
+    assert not [p for p in tmp_path.iterdir() if p.name.startswith(".")], "no temporary file left"
+
+
+def test_a_bulk_geopackage_loads_on_completion_with_its_style(automesh_provider, tmp_path, projected_xyz):
+    from qgis.core import QgsProcessingOutputLayerDefinition
+
+    context = QgsProcessingContext()
+    definition = QgsProcessingOutputLayerDefinition(str(tmp_path / "mesh.gpkg"), QgsProject.instance())
+    definition.destinationName = "my mesh"
+    result, context = run({"INPUT": memory_points(projected_xyz), "OUTPUT_MESH": definition}, context=context)
+    details = context.layersToLoadOnCompletion()[str(tmp_path / "mesh.gpkg")]
+    assert details.name == "my mesh" and details.postProcessor() is not None

@@ -13,34 +13,87 @@ from automesh.core.crs import transform_xy
 from ..conftest import memory_points, random_xyz
 
 
-class CountingSource:
-    """A feature source that counts how often it is read."""
-
-    def __init__(self, layer):
-        self.layer, self.reads = layer, 0
-
-    def __getattr__(self, name):
-        return getattr(self.layer, name)
-
-    def getFeatures(self, *args):  # noqa: N802 (QGIS's name)
-        self.reads += 1
-        return self.layer.getFeatures(*args)
-
-    def sourceCrs(self):  # noqa: N802
-        return self.layer.crs()
-
-
-def test_a_geographic_layer_is_read_once_and_transformed_on_arrays(qgis_app):
-    xyz = random_xyz(300, seed=2)
+def lonlat_points(n=300):
+    xyz = random_xyz(n, seed=2)
     xyz[:, 0] = -72.5 + xyz[:, 0] / 1000 * 0.05
     xyz[:, 1] = 40.7 + xyz[:, 1] / 1000 * 0.05
-    source = CountingSource(memory_points(xyz, crs="EPSG:4326"))
-    points = layers.read_scatter(source, "", QgsCoordinateReferenceSystem(), QgsProcessingContext(),
+    return xyz
+
+
+def test_the_target_crs_is_chosen_from_the_arrays_already_read(qgis_app):
+    xyz = lonlat_points()
+    points = layers.read_points(memory_points(xyz, crs="EPSG:4326"), -1, QgsProcessingFeedback())
+    np.testing.assert_array_equal(points.xyz, xyz)
+    # choose_target_crs sees only the arrays: the layer is read once, in its own CRS
+    target = layers.choose_target_crs(points, QgsCoordinateReferenceSystem(), QgsProcessingFeedback())
+    assert target.authid() == "EPSG:32618"
+
+
+def test_read_scatter_transforms_the_arrays(automesh_provider):
+    xyz = lonlat_points()
+    alg = automesh_provider.algorithm("generatemesh")
+    points = layers.read_scatter(alg, {"INPUT": memory_points(xyz, crs="EPSG:4326")}, QgsProcessingContext(),
                                  QgsProcessingFeedback())
-    assert source.reads == 1
     assert points.crs.authid() == "EPSG:32618"
     np.testing.assert_allclose(points.xyz[:, :2], transform_xy(xyz[:, :2], "EPSG:4326", "EPSG:32618"), atol=1e-6)
     np.testing.assert_array_equal(points.xyz[:, 2], xyz[:, 2])
+
+
+def file_layer(tmp_path, driver, suffix, with_z):
+    """A point file with Z or a depth field, a NULL depth, a multipoint and a NULL geometry."""
+    from osgeo import ogr
+
+    path = str(tmp_path / f"points{suffix}")
+    data = ogr.GetDriverByName(driver).CreateDataSource(path)
+    layer = data.CreateLayer("points", geom_type=ogr.wkbMultiPoint25D if with_z else ogr.wkbMultiPoint)
+    layer.CreateField(ogr.FieldDefn("depth", ogr.OFTReal))
+    rows = random_xyz(50, seed=4, offset=(583000.0, 4507000.0)).tolist()
+    for k, (x, y, z) in enumerate(rows):
+        feature = ogr.Feature(layer.GetLayerDefn())
+        coords = f"{x} {y} {z}" if with_z else f"{x} {y}"
+        wkt = f"MULTIPOINT{' Z' if with_z else ''} (({coords}), ({coords.replace(str(x), str(x + 1), 1)}))" \
+            if k == 7 else f"MULTIPOINT{' Z' if with_z else ''} (({coords}))"
+        feature.SetGeometry(ogr.CreateGeometryFromWkt(wkt))
+        if k != 3:
+            feature.SetField("depth", z)
+        layer.CreateFeature(feature)
+    layer.CreateFeature(ogr.Feature(layer.GetLayerDefn()))  # no geometry
+    data = None
+    return path
+
+
+@pytest.mark.parametrize("driver, suffix", [("GPKG", ".gpkg"), ("ESRI Shapefile", ".shp")])
+@pytest.mark.parametrize("with_z", [True, False])
+def test_ogr_columns_read_the_same_as_qgis_features(automesh_provider, tmp_path, driver, suffix, with_z):
+    path = file_layer(tmp_path, driver, suffix, with_z)
+    alg = automesh_provider.algorithm("generatemesh")
+    context = QgsProcessingContext()
+    location = layers.ogr_location(alg, {"INPUT": path}, "INPUT", context)
+    assert location is not None and location[0] == path
+    source = alg.parameterAsSource({"INPUT": path}, "INPUT", context)
+    for field in ("depth", None):
+        index = source.fields().lookupField(field) if field else -1
+        if field is None and not with_z:
+            continue
+        slow = layers.read_points(source, index, QgsProcessingFeedback())
+        fast = layers.read_points_ogr(location, field, source.sourceCrs(), QgsProcessingFeedback())
+        assert fast is not None
+        np.testing.assert_array_equal(fast.xyz, slow.xyz)
+        np.testing.assert_array_equal(fast.fids, slow.fids)
+        assert fast.empty_fids == slow.empty_fids and len(fast.empty_fids) == 1
+        assert np.isnan(slow.xyz[:, 2]).sum() == (1 if field else 0)
+        assert slow.xyz.shape[0] == 51, "the multipoint gives two nodes"
+
+
+def test_a_selection_or_a_memory_layer_is_read_feature_by_feature(automesh_provider, tmp_path):
+    from qgis.core import QgsProcessingFeatureSourceDefinition
+
+    path = file_layer(tmp_path, "GPKG", ".gpkg", True)
+    alg = automesh_provider.algorithm("generatemesh")
+    context = QgsProcessingContext()
+    limited = QgsProcessingFeatureSourceDefinition(path, False, 10)
+    assert layers.ogr_location(alg, {"INPUT": limited}, "INPUT", context) is None
+    assert layers.ogr_location(alg, {"INPUT": memory_points(random_xyz(10))}, "INPUT", context) is None
 
 
 def memory_sink(geometry: str, spec):

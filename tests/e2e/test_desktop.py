@@ -14,6 +14,10 @@ def test_the_dialog_runs_and_adds_styled_layers(tmp_path):
         pytest.skip(str(reason))
     assert not state["errors"], state["errors"]
     assert state["ok"] is True
+    from automesh.core.engine import pythoncdt_version
+
+    if pythoncdt_version():
+        assert "triangulation (PythonCDT" in state["log"], "PythonCDT ran in the dialog's worker thread"
     assert state["results"]["OUTPUT_CRS"] == "EPSG:32618"
     layers = {layer["name"]: layer for layer in state["layers"]}
     for name in ("Boundary", "Mesh", "Dropped nodes", "adh"):

@@ -67,6 +67,16 @@ def test_generatemesh_on_the_sample_writes_valid_outputs(tmp_path):
         assert (tmp_path / f"harbour{suffix}").exists()
 
 
+def test_qgis_process_runs_the_engine_and_exits_cleanly(tmp_path):
+    from automesh.core.engine import pythoncdt_version
+
+    result = run_qgis_process("run", "automesh:generatemesh", "--", f"INPUT={SAMPLE_URI}", "Z_FIELD=depth",
+                              f"OUTPUT_MESH={tmp_path / 'm.gpkg'}", f"OUTPUT_ADH={tmp_path / 'h.2dm'}")
+    assert result.returncode == 0, result.stdout + result.stderr  # a GEOS/PROJ clash would crash at exit
+    expected = "triangulation (PythonCDT" if pythoncdt_version() else "triangulation (scipy Qhull"
+    assert expected in result.stdout
+
+
 def test_the_model_gives_the_same_mesh_as_generatemesh(tmp_path):
     model = ROOT / "models" / "automesh_step_by_step.model3"
     run_json(str(model), "--", f"INPUT={SAMPLE_URI}", "Z_FIELD=depth",
