@@ -27,6 +27,7 @@ demo: setup
 	@rm -f out/boundary.gpkg out/mesh.gpkg out/dropped.gpkg out/harbour.* out/mesh.png
 	$(QGIS_PROCESS) --json run automesh:generatemesh -- \
 	    "INPUT=$(SAMPLE_URI)" Z_FIELD=depth \
+	    OPEN_BOUNDARIES=samples/harbour_open_boundaries.geojson DURATION=1 \
 	    OUTPUT_BOUNDARY=out/boundary.gpkg OUTPUT_MESH=out/mesh.gpkg OUTPUT_DROPPED=out/dropped.gpkg \
 	    OUTPUT_ADH=out/harbour.2dm > out/demo.json 2> out/demo.log || { cat out/demo.log; exit 1; }
 	@QT_QPA_PLATFORM=offscreen $(PY) tools/render_png.py out/mesh.png out/mesh.gpkg out/boundary.gpkg out/dropped.gpkg > /dev/null

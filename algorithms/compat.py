@@ -14,6 +14,7 @@ from qgis.PyQt.QtCore import QMetaType, QVariant
 if hasattr(Qgis, "ProcessingSourceType"):  # QGIS >= 3.36
     SOURCE_POINT = Qgis.ProcessingSourceType.VectorPoint
     SOURCE_POLYGON = Qgis.ProcessingSourceType.VectorPolygon
+    SOURCE_LINE = Qgis.ProcessingSourceType.VectorLine
     NUMBER_INTEGER = Qgis.ProcessingNumberParameterType.Integer
     NUMBER_DOUBLE = Qgis.ProcessingNumberParameterType.Double
     FIELD_NUMERIC = Qgis.ProcessingFieldParameterDataType.Numeric
@@ -21,6 +22,7 @@ if hasattr(Qgis, "ProcessingSourceType"):  # QGIS >= 3.36
 else:
     SOURCE_POINT = QgsProcessing.TypeVectorPoint
     SOURCE_POLYGON = QgsProcessing.TypeVectorPolygon
+    SOURCE_LINE = QgsProcessing.TypeVectorLine
     NUMBER_INTEGER = QgsProcessingParameterNumber.Integer
     NUMBER_DOUBLE = QgsProcessingParameterNumber.Double
     FIELD_NUMERIC = QgsProcessingParameterField.Numeric
@@ -78,7 +80,15 @@ def has_z(wkb_type) -> bool:
     return QgsWkbTypes.hasZ(wkb_type)
 
 
+def _geometry_type_is(wkb_type, name: str, old_name: str) -> bool:
+    kind = QgsWkbTypes.geometryType(wkb_type)
+    new_enum = getattr(Qgis, "GeometryType", None)
+    return kind == getattr(new_enum, name, None) or kind == getattr(QgsWkbTypes, old_name, -1)
+
+
 def is_point_type(wkb_type) -> bool:
-    return QgsWkbTypes.geometryType(wkb_type) == getattr(
-        getattr(Qgis, "GeometryType", None), "Point", None
-    ) or QgsWkbTypes.geometryType(wkb_type) == getattr(QgsWkbTypes, "PointGeometry", -1)
+    return _geometry_type_is(wkb_type, "Point", "PointGeometry")
+
+
+def is_line_type(wkb_type) -> bool:
+    return _geometry_type_is(wkb_type, "Line", "LineGeometry")

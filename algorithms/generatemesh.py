@@ -12,31 +12,39 @@ from qgis.core import (
 )
 
 from ..core import generate_mesh
+from ..core.open_boundaries import make_open_boundaries
 from . import compat
 from .adh_output import export_adh_files
 from .base import AutoMeshAlgorithm
 from .layers import (
     BOUNDARY_FIELDS,
     DROPPED_FIELDS,
+    NODE_FIELDS,
     core_progress,
     crs_for_core,
     dropped_count,
     fields_of,
     multi_step,
+    read_open_boundaries,
     read_scatter,
     triangle_output,
     write_boundary,
     write_dropped,
+    write_nodes,
 )
 from .parameters import (
     MESH_FILE_FILTER,
     add_adh_parameters,
     add_boundary_parameters,
     add_filter_parameters,
+    add_numbering_parameter,
+    add_open_boundary_parameters,
     add_scatter_parameters,
     adh_choice,
     boundary_choice,
     filter_choice,
+    numbering_choice,
+    run_choice,
 )
 from .styles import style_boundary_layer, style_dropped_layer, style_mesh_triangles, style_on_load
 
@@ -61,7 +69,21 @@ the nodes more closely (more islands open, narrow water more at risk), above 1 i
 <li><b>Depth convention</b> (DEPTH_CONVENTION): 0 = z is depth, positive down (it is negated to
 bed elevation in the AdH file); 1 = z is bed elevation, positive up.</li>
 <li><b>Initial water surface</b> (WATER_SURFACE): elevation of the still water for the AdH
-hotstart; initial depth = max(surface - bed, 0).</li>
+hotstart; initial depth = surface - bed, negative where the bed is above it (AdH's convention
+for dry nodes).</li>
+<li><b>Node numbering</b> (NUMBERING): 0 = small bandwidth for AdH's solver (reverse
+Cuthill-McKee; default: AdH does not renumber, and its run time follows the bandwidth); 1 = the
+input order of the points.</li>
+<li><b>Open boundaries</b> (OPEN_BOUNDARIES, optional): lines drawn along the mesh edge, each
+snapped to the run of boundary nodes it covers, with a text field <code>kind</code>:
+<code>tide</code> (fields <code>amplitude</code> m, <code>period</code> hours, default 12.42,
+<code>phase</code> degrees, <code>level</code> m, default WATER_SURFACE; or <code>series</code>, a
+CSV of time s, level m) written as NB OVH; <code>inflow</code> (field <code>discharge</code> m3/s,
+positive into the mesh, or <code>series</code>) written as NB VEL, the discharge over the string's
+length. Every other edge is a closed wall.</li>
+<li><b>Snap tolerance</b> (SNAP_TOLERANCE): how far from a line a boundary node may lie (m);
+0 = one boundary edge, which follows a graded boundary.</li>
+<li><b>Duration</b> (DURATION, hours) and <b>time step</b> (TIME_STEP, seconds) of the AdH run.</li>
 </ul>
 """
 
@@ -73,10 +95,13 @@ OUTPUTS_HELP = """
 the AdH file), material, area, min_angle (degrees) and aspect_ratio.</li>
 <li><b>Dropped nodes</b> (OUTPUT_DROPPED): every input point that is in no element, with node_id
 (its 1-based number in the input), fid, z and the reason.</li>
+<li><b>Mesh nodes</b> (OUTPUT_NODES, optional): one point per mesh node with node_id (its AdH id),
+input_row (the 1-based number of the input point it is) and z: the map between the two.</li>
 <li><b>AdH mesh file</b> (OUTPUT_ADH, optional): BASE.2dm or BASE.3dm with BASE.hot (initial
-depths), BASE.bc (a still-water boundary-condition skeleton) and BASE.prj, ready for
-<code>adh BASE</code>. AdH 4.31 and later read a 2D mesh from .2dm; older AdH and SMS projects
-name it .3dm. The mesh is loaded as a QGIS mesh layer.</li>
+depths), BASE.bc (boundary conditions: walls closed, the open boundaries, materials, run
+control) and BASE.prj, ready for <code>adh BASE</code>. AdH 4.31 and later read a 2D mesh from
+.2dm; older AdH and SMS projects name it .3dm (an empty BASE.faces is written beside a .3dm,
+without which AdH 4.31 reads it as 3D). The mesh is loaded as a QGIS mesh layer.</li>
 <li>NODE_COUNT, ELEMENT_COUNT, DROPPED_COUNT and OUTPUT_CRS (the CRS meshed in).</li>
 </ul>
 """
@@ -96,6 +121,12 @@ class GenerateMesh(AutoMeshAlgorithm):
     OUTPUT_MESH = "OUTPUT_MESH"
     OUTPUT_DROPPED = "OUTPUT_DROPPED"
     OUTPUT_ADH = "OUTPUT_ADH"
+    OUTPUT_NODES = "OUTPUT_NODES"
+    NUMBERING = "NUMBERING"
+    OPEN_BOUNDARIES = "OPEN_BOUNDARIES"
+    SNAP_TOLERANCE = "SNAP_TOLERANCE"
+    DURATION = "DURATION"
+    TIME_STEP = "TIME_STEP"
 
     NAME = "generatemesh"
     DISPLAY_NAME = "Generate mesh from scatter set"
@@ -115,13 +146,18 @@ class GenerateMesh(AutoMeshAlgorithm):
         add_scatter_parameters(self)
         add_boundary_parameters(self)
         add_filter_parameters(self)
+        add_numbering_parameter(self)
         add_adh_parameters(self)
+        add_open_boundary_parameters(self)
         self.addParameter(QgsProcessingParameterFeatureSink(
             self.OUTPUT_BOUNDARY, self.tr("Boundary"), compat.SOURCE_POLYGON, optional=True, createByDefault=True))
         self.addParameter(QgsProcessingParameterFeatureSink(
             self.OUTPUT_MESH, self.tr("Mesh"), compat.SOURCE_POLYGON))
         self.addParameter(QgsProcessingParameterFeatureSink(
             self.OUTPUT_DROPPED, self.tr("Dropped nodes"), compat.SOURCE_POINT, optional=True, createByDefault=True))
+        self.addParameter(QgsProcessingParameterFeatureSink(
+            self.OUTPUT_NODES, self.tr("Mesh nodes (AdH id and input row)"), compat.SOURCE_POINT, optional=True,
+            createByDefault=False))
         self.addParameter(QgsProcessingParameterFileDestination(
             self.OUTPUT_ADH, self.tr("AdH mesh file (.2dm or .3dm, with .hot, .bc and .prj)"),
             MESH_FILE_FILTER, optional=True, createByDefault=False))
@@ -135,20 +171,27 @@ class GenerateMesh(AutoMeshAlgorithm):
         method, tightness = boundary_choice(self, parameters, context)
         rule, material = filter_choice(self, parameters, context)
         z_is_depth, surface = adh_choice(self, parameters, context)
+        numbering = numbering_choice(self, parameters, context)
+        duration, time_step, snap = run_choice(self, parameters, context)
         adh_path = self.parameterAsFileOutput(parameters, self.OUTPUT_ADH, context)
 
         steps = multi_step(4, feedback)
         steps.setCurrentStep(0)
         points = read_scatter(self, parameters, context, steps)
         target = points.crs
+        lines, specs = read_open_boundaries(self, parameters, self.OPEN_BOUNDARIES, target, context)
+        if lines and not adh_path:
+            feedback.pushWarning("OPEN_BOUNDARIES is only used in the AdH files: give OUTPUT_ADH to write them")
         feedback.pushInfo(f"reading: {time.perf_counter() - started:.1f} s")
 
         steps.setCurrentStep(1)
         stage = time.perf_counter()
         mesh = generate_mesh(points.xyz, boundary_method=method, filter=rule, material=material,
                              progress=core_progress(steps), crs=crs_for_core(target), tightness=tightness,
-                             z_is_depth=z_is_depth)
+                             z_is_depth=z_is_depth, numbering=numbering)
         feedback.pushInfo(f"mesh: {mesh.summary()} ({time.perf_counter() - stage:.1f} s)")
+        open_boundaries = make_open_boundaries(mesh, lines, specs, tolerance=snap, duration_s=duration,
+                                               water_surface=surface) if adh_path else []
 
         steps.setCurrentStep(2)
         stage = time.perf_counter()
@@ -161,6 +204,10 @@ class GenerateMesh(AutoMeshAlgorithm):
                                              fields_of(DROPPED_FIELDS), compat.WKB_POINT_Z, target)
         if dropped_sink is not None:
             write_dropped(dropped_sink, mesh, points)
+        node_sink, nodes_id = self.sink(parameters, self.OUTPUT_NODES, context,
+                                        fields_of(NODE_FIELDS), compat.WKB_POINT_Z, target)
+        if node_sink is not None:
+            write_nodes(node_sink, mesh)
         for dest, style in ((boundary_id, style_boundary_layer), (mesh_id, style_mesh_triangles),
                             (dropped_id, style_dropped_layer)):
             style_on_load(context, dest, style)
@@ -170,6 +217,7 @@ class GenerateMesh(AutoMeshAlgorithm):
             self.OUTPUT_BOUNDARY: boundary_id,
             self.OUTPUT_MESH: mesh_id,
             self.OUTPUT_DROPPED: dropped_id,
+            self.OUTPUT_NODES: nodes_id,
             "NODE_COUNT": int(mesh.nodes.shape[0]),
             "ELEMENT_COUNT": int(mesh.triangles.shape[0]),
             "DROPPED_COUNT": dropped_count(mesh, points),
@@ -178,7 +226,8 @@ class GenerateMesh(AutoMeshAlgorithm):
         steps.setCurrentStep(3)
         if adh_path:
             stage = time.perf_counter()
-            files = export_adh_files(adh_path, mesh, water_surface=surface, context=context, feedback=feedback)
+            files = export_adh_files(adh_path, mesh, water_surface=surface, context=context, feedback=feedback,
+                                     open_boundaries=open_boundaries, duration_s=duration, time_step=time_step)
             results[self.OUTPUT_ADH] = files["mesh"]
             feedback.pushInfo(f"AdH files: {time.perf_counter() - stage:.1f} s")
         feedback.setProgress(100)

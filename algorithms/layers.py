@@ -7,6 +7,7 @@ from __future__ import annotations
 import math
 import struct
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
@@ -352,6 +353,52 @@ def read_polygons(source, target: QgsCoordinateReferenceSystem, context):
     return shapely.union_all(shapely.force_2d(np.asarray(polygons, dtype=object)))
 
 
+OPEN_BOUNDARY_FIELDS = ("kind", "name", "amplitude", "period", "phase", "level", "discharge", "series")
+
+
+def read_open_boundaries(alg, parameters, name: str, target: QgsCoordinateReferenceSystem, context):
+    """``(lines, specs)`` of the open-boundary line layer ``name`` in ``target``: each line part
+    ``(p, 2)`` and a dict of its fields in OPEN_BOUNDARY_FIELDS (a relative ``series`` path is
+    taken from the layer's folder); ``([], [])`` when the parameter is empty."""
+    source = alg.parameterAsSource(parameters, name, context)
+    if source is None:
+        return [], []
+    if not compat.is_line_type(source.wkbType()):
+        raise QgsProcessingException(f"the {name} layer must hold lines drawn along the mesh edge, "
+                                     "not points or polygons (use 'Polygons to lines' on a polygon layer)")
+    fields = source.fields()
+    present = {key: fields.lookupField(key) for key in OPEN_BOUNDARY_FIELDS if fields.lookupField(key) >= 0}
+    if "kind" not in present:
+        raise QgsProcessingException(
+            f"the {name} layer needs a text field 'kind' (tide or inflow) and, for a tide, 'amplitude' (m) with "
+            "'period' (hours) and 'phase' (degrees), or 'series' (a CSV of time, level); for an inflow, "
+            "'discharge' (m3/s) or 'series'")
+    folder = None
+    layer = alg.parameterAsVectorLayer(parameters, name, context)
+    if layer is not None and layer.providerType() == "ogr":
+        from qgis.core import QgsProviderRegistry
+
+        path = QgsProviderRegistry.instance().decodeUri("ogr", layer.source()).get("path")
+        folder = Path(path).parent if path else None
+    request = QgsFeatureRequest()
+    request.setDestinationCrs(target, context.transformContext())
+    lines, specs = [], []
+    for feature in source.getFeatures(request):
+        geometry = feature.geometry()
+        if geometry is None or geometry.isNull() or geometry.isEmpty():
+            continue
+        spec = {}
+        for key, index in present.items():
+            value = feature.attribute(index)
+            spec[key] = None if value is None or _is_null(value) else value
+        if spec.get("series") and folder is not None and not Path(str(spec["series"])).is_absolute():
+            spec["series"] = str(folder / str(spec["series"]))
+        for part in shapely.get_parts(shapely.from_wkb(bytes(geometry.asWkb()))):
+            lines.append(shapely.get_coordinates(part))
+            specs.append(spec)
+    return lines, specs
+
+
 def read_triangle_layer(source, feedback) -> Tuple[np.ndarray, Optional[np.ndarray], np.ndarray]:
     """``(corner_xyz (M, 3, 3), corner_ids (M, 3) or None, materials (M,) float)`` of a
     triangle layer: corners with z (NaN where absent), node ids from fields n1, n2, n3 where the
@@ -409,7 +456,7 @@ MESH_FIELDS = (("element_id", compat.FIELD_LONG), ("n1", compat.FIELD_LONG), ("n
                ("min_angle", compat.FIELD_DOUBLE), ("aspect_ratio", compat.FIELD_DOUBLE))
 DROPPED_FIELDS = (("node_id", compat.FIELD_LONG), ("fid", compat.FIELD_LONG), ("z", compat.FIELD_DOUBLE),
                   ("reason", compat.FIELD_STRING))
-NODE_FIELDS = (("node_id", compat.FIELD_LONG), ("z", compat.FIELD_DOUBLE))
+NODE_FIELDS = (("node_id", compat.FIELD_LONG), ("input_row", compat.FIELD_LONG), ("z", compat.FIELD_DOUBLE))
 
 
 def _add_all(sink, features: List[QgsFeature], name: str) -> None:
@@ -674,8 +721,10 @@ def _write_points(sink, xyz: np.ndarray, attributes: Sequence[list], name: str) 
 
 
 def write_nodes(sink, mesh: Mesh, name: str = "nodes") -> int:
-    """One PointZ per node of ``mesh`` with its AdH id and z."""
-    rows = [[i, z] for i, z in zip(range(1, mesh.nodes.shape[0] + 1), mesh.nodes[:, 2].tolist())]
+    """One PointZ per node of ``mesh`` with its AdH id, the 1-based input row it came from (NULL
+    for a node the mesher made) and z: the map between AdH ids and input rows, both ways."""
+    rows = [[i, row + 1 if row >= 0 else None, z] for i, row, z in
+            zip(range(1, mesh.nodes.shape[0] + 1), mesh.node_rows.tolist(), mesh.nodes[:, 2].tolist())]
     return _write_points(sink, mesh.nodes, rows, name)
 
 

@@ -24,7 +24,13 @@ from .layers import (
     triangle_output,
     write_dropped,
 )
-from .parameters import add_filter_parameters, add_scatter_parameters, filter_choice
+from .parameters import (
+    add_filter_parameters,
+    add_numbering_parameter,
+    add_scatter_parameters,
+    filter_choice,
+    numbering_choice,
+)
 from .styles import style_dropped_layer, style_mesh_triangles, style_on_load
 
 
@@ -35,6 +41,7 @@ class MeshWithinBoundary(AutoMeshAlgorithm):
     BOUNDARY = "BOUNDARY"
     FILTER = "FILTER"
     MATERIAL = "MATERIAL"
+    NUMBERING = "NUMBERING"
     OUTPUT_MESH = "OUTPUT_MESH"
     OUTPUT_DROPPED = "OUTPUT_DROPPED"
 
@@ -52,7 +59,8 @@ class MeshWithinBoundary(AutoMeshAlgorithm):
         "dropped (reason: outside the boundary polygon). Nodes on its rings are the boundary nodes "
         "of the paper's filter.</li>"
         "<li>FILTER: 0 = delete elements with three boundary nodes, 1 = keep elements whose centroid "
-        "is inside the boundary (default).</li><li>MATERIAL: material number (>= 1).</li></ul>"
+        "is inside the boundary (default).</li><li>MATERIAL: material number (>= 1).</li>"
+        "<li>NUMBERING: 0 = nodes numbered for a small bandwidth (default), 1 = input order.</li></ul>"
         "<h3>Outputs</h3><ul><li>OUTPUT_MESH: triangles with element_id, n1, n2, n3 (AdH node ids), "
         "material, area, min_angle, aspect_ratio.</li><li>OUTPUT_DROPPED: the nodes in no element, "
         "with node_id (input number), fid, z and reason.</li></ul>"
@@ -63,6 +71,7 @@ class MeshWithinBoundary(AutoMeshAlgorithm):
         self.addParameter(QgsProcessingParameterFeatureSource(
             self.BOUNDARY, self.tr("Boundary polygon layer"), [compat.SOURCE_POLYGON]))
         add_filter_parameters(self)
+        add_numbering_parameter(self)
         self.addParameter(QgsProcessingParameterFeatureSink(self.OUTPUT_MESH, self.tr("Mesh"), compat.SOURCE_POLYGON))
         self.addParameter(QgsProcessingParameterFeatureSink(
             self.OUTPUT_DROPPED, self.tr("Dropped nodes"), compat.SOURCE_POINT, optional=True, createByDefault=True))
@@ -80,7 +89,8 @@ class MeshWithinBoundary(AutoMeshAlgorithm):
         polygon = read_polygons(boundary_source, points.crs, context)
         steps.setCurrentStep(1)
         mesh = mesh_within_boundary(points.xyz, polygon, filter=rule, material=material,
-                                    progress=core_progress(steps), crs=crs_for_core(points.crs))
+                                    progress=core_progress(steps), crs=crs_for_core(points.crs),
+                                    numbering=numbering_choice(self, parameters, context))
         feedback.pushInfo(f"mesh: {mesh.summary()}")
         steps.setCurrentStep(2)
         mesh_id = triangle_output(self, parameters, self.OUTPUT_MESH, context, mesh, points.crs, steps)

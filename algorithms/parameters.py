@@ -99,3 +99,47 @@ def adh_choice(alg, parameters, context):
     """``(z is a depth, water surface)`` from DEPTH_CONVENTION and WATER_SURFACE."""
     z_is_depth = DEPTH_OPTIONS[alg.parameterAsEnum(parameters, alg.DEPTH_CONVENTION, context)][0]
     return z_is_depth, alg.parameterAsDouble(parameters, alg.WATER_SURFACE, context)
+
+
+NUMBERING_OPTIONS = (
+    ("bandwidth", "Small bandwidth for AdH's solver (reverse Cuthill-McKee; default)"),
+    ("input", "Input order of the points"),
+)
+
+
+def add_numbering_parameter(alg) -> None:
+    """NUMBERING: how the mesh nodes are numbered (the AdH ids and n1, n2, n3)."""
+    numbering = QgsProcessingParameterEnum(
+        alg.NUMBERING, alg.tr("Node numbering"), [label for _, label in NUMBERING_OPTIONS], defaultValue=0)
+    numbering.setFlags(numbering.flags() | compat.PARAMETER_ADVANCED)
+    alg.addParameter(numbering)
+
+
+def numbering_choice(alg, parameters, context) -> str:
+    return NUMBERING_OPTIONS[alg.parameterAsEnum(parameters, alg.NUMBERING, context)][0]
+
+
+def add_open_boundary_parameters(alg) -> None:
+    """OPEN_BOUNDARIES (optional lines along the mesh edge), SNAP_TOLERANCE, DURATION, TIME_STEP."""
+    alg.addParameter(QgsProcessingParameterFeatureSource(
+        alg.OPEN_BOUNDARIES, alg.tr("Open boundaries for AdH (lines along the mesh edge: tide, inflow)"),
+        [compat.SOURCE_LINE], optional=True))
+    snap = QgsProcessingParameterNumber(
+        alg.SNAP_TOLERANCE, alg.tr("Snap tolerance of the open boundary lines (m; 0: one boundary edge)"),
+        type=compat.NUMBER_DOUBLE, defaultValue=0.0, minValue=0.0)
+    duration = QgsProcessingParameterNumber(
+        alg.DURATION, alg.tr("Duration of the AdH run (hours)"), type=compat.NUMBER_DOUBLE, defaultValue=1.0,
+        minValue=0.001)
+    step = QgsProcessingParameterNumber(
+        alg.TIME_STEP, alg.tr("Time step of the AdH run (seconds)"), type=compat.NUMBER_DOUBLE, defaultValue=10.0,
+        minValue=0.001)
+    for parameter in (snap, duration, step):
+        parameter.setFlags(parameter.flags() | compat.PARAMETER_ADVANCED)
+        alg.addParameter(parameter)
+
+
+def run_choice(alg, parameters, context):
+    """``(duration in s, time step in s, snap tolerance in m)``."""
+    return (3600.0 * alg.parameterAsDouble(parameters, alg.DURATION, context),
+            alg.parameterAsDouble(parameters, alg.TIME_STEP, context),
+            alg.parameterAsDouble(parameters, alg.SNAP_TOLERANCE, context))

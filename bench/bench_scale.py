@@ -1,16 +1,21 @@
-"""Scale: the core on 5,000,000 nodes, and generatemesh on a 1,000,000-point GeoPackage.
+"""Scale: the core on 5,000,000 nodes, and generatemesh end to end on GeoPackages of points.
 
-    .venv/bin/python bench/bench_scale.py [--core 5000000] [--layer 1000000] [--method adaptive]
+    .venv/bin/python bench/bench_scale.py [--core 5000000] [--layer 5000,100000,1000000] [--method adaptive]
 
-Each run is a separate process, so its peak memory (max RSS) is its own. The layer run goes
-through processing.run with a feedback that records the progress it reports, as the toolbox
-dialog's does. Prints a Markdown table.
+Each run is a separate process, so its peak memory (max RSS) is its own. A layer run goes
+through processing.run with a feedback that records the progress and the log lines it reports,
+as the toolbox dialog's does, and writes every output to GeoPackage plus the AdH files. Its
+stages are the algorithm's own log: reading, meshing (the core), writing the layers, the AdH
+files, and what passes after the algorithm returned until processing.run came back. Peers on the
+same points in the same process: QGIS's own TIN mesh (native:tinmeshcreation, on the same
+GeoPackage, to 2DM), scipy's Delaunay and PythonCDT alone. Prints Markdown tables.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import re
 import resource
 import subprocess
 import sys
@@ -35,22 +40,40 @@ def core_run(n: int, method: str) -> dict:
             "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0}
 
 
+def soundings_gpkg(n: int, folder: Path):
+    """``(path, xyz)``: ``n`` uniform random soundings in a GeoPackage (EPSG:32618, depth field)."""
+    import numpy as np
+    from osgeo import ogr, osr
+
+    rng = np.random.default_rng(2)
+    side = 20000.0 * (n / 1_000_000) ** 0.5
+    xyz = np.column_stack([rng.random((n, 2)) * side + [500000.0, 4000000.0], rng.random(n) * 20])
+    path = folder / f"soundings_{n}.gpkg"
+    data = ogr.GetDriverByName("GPKG").CreateDataSource(str(path))
+    srs = osr.SpatialReference()
+    srs.ImportFromEPSG(32618)
+    layer = data.CreateLayer("soundings", srs, ogr.wkbPoint)
+    layer.CreateField(ogr.FieldDefn("depth", ogr.OFTReal))
+    layer.StartTransaction()
+    definition = layer.GetLayerDefn()
+    for x, y, z in xyz.tolist():
+        feature = ogr.Feature(definition)
+        point = ogr.Geometry(ogr.wkbPoint)
+        point.AddPoint_2D(x, y)
+        feature.SetGeometry(point)
+        feature.SetField(0, z)
+        layer.CreateFeature(feature)
+    layer.CommitTransaction()
+    data = None
+    return path, xyz
+
+
 def layer_run(n: int, method: str) -> dict:
     import os
 
     os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
     import numpy as np
-    from qgis.core import (
-        QgsApplication,
-        QgsFeature,
-        QgsField,
-        QgsFields,
-        QgsGeometry,
-        QgsPoint,
-        QgsProcessingFeedback,
-        QgsVectorFileWriter,
-        QgsVectorLayer,
-    )
+    from qgis.core import QgsApplication, QgsProcessingFeedback
 
     app = QgsApplication([], False)
     app.initQgis()
@@ -63,34 +86,17 @@ def layer_run(n: int, method: str) -> dict:
 
     plugin = automesh.classFactory(None)
     plugin.initProcessing()
-    from automesh.algorithms.compat import FIELD_DOUBLE
-
     folder = Path(tempfile.mkdtemp(prefix="automesh-scale-"))
-    path = folder / "soundings.gpkg"
-    rng = np.random.default_rng(2)
-    xyz = np.column_stack([rng.random((n, 2)) * 20000.0 + [500000.0, 4000000.0], rng.random(n) * 20])
-    memory = QgsVectorLayer("Point?crs=EPSG:32618", "soundings", "memory")
-    fields = QgsFields()
-    fields.append(QgsField("depth", FIELD_DOUBLE))
-    memory.dataProvider().addAttributes(fields.toList())
-    memory.updateFields()
-    features = []
-    for x, y, z in xyz.tolist():
-        feature = QgsFeature(memory.fields())
-        feature.setGeometry(QgsGeometry(QgsPoint(x, y)))
-        feature.setAttributes([z])
-        features.append(feature)
-    memory.dataProvider().addFeatures(features)
-    options = QgsVectorFileWriter.SaveVectorOptions()
-    options.driverName = "GPKG"
-    QgsVectorFileWriter.writeAsVectorFormatV2(memory, str(path), memory.transformContext(), options)
-    del features, memory
+    path, xyz = soundings_gpkg(n, folder)
 
     class Recorder(QgsProcessingFeedback):
         def __init__(self):
             super().__init__()
-            self.values = []
+            self.values, self.lines = [], []
             self.progressChanged.connect(self.values.append)
+
+        def pushInfo(self, info):  # noqa: N802 (QGIS's name)
+            self.lines.append(info)
 
     feedback = Recorder()
     started = time.perf_counter()
@@ -99,16 +105,52 @@ def layer_run(n: int, method: str) -> dict:
         "OUTPUT_MESH": str(folder / "mesh.gpkg"), "OUTPUT_BOUNDARY": str(folder / "boundary.gpkg"),
         "OUTPUT_DROPPED": str(folder / "dropped.gpkg"), "OUTPUT_ADH": str(folder / "run.2dm")}, feedback=feedback)
     seconds = time.perf_counter() - started
-    return {"what": f"generatemesh on a {n:,}-point GeoPackage (+ AdH files)", "seconds": seconds,
-            "elements": int(result["ELEMENT_COUNT"]), "dropped": int(result["DROPPED_COUNT"]),
-            "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0,
-            "progress": f"{len(feedback.values)} updates, last {max(feedback.values):.0f}%"}
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
+
+    def logged(pattern: str) -> float:
+        for line in feedback.lines:
+            found = re.search(pattern, line)
+            if found:
+                return float(found.group(1))
+        return float("nan")
+
+    stages = {"reading": logged(r"^reading: ([\d.]+) s"), "meshing": logged(r"^mesh: .*\(([\d.]+) s\)$"),
+              "layers": logged(r"^writing layers: ([\d.]+) s"), "adh": logged(r"^AdH files: ([\d.]+) s"),
+              "done": logged(r"^done in ([\d.]+) s")}
+    engine = next((re.search(r"\((.*?)[;)]", line).group(1) for line in feedback.lines
+                   if line.startswith("triangulation (")), "?")
+    began = time.perf_counter()
+    processing.run("native:tinmeshcreation", {
+        "SOURCE_DATA": [{"source": str(path), "type": 0, "attributeIndex": 1}], "MESH_FORMAT": 0,
+        "CRS_OUTPUT": "EPSG:32618", "OUTPUT_MESH": str(folder / "tin.2dm")}, feedback=QgsProcessingFeedback())
+    tin = time.perf_counter() - began
+    from scipy.spatial import Delaunay
+
+    began = time.perf_counter()
+    Delaunay(xyz[:, :2])
+    qhull = time.perf_counter() - began
+    cdt_seconds = None
+    try:
+        import pythoncdt as cdt
+
+        began = time.perf_counter()
+        alone = cdt.Triangulation(cdt.VertexInsertionOrder.AUTO, cdt.IntersectingConstraintEdges.NOT_ALLOWED, 0.0)
+        alone.insert_vertices(np.ascontiguousarray(xyz[:, :2]))
+        alone.erase_super_triangle()
+        alone.triangles_array()
+        cdt_seconds = time.perf_counter() - began
+    except ImportError:
+        pass
+    return {"n": n, "seconds": seconds, "elements": int(result["ELEMENT_COUNT"]), "dropped": int(result["DROPPED_COUNT"]),
+            "peak_mb": peak, "progress": f"{len(feedback.values)} updates, last {max(feedback.values):.0f}%",
+            "stages": stages, "after": seconds - stages["done"], "engine": engine, "tin": tin, "qhull": qhull,
+            "cdt": cdt_seconds}
 
 
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--core", type=int, default=5_000_000)
-    parser.add_argument("--layer", type=int, default=1_000_000)
+    parser.add_argument("--layer", default="5000,100000,1000000", help="comma-separated point counts")
     parser.add_argument("--method", default="adaptive")
     parser.add_argument("--child", choices=("core", "layer"), help=argparse.SUPPRESS)
     parser.add_argument("--n", type=int, help=argparse.SUPPRESS)
@@ -120,21 +162,38 @@ def main() -> int:
     sys.path.insert(0, str(HERE))
     from machine import machine_line
 
-    print(f"Machine: {machine_line()}\nMethod: {args.method}\n")
-    print("| run | seconds | elements | dropped | peak MB | progress |")
-    print("|---|---:|---:|---:|---:|---|")
-    for child, n in (("core", args.core), ("layer", args.layer)):
-        if n <= 0:
-            continue
-        answer = subprocess.run([sys.executable, __file__, "--child", child, "--n", str(n), "--method", args.method],
+    def child(kind: str, n: int):
+        answer = subprocess.run([sys.executable, __file__, "--child", kind, "--n", str(n), "--method", args.method],
                                 capture_output=True, text=True)
         if answer.returncode != 0:
             why = answer.stderr.strip().splitlines()[-1] if answer.stderr.strip() else f"exit {answer.returncode}"
-            print(f"| {child} {n:,} | failed: {why} | | | | |")
-            continue
-        row = json.loads(answer.stdout.strip().splitlines()[-1])
-        print(f"| {row['what']} | {row['seconds']:.1f} | {row['elements']:,} | {row['dropped']} | {row['peak_mb']:,.0f} | "
-              f"{row.get('progress', '')} |", flush=True)
+            print(f"| {kind} {n:,} | failed: {why} |")
+            return None
+        return json.loads(answer.stdout.strip().splitlines()[-1])
+
+    print(f"Machine: {machine_line()}\nMethod: {args.method}\n")
+    layer_sizes = [int(v) for v in args.layer.split(",") if v.strip() and int(v) > 0]
+    if layer_sizes:
+        print("generatemesh end to end (GeoPackage in, three GeoPackage layers and the AdH files out), seconds:\n")
+        print("| points | engine | reading | meshing | layers | AdH files | after return | total | peak MB | elements "
+              "| progress | QGIS TIN mesh | Qhull alone | PythonCDT alone |")
+        print("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|")
+        for n in layer_sizes:
+            row = child("layer", n)
+            if row is None:
+                continue
+            st = row["stages"]
+            cdt = f"{row['cdt']:.2f}" if row["cdt"] is not None else "not installed"
+            print(f"| {n:,} | {row['engine']} | {st['reading']:.1f} | {st['meshing']:.1f} | {st['layers']:.1f} | "
+                  f"{st['adh']:.1f} | {row['after']:.1f} | {row['seconds']:.2f} | {row['peak_mb']:,.0f} | "
+                  f"{row['elements']:,} | {row['progress']} | {row['tin']:.2f} | {row['qhull']:.2f} | {cdt} |", flush=True)
+        print()
+    if args.core > 0:
+        print("| run | seconds | elements | dropped | peak MB |")
+        print("|---|---:|---:|---:|---:|")
+        row = child("core", args.core)
+        if row is not None:
+            print(f"| {row['what']} | {row['seconds']:.1f} | {row['elements']:,} | {row['dropped']} | {row['peak_mb']:,.0f} |")
     return 0
 
 

@@ -1,13 +1,16 @@
-"""Speed and memory of the CHETN-VI-47 pipeline against scipy's Delaunay on the same points.
+"""Speed and memory of the core pipeline against scipy's Delaunay on the same points.
 
-    .venv/bin/python bench/bench_speed.py [--max 1000000] [--repeats 3] [--method chetn]
+    .venv/bin/python bench/bench_speed.py [--max 1000000] [--repeats 3] [--method chetn|adaptive]
+                                          [--engine auto|pythoncdt|qhull]
 
 The paper's eight random sets (64 to 8192 nodes, doubling) and on, doubling, to 1,000,000
 uniform random nodes in one 10 km square (UTM-sized coordinates). Each size runs in its own
-process so that peak memory (max RSS) is that run's own. Per stage (scatter-set checks, boundary,
-triangulation, filtering) the median seconds over the repeats; "x Delaunay" is the total over
-scipy.spatial.Delaunay on the same points, timed in the same process; "/ doubling" is how much
-the total grows from the previous size. Prints a Markdown table.
+process so that peak memory (max RSS) is that run's own. Per stage (scatter-set checks,
+triangulation, boundary, filtering with the Mesh's assembly) the median seconds over the
+repeats; "engine" is the triangulation engine that ran. Peers timed in the same process on the
+same points: scipy.spatial.Delaunay (Qhull) and PythonCDT alone (where installed). "x Qhull" is
+the total over Qhull's Delaunay alone; "/ doubling" is how much the total grows from the
+previous size. Prints a Markdown table.
 """
 
 from __future__ import annotations
@@ -33,15 +36,17 @@ def points(n: int, seed: int = 1):
     return np.column_stack([xy, rng.random(n) * 20.0])
 
 
-def run_one(n: int, repeats: int, method: str) -> dict:
+def run_one(n: int, repeats: int, method: str, engine: str) -> dict:
     """Runs in a child process: timings of one size."""
+    import numpy as np
     from scipy.spatial import Delaunay
 
     from automesh.core import generate_mesh
+    from automesh.core.engine import pythoncdt_version, resolve
     from automesh.core.progress import Progress
 
     xyz = points(n)
-    stages = {"scatter": [], "boundary": [], "triangulation": [], "filtering": [], "total": [], "delaunay": []}
+    stages = {"scatter": [], "boundary": [], "triangulation": [], "filtering": [], "total": [], "qhull": [], "cdt": []}
     result = {}
     for _ in range(repeats):
         marks = []
@@ -49,9 +54,9 @@ def run_one(n: int, repeats: int, method: str) -> dict:
 
         def on_progress(fraction, message, marks=marks):
             if message and fraction is not None:
-                marks.append((message.split(":")[0], time.perf_counter()))
+                marks.append((message.split(":")[0].split(" (")[0], time.perf_counter()))
 
-        mesh = generate_mesh(xyz, boundary_method=method, progress=Progress(on_progress))
+        mesh = generate_mesh(xyz, boundary_method=method, progress=Progress(on_progress), engine=engine)
         end = time.perf_counter()
         times = {}
         for label, moment in marks:
@@ -72,10 +77,19 @@ def run_one(n: int, repeats: int, method: str) -> dict:
         stages["total"].append(end - start)
         began = time.perf_counter()
         Delaunay(xyz[:, :2])
-        stages["delaunay"].append(time.perf_counter() - began)
+        stages["qhull"].append(time.perf_counter() - began)
+        if pythoncdt_version():
+            import pythoncdt as cdt
+
+            began = time.perf_counter()
+            alone = cdt.Triangulation(cdt.VertexInsertionOrder.AUTO, cdt.IntersectingConstraintEdges.NOT_ALLOWED, 0.0)
+            alone.insert_vertices(np.ascontiguousarray(xyz[:, :2]))
+            alone.erase_super_triangle()
+            alone.triangles_array()
+            stages["cdt"].append(time.perf_counter() - began)
         result = {"elements": int(mesh.triangles.shape[0]), "dropped": int(mesh.dropped_rows.size),
-                  "boundary_nodes": int(len(mesh.boundary_nodes))}
-    result.update({k: statistics.median(v) for k, v in stages.items()})
+                  "boundary_nodes": int(len(mesh.boundary_nodes)), "engine": resolve(engine)}
+    result.update({k: statistics.median(v) if v else None for k, v in stages.items()})
     result["peak_mb"] = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
     result["n"] = n
     return result
@@ -93,31 +107,35 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--max", type=int, default=1_000_000)
     parser.add_argument("--repeats", type=int, default=3)
-    parser.add_argument("--method", default="chetn")
+    parser.add_argument("--method", default="adaptive")
+    parser.add_argument("--engine", default="auto")
     parser.add_argument("--child", type=int, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
-        print(json.dumps(run_one(args.child, args.repeats, args.method)))
+        print(json.dumps(run_one(args.child, args.repeats, args.method, args.engine)))
         return 0
     sys.path.insert(0, str(Path(__file__).resolve().parent))
     from machine import machine_line
 
     print(f"Machine: {machine_line()}")
-    print(f"Method: {args.method}, filter centroid; median of {args.repeats} runs; uniform random nodes in a 10 km square\n")
-    print("| nodes | scatter s | boundary s | triangulation s | filtering s | total s | Delaunay s | x Delaunay "
-          "| / doubling | peak MB | boundary nodes | dropped |")
-    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    print(f"Method: {args.method}, filter centroid, engine {args.engine}; median of {args.repeats} runs; "
+          "uniform random nodes in a 10 km square\n")
+    print("| nodes | engine | scatter s | triangulation s | boundary s | filtering s | total s | Qhull alone s "
+          "| PythonCDT alone s | x Qhull | / doubling | peak MB | boundary nodes | dropped |")
+    print("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     previous = None
     for n in sizes(args.max):
         answer = subprocess.run([sys.executable, __file__, "--child", str(n), "--repeats", str(args.repeats),
-                                 "--method", args.method], capture_output=True, text=True, check=True)
+                                 "--method", args.method, "--engine", args.engine],
+                                capture_output=True, text=True, check=True)
         row = json.loads(answer.stdout.strip().splitlines()[-1])
-        growth = f"{row['total'] / previous['total'] * (previous['n'] * 2 / n) ** 0:.2f}" if previous else ""
+        growth = f"{row['total'] / previous['total']:.2f}" if previous else ""
         if previous and n != previous["n"] * 2:
             growth += f" (x{n / previous['n']:.2f} nodes)"
-        print(f"| {n:,} | {row['scatter']:.3f} | {row['boundary']:.3f} | {row['triangulation']:.3f} | "
-              f"{row['filtering']:.3f} | {row['total']:.3f} | {row['delaunay']:.3f} | "
-              f"{row['total'] / row['delaunay']:.2f} | {growth} | {row['peak_mb']:.0f} | {row['boundary_nodes']:,} | "
+        cdt = f"{row['cdt']:.3f}" if row["cdt"] is not None else "not installed"
+        print(f"| {n:,} | {row['engine']} | {row['scatter']:.3f} | {row['triangulation']:.3f} | {row['boundary']:.3f} | "
+              f"{row['filtering']:.3f} | {row['total']:.3f} | {row['qhull']:.3f} | {cdt} | "
+              f"{row['total'] / row['qhull']:.2f} | {growth} | {row['peak_mb']:.0f} | {row['boundary_nodes']:,} | "
               f"{row['dropped']} |", flush=True)
         previous = row
     return 0

@@ -14,7 +14,7 @@ from __future__ import annotations
 
 import os
 import re
-import tempfile
+import uuid
 from pathlib import Path
 from typing import Dict, Iterable, List, Optional, Sequence, Tuple
 
@@ -22,6 +22,7 @@ import numpy as np
 
 from .bulk import collector_paused, text_rows
 from .mesh import Mesh
+from .open_boundaries import OpenBoundary
 from .topology import boundary_rings, signed_areas
 
 MIN_ELEMENT_AREA = 1e-6  # AdH: "Improperly numbered triangle" below this (coordinate units squared)
@@ -94,12 +95,14 @@ def _atomic_write(path: Path, lines: Iterable[str]) -> None:
     folder = path.parent if str(path.parent) else Path(".")
     if not folder.is_dir():
         raise ValueError(f"cannot write {path}: the folder {folder} does not exist; create it or choose another path")
+    # A fresh name opened like any file (mode 0666 less the umask, where mkstemp would give 0600).
+    temporary = folder / f".{path.name}.{os.getpid()}.{uuid.uuid4().hex}.tmp"
     try:
-        handle, temporary = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=folder)
+        out = open(temporary, "x", encoding="ascii", newline="\n")
     except OSError as error:
         raise ValueError(f"cannot write {path}: {error.strerror}; choose a folder you can write to") from None
     try:
-        with os.fdopen(handle, "w", encoding="ascii", newline="\n") as out:
+        with out:
             for line in lines:
                 out.write(line)
         os.replace(temporary, path)
@@ -149,26 +152,43 @@ def mesh_lines(mesh: Mesh, name: str) -> Iterable[str]:
 
 
 def adh_paths(mesh_path) -> Dict[str, Path]:
-    """The files of one AdH run sharing the mesh file's base name: mesh, hot, bc, prj."""
+    """The files of one AdH run sharing the mesh file's base name: mesh, hot, bc, prj, faces."""
     mesh_path = Path(mesh_path)
     return {
         "mesh": mesh_path,
         "hot": mesh_path.with_suffix(".hot"),
         "bc": mesh_path.with_suffix(".bc"),
         "prj": mesh_path.with_suffix(".prj"),
+        "faces": mesh_path.with_suffix(".faces"),
     }
 
 
-def write(path, mesh: Mesh, *, water_surface: float = 0.0, name: Optional[str] = None) -> Dict[str, Path]:
+def shadowing_mesh(path) -> Optional[Path]:
+    """The other mesh file of the same base name that AdH 4.31 would read instead of or beside
+    ``path`` (it picks ``BASE.3dm`` when both exist), or None."""
+    path = Path(path)
+    other = path.with_suffix(".3dm" if path.suffix.lower() == ".2dm" else ".2dm")
+    return other if other.exists() else None
+
+
+def write(path, mesh: Mesh, *, water_surface: float = 0.0, name: Optional[str] = None,
+          open_boundaries: Sequence[OpenBoundary] = (), duration_s: float = 3600.0,
+          time_step: float = 10.0) -> Dict[str, Path]:
     """Write the mesh (``.2dm`` or ``.3dm``), ``.hot``, ``.bc`` and, when the mesh has a CRS,
-    ``.prj`` of one AdH run. z in the file is the bed elevation. Everything is validated before
-    the first file is written. Returns the paths by kind (mesh, hot, bc, prj)."""
+    ``.prj`` of one AdH run. z in the file is the bed elevation. Beside a ``.3dm`` an empty
+    ``.faces`` is written: without it AdH 4.31 takes a ``.3dm`` for a 3D mesh. Everything is
+    validated before the first file is written. Returns the paths by kind."""
     path = Path(path)
     if path.suffix.lower() not in MESH_EXTENSIONS:
         raise ValueError(f"the mesh file must end in .2dm or .3dm, not {path.suffix or 'nothing'!r}")
     validate(mesh)
     if not np.isfinite(water_surface):
         raise ValueError("the initial water surface elevation must be a finite number")
+    if not (duration_s > 0 and time_step > 0 and np.isfinite(duration_s) and np.isfinite(time_step)):
+        raise ValueError("the run duration and the time step must be positive numbers of seconds")
+    for boundary in open_boundaries:
+        if boundary.nodes.size < 2 or boundary.nodes.min() < 0 or boundary.nodes.max() >= mesh.nodes.shape[0]:
+            raise ValueError(f"open boundary {boundary.name!r} must list at least two nodes of the mesh")
     paths = adh_paths(path)
     prj_text = None
     if mesh.crs is not None:
@@ -177,12 +197,16 @@ def write(path, mesh: Mesh, *, water_surface: float = 0.0, name: Optional[str] =
         prj_text = crs_wkt(mesh.crs)
     else:
         paths.pop("prj")
+    if path.suffix.lower() != ".3dm":
+        paths.pop("faces")
     with collector_paused():
         _atomic_write(paths["mesh"], mesh_lines(mesh, name or path.stem))
         _atomic_write(paths["hot"], hotstart_lines(mesh, water_surface))
-    _atomic_write(paths["bc"], bc_lines(mesh.materials, mesh.rings, title="AutoMesh"))
+    _atomic_write(paths["bc"], bc_lines(mesh, open_boundaries, duration_s=duration_s, time_step=time_step))
     if prj_text is not None:
         _atomic_write(paths["prj"], [prj_text + "\n"])
+    if "faces" in paths:
+        _atomic_write(paths["faces"], [])
     return paths
 
 
@@ -267,12 +291,14 @@ def read(path, crs: Optional[str] = None) -> Mesh:
 
 
 def initial_depths(bed_elevation: np.ndarray, water_surface: float = 0.0) -> np.ndarray:
-    """``(N,)``: initial water depth ``max(water_surface - bed, 0)`` at each node."""
-    return np.maximum(float(water_surface) - np.asarray(bed_elevation, dtype=np.float64), 0.0)
+    """``(N,)``: initial depth ``water_surface - bed`` at each node, negative where the bed is above
+    the water (AdH's own convention: an exact 0 means "just dry" and drives spurious currents)."""
+    return float(water_surface) - np.asarray(bed_elevation, dtype=np.float64)
 
 
 def hotstart_lines(mesh: Mesh, water_surface: float = 0.0) -> Iterable[str]:
-    """The ``.hot`` file: dataset ``ioh``, the initial depth per node in node-id order."""
+    """The ``.hot`` file: dataset ``ioh``, the initial depth per node in node-id order (negative
+    where dry)."""
     depths = initial_depths(mesh.bed_elevation, water_surface)
     yield "DATASET\n"
     yield 'OBJTYPE "mesh2d"\n'
@@ -286,46 +312,59 @@ def hotstart_lines(mesh: Mesh, water_surface: float = 0.0) -> Iterable[str]:
     yield "ENDDS\n"
 
 
-def bc_lines(materials: np.ndarray, rings: Sequence[np.ndarray], *, run_hours: float = 1.0,
+def bc_lines(mesh: Mesh, open_boundaries: Sequence[OpenBoundary] = (), *, duration_s: float = 3600.0,
              time_step: float = 10.0, manning: float = 0.025, title: str = "AutoMesh") -> List[str]:
-    """A boundary-condition skeleton AdH runs as it is: still water, closed walls, one material
-    string per material, Manning friction, a time-step and an output series, and each boundary
-    ring as an edge string (``rings``: 0-based node indices, in ring order)."""
-    materials = np.unique(np.asarray(materials, dtype=np.int64))
-    end = float(run_hours) * 3600.0
+    """The ``.bc`` file by AdH 4.31's rules (docs/adh-format.md): every material id from 1 to the
+    highest gets its material string (``MTS <material> <string>``, string id = material id) and
+    its ``MP`` and ``FR MNG`` cards; each open boundary is an edge string (``EGS``, the edges as
+    the elements run them) opened by its card (``NB OVH`` tide, ``NB VEL`` inflow) with its
+    series; every other edge is a wall, closed by AdH without a string. A time-step and an
+    output series, T0, TF and END close it."""
+    top = int(mesh.materials.max())
+    end = float(duration_s)
     out = [
-        f"! AdH boundary conditions written by {title}: a still-water run with every wall closed.\n",
-        "! Edit the times and add the conditions your case needs; everything AdH requires is here.\n",
+        f"! AdH boundary conditions written by {title}: walls closed"
+        + (f", {len(open_boundaries)} open boundaries" if open_boundaries else ", still water") + ".\n",
+        "! Every string below is used by a card (AdH stops at the first time step otherwise).\n",
         "OP SW2\n", "OP TRN 0\n", "OP BLK 1\n", "OP INC 40\n", "OP PRE 1\n",
         "IP NTL 1e-6\n", "IP ITL 1e-6\n", "IP NIT 10\n", "IP MIT 300\n",
-        "! Material strings: one per material number used by the mesh.\n",
+        f"! Material strings: AdH makes every id from 1 to {top} a material; material first, then its string.\n",
     ]
-    # String ids run 1..max with one id per string: material strings first, then edge strings.
-    out += [f"MTS {sid} {m}\n" for sid, m in enumerate(materials, start=1)]
-    out.append("! Edge strings: one per boundary ring (outer boundary first, then islands).\n")
-    string_ids = []
-    for k, ring in enumerate(rings, start=1):
-        string_id = materials.size + k
-        string_ids.append(string_id)
-        # Rings come clockwise (holes counter-clockwise); edges are written the way the elements
-        # run them, with the mesh on their left.
-        ring = [int(i) + 1 for i in ring][::-1]
-        out.append(f"! string {string_id}: {'outer boundary' if k == 1 else 'island or further boundary'}, {len(ring)} nodes\n")
-        for a, b in zip(ring, ring[1:] + ring[:1]):
-            out.append(f"EGS {a} {b} {string_id}\n")
-    out.append("! Material properties, by material string.\n")
-    for sid in range(1, materials.size + 1):
-        out += [f"MP ML {sid} 0\n", f"MP SRT {sid} 100\n", f"MP EVS {sid} 0.5 0.5 0.5\n"]
+    out += [f"MTS {m} {m}\n" for m in range(1, top + 1)]
+    # Series ids: 1 output times, 2 time steps, then a zero series for tide velocities and one
+    # per open boundary.
+    cards, series = [], []
+    next_series = 3
+    zero_series = None
+    if any(b.kind == "tide" for b in open_boundaries):
+        zero_series, next_series = next_series, next_series + 1
+        series.append((zero_series, "zero velocity for the tides", np.array([[0.0, 0.0], [end, 0.0]])))
+    for k, boundary in enumerate(open_boundaries):
+        string = top + 1 + k
+        ids = (boundary.nodes + 1).tolist()
+        out.append(f"! string {string}: {boundary.kind} '{_safe_name(boundary.name)}', {len(ids)} nodes\n")
+        out += [f"EGS {a} {b} {string}\n" for a, b in zip(ids[:-1], ids[1:])]
+        if boundary.kind == "tide":
+            cards.append(f"NB OVH {string} {zero_series} {zero_series} {next_series}\n")
+            series.append((next_series, f"water level (m) of the tide on string {string}", boundary.series))
+        else:
+            length = boundary.length(mesh)
+            cards.append(f"NB VEL {string} {next_series}\n")
+            unit = np.column_stack([boundary.series[:, 0], boundary.series[:, 1] / length])
+            series.append((next_series, f"unit discharge (m^2/s, + into the mesh) on string {string}: "
+                                        f"the discharge over its {length:.1f} m", unit))
+        next_series += 1
+    out.append("! Material properties, per material id.\n")
+    for m in range(1, top + 1):
+        out += [f"MP ML {m} 0\n", f"MP SRT {m} 100\n", f"MP EVS {m} 0.5 0.5 0.5\n"]
     out += ["MP DTL 0.1\n", "MP MUC 1.0\n", "MP MU 1e-6\n", "MP RHO 1000\n", "MP G 9.81\n"]
-    out += [f"FR MNG {sid} {manning!r}\n" for sid in range(1, materials.size + 1)]
-    out += [
-        "! Boundary conditions: walls are closed unless a card says otherwise. Examples:\n",
-        "!   NB OTW <edge string> <series>   tailwater elevation (e.g. a tide) on an open boundary\n",
-        "!   NB DIS <edge string> <series>   inflow discharge (m^3/s) across a river boundary\n",
-        "!   with a series:  SERIES BC <series> <points> 0 0  then rows of  <time> <value>\n",
-    ]
-    if string_ids:
-        out.append(f"!   e.g. NB OTW {string_ids[0]} 3\n")
+    out += [f"FR MNG {m} {manning!r}\n" for m in range(1, top + 1)]
+    if cards:
+        out.append("! Boundary conditions: every edge not opened here is a closed wall.\n")
+        out += cards
+    else:
+        out.append("! Every edge is a closed wall. An open boundary is an EGS string opened by a card, e.g. a tide\n"
+                   "! NB OVH <string> <vx series> <vy series> <level series>, an inflow NB VEL <string> <series>.\n")
     out += [
         "! Output times: every 10 minutes from start to end.\n",
         "SERIES AWRITE 1 1 0 0\n",
@@ -334,8 +373,10 @@ def bc_lines(materials: np.ndarray, rings: Sequence[np.ndarray], *, run_hours: f
         "SERIES DT 2 2 0 0\n",
         f"0 {time_step!r}\n",
         f"{end!r} {time_step!r}\n",
-        "TC T0 0 0\n",
-        f"TC TF {end!r} 0\n",
-        "END\n",
     ]
+    for number, label, values in series:
+        out.append(f"! series {number}: {label}\n")
+        out.append(f"SERIES BC {number} {values.shape[0]} 0 0\n")
+        out += [f"{t!r} {v!r}\n" for t, v in values.tolist()]
+    out += ["TC T0 0 0\n", f"TC TF {end!r} 0\n", "END\n"]
     return out

@@ -14,9 +14,18 @@ from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 
-from .topology import boundary_rings, canonical_rings, orient_counter_clockwise, rings_polygon, signed_areas
+from .topology import (
+    bandwidth_order,
+    boundary_rings,
+    canonical_rings,
+    orient_counter_clockwise,
+    rings_polygon,
+    signed_areas,
+    spatial_order,
+)
 
 NO_ROW = -1  # node_rows of a node the mesher made (not an input point)
+NUMBERINGS = ("bandwidth", "input")
 
 
 @dataclass(frozen=True, eq=False)
@@ -87,17 +96,31 @@ class Mesh:
         order = np.asarray(order, dtype=np.int64)
         new_index = np.empty_like(order)
         new_index[order] = np.arange(order.size)
-        return replace(self, nodes=self.nodes[order], triangles=new_index[self.triangles],
-                       rings=tuple(new_index[r] for r in self.rings), node_rows=self.node_rows[order])
+        rings = canonical_rings(self.nodes[order, :2], [new_index[r] for r in self.rings])
+        return replace(self, nodes=self.nodes[order], triangles=new_index[self.triangles], rings=tuple(rings),
+                       node_rows=self.node_rows[order])
+
+    def numbered(self, numbering: str = "bandwidth") -> Mesh:
+        """This mesh numbered for AdH: ``"bandwidth"`` renumbers the nodes by reverse
+        Cuthill-McKee (AdH's solver works through the bandwidth and does not renumber; measured:
+        23.1 s against 13.3 s CPU on the demo, and no step in 20 minutes with shuffled rows);
+        ``"input"`` keeps the input order."""
+        if numbering not in NUMBERINGS:
+            raise ValueError(f"unknown numbering {numbering!r}; choose one of {', '.join(NUMBERINGS)}")
+        if numbering == "input" or self.triangles.shape[0] == 0:
+            return self
+        return self.renumbered(bandwidth_order(self.triangles, self.nodes.shape[0], spatial_order(self.nodes[:, :2])))
 
     @classmethod
     def from_input(cls, xyz: np.ndarray, triangles: np.ndarray, *, material=1, boundary=None, rings=None,
                    dropped_rows: Optional[np.ndarray] = None, dropped_reasons: Sequence[str] = (),
-                   crs: Optional[str] = None, z_is_depth: bool = True) -> Mesh:
+                   crs: Optional[str] = None, z_is_depth: bool = True, node_order: Optional[np.ndarray] = None) -> Mesh:
         """Compact a mesh made on input points: ``triangles (M, 3)`` index ``xyz (n, 3)``; the
-        nodes used by an element keep their input order, ``dropped_rows`` are the rest.
-        ``rings``: the triangles' boundary rings as input rows, where already known."""
-        used = np.flatnonzero(np.bincount(triangles.ravel(), minlength=xyz.shape[0]))
+        nodes used by an element are numbered in input order, or in ``node_order`` (input rows;
+        rows in no element are skipped), ``dropped_rows`` are the rest. ``rings``: the
+        triangles' boundary rings as input rows, where already known."""
+        in_element = np.bincount(triangles.ravel(), minlength=xyz.shape[0]) > 0
+        used = np.flatnonzero(in_element) if node_order is None else node_order[in_element[node_order]]
         new_index = np.full(xyz.shape[0], -1, dtype=np.int64)
         new_index[used] = np.arange(used.size)
         compact = new_index[triangles]

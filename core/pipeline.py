@@ -13,13 +13,13 @@ import shapely
 from . import scatter as sc
 from .boundary import BOUNDARY_METHODS, Boundary, detect_boundary
 from .filtering import FILTERS, filter_elements
-from .mesh import Mesh
+from .mesh import NUMBERINGS, Mesh
 from .progress import Progress, as_progress
-from .topology import boundary_edges_of, boundary_rings, canonical_rings, spatial_order
+from .topology import bandwidth_order, boundary_edges_of, boundary_rings, canonical_rings, spatial_order
 from .triangulate import Triangulation, centre_of, triangulate
 
 
-def _check_choices(boundary_method: Optional[str], rule: str, material) -> None:
+def _check_choices(boundary_method: Optional[str], rule: str, material, numbering: str = "input") -> None:
     if boundary_method is not None and boundary_method not in BOUNDARY_METHODS:
         raise ValueError(
             f"unknown boundary method {boundary_method!r}; choose one of {', '.join(BOUNDARY_METHODS)}"
@@ -28,6 +28,8 @@ def _check_choices(boundary_method: Optional[str], rule: str, material) -> None:
         raise ValueError(f"unknown filter {rule!r}; choose one of {', '.join(FILTERS)}")
     if np.ndim(material) == 0 and (int(material) != material or material < 1):
         raise ValueError(f"material must be an integer of at least 1, not {material!r}")
+    if numbering not in NUMBERINGS:
+        raise ValueError(f"unknown numbering {numbering!r}; choose one of {', '.join(NUMBERINGS)}")
 
 
 def _dropped(scatter: sc.ScatterSet, meshed: np.ndarray, triangles_local: np.ndarray,
@@ -52,7 +54,7 @@ def _dropped(scatter: sc.ScatterSet, meshed: np.ndarray, triangles_local: np.nda
 
 
 def _assemble(scatter: sc.ScatterSet, meshed: np.ndarray, triangulation: Triangulation, keep: np.ndarray,
-              boundary_polygon, material, z_is_depth: bool, rings_local=None) -> Mesh:
+              boundary_polygon, material, z_is_depth: bool, numbering: str, rings_local=None) -> Mesh:
     """The Mesh of the kept triangles over the ``meshed`` subset of the scatter set.
 
     ``rings_local``: the kept triangles' boundary rings on ``meshed``, where already known; else
@@ -68,10 +70,12 @@ def _assemble(scatter: sc.ScatterSet, meshed: np.ndarray, triangulation: Triangu
             "boundary nodes (the paper's rule); use the centroid filter, or give more nodes")
     rows, reasons = _dropped(scatter, meshed, triangles_local,
                              [(triangulation.left_out, sc.COINCIDENT), (triangulation.degenerate, sc.DEGENERATE)])
+    # The meshed nodes are in the canonical spatial order: number them on it (cheap, local sorts).
+    node_order = meshed[bandwidth_order(triangles_local, meshed.size)] if numbering == "bandwidth" else None
     mesh = Mesh.from_input(
         scatter.xyz, meshed[triangles_local], material=material, boundary=boundary_polygon,
         rings=None if rings_local is None else [meshed[r] for r in rings_local],
-        dropped_rows=rows, dropped_reasons=reasons, crs=scatter.crs, z_is_depth=z_is_depth)
+        dropped_rows=rows, dropped_reasons=reasons, crs=scatter.crs, z_is_depth=z_is_depth, node_order=node_order)
     assert mesh.nodes.shape[0] + rows.size == scatter.xyz.shape[0], "every node is meshed or dropped"
     return mesh
 
@@ -107,7 +111,7 @@ def _detect(xyz: np.ndarray, method: str, tightness: float, progress: Progress,
 def generate_mesh(xyz, *, boundary_method: str = "adaptive", filter: str = "centroid",
                   material=1, progress: Optional[Progress] = None,
                   crs: Optional[str] = None, tightness: float = 1.0, z_is_depth: bool = True,
-                  engine: str = "auto") -> Mesh:
+                  engine: str = "auto", numbering: str = "bandwidth") -> Mesh:
     """The whole AutoMesh method on ``xyz (n, 3)``: scatter set, boundary, Delaunay, filter.
 
     ``filter`` is ``"centroid"`` (keep elements whose centroid is inside the boundary) or
@@ -115,9 +119,10 @@ def generate_mesh(xyz, *, boundary_method: str = "adaptive", filter: str = "cent
     ``boundary_method`` is ``"adaptive"`` (default: islands, separate water bodies, local
     spacing) or ``"chetn"`` (the paper's tracing); ``tightness`` tunes ``"adaptive"``.
     ``crs`` (authority id or WKT) and ``z_is_depth`` are carried to the Mesh. ``engine``: the
-    Delaunay engine (``"auto"``: PythonCDT where installed, else scipy's Qhull).
+    Delaunay engine (``"auto"``: PythonCDT where installed, else scipy's Qhull). ``numbering``:
+    ``"bandwidth"`` (reverse Cuthill-McKee, what AdH's solver needs) or ``"input"`` (input order).
     """
-    _check_choices(boundary_method, filter, material)
+    _check_choices(boundary_method, filter, material, numbering)
     progress = as_progress(progress)
     scatter = sc.read_scatter_set(xyz, crs=crs)
     progress.report(0.02, f"scatter set: {scatter.usable.size} usable nodes, {scatter.dropped.size} set aside")
@@ -147,7 +152,7 @@ def generate_mesh(xyz, *, boundary_method: str = "adaptive", filter: str = "cent
         keep = filter_elements(xy, triangulation.triangles, rule=filter,
                                boundary_polygon=found.polygon, boundary_mask=found.node_mask(xy.shape[0]))
     progress.report(1.0, f"filter ({filter}): kept {int(keep.sum())} of {keep.size} triangles")
-    return _assemble(scatter, meshed, triangulation, keep, found.polygon, material, z_is_depth, rings)
+    return _assemble(scatter, meshed, triangulation, keep, found.polygon, material, z_is_depth, numbering, rings)
 
 
 def _rings_on_polygon(xy: np.ndarray, polygon, tolerance: float) -> np.ndarray:
@@ -158,13 +163,13 @@ def _rings_on_polygon(xy: np.ndarray, polygon, tolerance: float) -> np.ndarray:
 
 def mesh_within_boundary(xyz, boundary_polygon, *, filter: str = "centroid", material=1,
                          progress: Optional[Progress] = None, crs: Optional[str] = None,
-                         z_is_depth: bool = True, engine: str = "auto") -> Mesh:
+                         z_is_depth: bool = True, engine: str = "auto", numbering: str = "bandwidth") -> Mesh:
     """Steps 4 to 6 inside a given boundary: ``xyz (n, 3)`` and a shapely (Multi)Polygon.
 
     Nodes outside the polygon are dropped; nodes on its rings (to within 1e-9 of the extent)
     are the boundary nodes for the ``"boundary-nodes"`` filter.
     """
-    _check_choices(None, filter, material)
+    _check_choices(None, filter, material, numbering)
     progress = as_progress(progress)
     if boundary_polygon is None or shapely.is_empty(boundary_polygon):
         raise ValueError("the boundary polygon is empty; give a polygon round the nodes")
@@ -206,4 +211,4 @@ def mesh_within_boundary(xyz, boundary_polygon, *, filter: str = "centroid", mat
         dropped_reasons=scatter.dropped_reasons + (sc.OUTSIDE_BOUNDARY,) * outside.size,
         crs=crs,
     )
-    return _assemble(with_outside, meshed, triangulation, keep, boundary_polygon, material, z_is_depth)
+    return _assemble(with_outside, meshed, triangulation, keep, boundary_polygon, material, z_is_depth, numbering)

@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import math
 from collections import defaultdict
-from typing import Dict, List, Sequence
+from typing import Dict, List, Optional, Sequence
 
 import numpy as np
 import shapely
@@ -191,3 +191,34 @@ def _inner_point(xy: np.ndarray, ring: np.ndarray) -> np.ndarray:
     middle = 0.5 * (a + b)
     normal = np.array([-(b - a)[1], (b - a)[0]])  # left of a->b: inside a counter-clockwise ring
     return middle + 1e-6 * normal
+
+
+def bandwidth(triangles: np.ndarray) -> int:
+    """The largest difference of node numbers joined by an element edge: what AdH's solver
+    works through, since it does not renumber."""
+    if triangles.shape[0] == 0:
+        return 0
+    return int(max(np.abs(triangles[:, a] - triangles[:, b]).max() for a, b in ((0, 1), (1, 2), (2, 0))))
+
+
+def bandwidth_order(triangles: np.ndarray, n: int, canonical: Optional[np.ndarray] = None) -> np.ndarray:
+    """``(n,) int64``: a node order of small bandwidth (reverse Cuthill-McKee, scipy's), run on the
+    nodes in their ``canonical (n,)`` order (default: as numbered, when that is already the
+    canonical spatial order), so the numbering depends on the mesh alone and not on the order its
+    nodes came in."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+    if canonical is not None:
+        rank = np.empty(n, dtype=np.int64)
+        rank[canonical] = np.arange(n)
+        triangles = rank[triangles]
+    # The neighbour lists sorted by node (edges as unique keys row * n + col): RCM breaks ties
+    # by their order, so the numbering depends on the mesh, not on the order of its triangles.
+    keys = np.unique(triangles[:, [0, 1, 2, 1, 2, 0]].ravel() * n + triangles[:, [1, 2, 0, 0, 1, 2]].ravel())
+    rows, cols = np.divmod(keys, n)
+    indptr = np.zeros(n + 1, dtype=np.int64)
+    np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
+    graph = csr_matrix((np.ones(keys.size, dtype=np.int8), cols, indptr), shape=(n, n))
+    result = reverse_cuthill_mckee(graph, symmetric_mode=True).astype(np.int64)
+    return result if canonical is None else canonical[result]

@@ -57,6 +57,16 @@ def coincident(tree: cKDTree) -> np.ndarray:
     return later
 
 
+def _shortest_edge(local: np.ndarray, triangles: np.ndarray) -> float:
+    """The length of the shortest edge of ``triangles (m, 3)`` over ``local (n, 2)``."""
+    x, y = local[:, 0], local[:, 1]
+    shortest = np.inf
+    for a, b in ((0, 1), (1, 2), (2, 0)):
+        i, j = triangles[:, a], triangles[:, b]
+        shortest = min(shortest, float(((x[i] - x[j]) ** 2 + (y[i] - y[j]) ** 2).min()))
+    return shortest ** 0.5
+
+
 def triangulate(xy: np.ndarray, engine: str = "auto", *, ordered: bool = False) -> Triangulation:
     """Delaunay triangulation of ``xy (n, 2)`` (distinct points, not all on one line), in a
     canonical order of the points, so the same point set always gives the same triangles.
@@ -72,15 +82,21 @@ def triangulate(xy: np.ndarray, engine: str = "auto", *, ordered: bool = False) 
     # point set alone.
     order = np.arange(xy.shape[0]) if ordered else spatial_order(xy)
     local = (xy - centre_of(xy))[order]
-    tree = cKDTree(local)
-    merged = coincident(tree)
-    kept = np.flatnonzero(~merged)
-    triangles, neighbours = engines.delaunay(local[kept], name)
-    triangles = kept[triangles]
+    extent = float(np.ptp(local, axis=0).max())
+    triangles, neighbours = engines.delaunay(local, name)
+    tree = None
+    # Two points within the tolerance are joined by a Delaunay edge (a nearest neighbour always
+    # is): look for the rare coincident pairs only when there is such an edge, or when the
+    # engine left a point out (Qhull does so by its own, other rule).
+    if _shortest_edge(local, triangles) <= COINCIDENT_TOLERANCE * extent or \
+            np.count_nonzero(np.bincount(triangles.ravel(), minlength=local.shape[0])) < local.shape[0]:
+        tree = cKDTree(local)
+        kept = np.flatnonzero(~coincident(tree))
+        triangles, neighbours = engines.delaunay(local[kept], name)
+        triangles = kept[triangles]
     areas = signed_areas(local, triangles)
     triangles = order[triangles]
     # Zero area relative to the local scale: an engine can return flat triangles on collinear nodes.
-    extent = float(np.ptp(local, axis=0).max())
     flat = areas <= 1e-14 * extent * extent
     used = np.zeros(xy.shape[0], dtype=bool)
     used[triangles.ravel()] = True

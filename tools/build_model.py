@@ -59,6 +59,10 @@ def build(out: Path = OUT) -> Path:
                                    defaultValue=0),
         QgsProcessingParameterNumber("WATER_SURFACE", "Initial water surface elevation for the hotstart",
                                      type=compat.NUMBER_DOUBLE, defaultValue=0.0),
+        QgsProcessingParameterFeatureSource("OPEN_BOUNDARIES", "Open boundaries for AdH (lines: tide, inflow)",
+                                            [compat.SOURCE_LINE], optional=True),
+        QgsProcessingParameterNumber("DURATION", "Duration of the AdH run (hours)", type=compat.NUMBER_DOUBLE,
+                                     defaultValue=1.0, minValue=0.001),
     ]
     for y, parameter in enumerate(parameters):
         component = QgsProcessingModelParameter(parameter.name())
@@ -90,7 +94,7 @@ def build(out: Path = OUT) -> Path:
     mesh_sources["BOUNDARY"] = [QgsProcessingModelChildParameterSource.fromChildOutput("detect_boundary", "OUTPUT")]
     child("mesh_within_boundary", "automesh:meshwithinboundary", mesh_sources,
           {"OUTPUT_MESH": "Mesh", "OUTPUT_DROPPED": "Dropped nodes"}, 450, 300)
-    export_sources = from_model("MATERIAL", "DEPTH_CONVENTION", "WATER_SURFACE")
+    export_sources = from_model("MATERIAL", "DEPTH_CONVENTION", "WATER_SURFACE", "OPEN_BOUNDARIES", "DURATION")
     export_sources["INPUT"] = [QgsProcessingModelChildParameterSource.fromChildOutput("mesh_within_boundary", "OUTPUT_MESH")]
     child("export_adh", "automesh:exportadh", export_sources, {"OUTPUT": "AdH mesh file"}, 450, 480)
     out.parent.mkdir(parents=True, exist_ok=True)

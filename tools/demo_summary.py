@@ -19,7 +19,7 @@ def main(path: str) -> int:
         if file.suffix in (".gpkg", ".2dm", ".3dm", ".hot", ".bc", ".prj", ".png"):
             print(f"    {file}  ({file.stat().st_size:,} bytes)")
     for line in answer.get("log", {}).get("info", []):
-        if line.startswith("mesh:"):
+        if line.startswith(("mesh:", "open boundary")):
             print(f"  {line}")
     return 0
 

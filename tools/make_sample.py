@@ -1,7 +1,7 @@
 """Write the demo scatter set: soundings of a made-up harbour, in WGS 84 longitude/latitude.
 
-    python tools/make_sample.py [OUT.csv]      (default: samples/harbour.csv)
-    python tools/make_sample.py --check        (exit 1 if the shipped file differs)
+    python tools/make_sample.py [OUT.csv]      (default: samples/harbour.csv, and its open boundaries)
+    python tools/make_sample.py --check        (exit 1 if a shipped file differs)
 
 The water body, in local metres round (75.8 W, 36.9 N): open sea to the south of a wavy coast,
 a 100 m wide inlet through a 300 m barrier, an elliptical harbour basin with an island, a dredged
@@ -20,6 +20,8 @@ import numpy as np
 
 ORIGIN_LON, ORIGIN_LAT = -75.8, 36.9
 SHIPPED = Path(__file__).resolve().parent.parent / "samples" / "harbour.csv"
+SHIPPED_BOUNDARIES = SHIPPED.with_name("harbour_open_boundaries.geojson")
+SEA_SPACING, RIVER_SPACING = 85.0, 18.0
 
 
 def coast_y(x):
@@ -86,10 +88,10 @@ def soundings():
     """``(n, 3)``: x, y in local metres and depth, positive down."""
     rng = np.random.default_rng(20181491)
     parts = [
-        jittered_grid(rng, -2500, 2500, -1800, 60, 85.0, in_sea),
+        jittered_grid(rng, -2500, 2500, -1800, 60, SEA_SPACING, in_sea),
         jittered_grid(rng, -1800, 1800, 300, 2300, 50.0, lambda x, y: in_basin(x, y) & ~in_river(x, y)),
         jittered_grid(rng, -60, 60, -60, 340, 15.0, lambda x, y: in_inlet(x, y) & ~in_sea(x, y)),
-        jittered_grid(rng, -1100, -700, 2000, 3000, 18.0, lambda x, y: in_river(x, y) & ~in_basin(x, y)),
+        jittered_grid(rng, -1100, -700, 2000, 3000, RIVER_SPACING, lambda x, y: in_river(x, y) & ~in_basin(x, y)),
     ]
     x = np.concatenate([p[0] for p in parts])
     y = np.concatenate([p[1] for p in parts])
@@ -112,16 +114,43 @@ def csv_text() -> str:
     return "\n".join(lines) + "\n"
 
 
+def open_boundary_lines():
+    """``[(kind, properties, (k, 2) local metres)]``: the demo's open boundaries, drawn as a user
+    would, roughly along the outermost soundings: an M2 tide of 0.5 m on the three open sides
+    of the sea, and a river of 20 m3/s coming in at the river's upper end."""
+    top = 2000.0 + RIVER_SPACING * np.floor(1000.0 / RIVER_SPACING)  # the last row of river soundings
+    west, east = -2500.0, -2500.0 + SEA_SPACING * np.floor(5000.0 / SEA_SPACING)  # the sea grid's columns
+    sea = np.array([[west, coast_y(west)], [west, -1800.0], [east, -1800.0], [east, coast_y(east)]])
+    centre = -900.0 + 150.0 * np.sin((top - 2000.0) / 200.0)
+    river = np.array([[centre - 50.0, top], [centre + 50.0, top]])
+    return [("tide", {"name": "sea", "amplitude": 0.5, "period": 12.42, "phase": 0.0}, sea),
+            ("inflow", {"name": "river", "discharge": 20.0}, river)]
+
+
+def boundaries_text() -> str:
+    """The open boundaries as GeoJSON in WGS 84 longitude/latitude."""
+    import json
+
+    features = []
+    for kind, properties, xy in open_boundary_lines():
+        lon, lat = to_lonlat(xy[:, 0], xy[:, 1])
+        features.append({"type": "Feature", "properties": {"kind": kind, **properties},
+                         "geometry": {"type": "LineString",
+                                      "coordinates": [[round(float(a), 7), round(float(b), 7)] for a, b in zip(lon, lat)]}})
+    return json.dumps({"type": "FeatureCollection", "name": "harbour_open_boundaries", "features": features}, indent=1) + "\n"
+
+
 def main(argv) -> int:
-    text = csv_text()
+    files = ((SHIPPED, csv_text()), (SHIPPED_BOUNDARIES, boundaries_text()))
     if argv[1:] == ["--check"]:
-        same = SHIPPED.exists() and SHIPPED.read_text() == text
-        print("samples/harbour.csv is up to date" if same else "samples/harbour.csv differs: run tools/make_sample.py")
-        return 0 if same else 1
+        stale = [path.name for path, text in files if not path.exists() or path.read_text() != text]
+        print(f"{', '.join(stale)} differ: run tools/make_sample.py" if stale else "the samples are up to date")
+        return 1 if stale else 0
     out = Path(argv[1]) if len(argv) > 1 else SHIPPED
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(text)
-    print(f"wrote {out} ({text.count(chr(10)) - 1} soundings)")
+    out.write_text(files[0][1])
+    out.with_name(SHIPPED_BOUNDARIES.name).write_text(files[1][1])
+    print(f"wrote {out} ({files[0][1].count(chr(10)) - 1} soundings) and {out.with_name(SHIPPED_BOUNDARIES.name)}")
     return 0
 
 

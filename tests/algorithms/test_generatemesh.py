@@ -391,3 +391,76 @@ def test_a_bulk_geopackage_loads_on_completion_with_its_style(automesh_provider,
     result, context = run({"INPUT": memory_points(projected_xyz), "OUTPUT_MESH": definition}, context=context)
     details = context.layersToLoadOnCompletion()[str(tmp_path / "mesh.gpkg")]
     assert details.name == "my mesh" and details.postProcessor() is not None
+
+
+SAMPLE_BOUNDARIES = ROOT / "samples" / "harbour_open_boundaries.geojson"
+
+
+def test_open_boundaries_give_a_bc_that_passes_the_rules(automesh_provider, tmp_path):
+    from ..adh_rules import check_bc
+
+    feedback = LogRecorder()
+    target = tmp_path / "harbour.2dm"
+    result, _ = run({"INPUT": sample_layer(), "Z_FIELD": "depth", "OPEN_BOUNDARIES": str(SAMPLE_BOUNDARIES),
+                     "DURATION": 2.0, "TIME_STEP": 20.0, "OUTPUT_ADH": str(target)}, feedback=feedback)
+    from automesh.core import adh
+
+    mesh = adh.read(target)
+    found = check_bc(target.with_suffix(".bc").read_text(), mesh.materials, mesh.triangles)
+    assert sorted(card for cards in found["opened"].values() for card in cards) == ["NB OVH", "NB VEL"]
+    assert any("open boundary 'sea': tide" in line for line in feedback.infos)
+    assert any("open boundary 'river': inflow" in line for line in feedback.infos)
+
+
+def line_layer(wkts, fields=("kind",), values=(("tide",),), crs="EPSG:32618"):
+    from qgis.core import QgsField
+
+    from automesh.algorithms.compat import FIELD_STRING
+
+    layer = QgsVectorLayer(f"LineString?crs={crs}", "lines", "memory")
+    layer.dataProvider().addAttributes([QgsField(name, FIELD_STRING) for name in fields])
+    layer.updateFields()
+    features = []
+    for wkt, row in zip(wkts, values):
+        feature = QgsFeature(layer.fields())
+        feature.setGeometry(QgsGeometry.fromWkt(wkt))
+        feature.setAttributes(list(row))
+        features.append(feature)
+    layer.dataProvider().addFeatures(features)
+    return layer
+
+
+@pytest.mark.parametrize("make, words", [
+    (polygon_layer, "must hold lines"),
+    (lambda: line_layer(["LineString (0 0, 1 1)"], fields=("type",)), "needs a text field 'kind'"),
+    (lambda: line_layer(["LineString (0 0, 10 0)"], values=(("tide",),)), "does not start and end near the mesh boundary"),
+])
+def test_bad_open_boundaries_get_a_clear_error(automesh_provider, tmp_path, projected_xyz, make, words):
+    target = tmp_path / "m.2dm"
+    with pytest.raises(QgsProcessingException, match=words):
+        run({"INPUT": memory_points(projected_xyz), "OPEN_BOUNDARIES": make(), "OUTPUT_ADH": str(target)})
+    assert not target.exists()
+
+
+def test_the_nodes_output_maps_adh_ids_and_input_rows_both_ways(automesh_provider, tmp_path, projected_xyz):
+    from automesh.core import adh
+
+    shuffled = projected_xyz[np.random.default_rng(2).permutation(projected_xyz.shape[0])]
+    target = tmp_path / "m.2dm"
+    result, context = run({"INPUT": memory_points(shuffled), "OUTPUT_NODES": "memory:", "OUTPUT_ADH": str(target)})
+    nodes = layer_of(result, "OUTPUT_NODES", context)
+    written = adh.read(target)
+    assert nodes.featureCount() == written.nodes.shape[0] == result["NODE_COUNT"]
+    for feature in nodes.getFeatures():
+        node, row = feature["node_id"], feature["input_row"]
+        assert tuple(written.nodes[node - 1, :2]) == tuple(shuffled[row - 1, :2])
+    from automesh.core.topology import bandwidth
+
+    assert bandwidth(written.triangles) < 0.2 * written.nodes.shape[0], "numbered for bandwidth, not by input row"
+
+
+def test_a_3dm_gets_its_faces_file_and_the_log_says_which_adh_reads_which(automesh_provider, tmp_path, projected_xyz):
+    feedback = LogRecorder()
+    run({"INPUT": memory_points(projected_xyz), "OUTPUT_ADH": str(tmp_path / "m.3dm")}, feedback=feedback)
+    assert (tmp_path / "m.faces").read_text() == ""
+    assert any("m.faces (empty)" in line and "BASE.2dm" in line for line in feedback.infos)

@@ -130,3 +130,18 @@ def test_import_of_a_broken_file_says_which_line(automesh_provider, tmp_path):
     bad.write_text("MESH2D\nND 1 0 0 x\n")
     with pytest.raises(QgsProcessingException, match="line 2"):
         run("automesh:importadh", {"INPUT": str(bad), "OUTPUT_MESH": "memory:", "OUTPUT_NODES": "memory:"})
+
+
+def test_export_renumbers_for_bandwidth_unless_asked_to_keep_the_ids(automesh_provider, points, tmp_path):
+    from automesh.core.topology import bandwidth
+
+    layer = memory_points(points[np.random.default_rng(4).permutation(points.shape[0])])
+    whole, context = run("automesh:generatemesh", {"INPUT": layer, "NUMBERING": 1, "OUTPUT_BOUNDARY": "memory:",
+                                                   "OUTPUT_MESH": "memory:", "OUTPUT_DROPPED": "memory:"})
+    mesh_layer = as_layer(whole["OUTPUT_MESH"], context)
+    run("automesh:exportadh", {"INPUT": mesh_layer, "OUTPUT": str(tmp_path / "kept.2dm"), "NUMBERING": 1})
+    run("automesh:exportadh", {"INPUT": mesh_layer, "OUTPUT": str(tmp_path / "bandwidth.2dm")})
+    kept, numbered = adh.read(tmp_path / "kept.2dm"), adh.read(tmp_path / "bandwidth.2dm")
+    assert sorted(map(tuple, (kept.triangles + 1).tolist())) == sorted(row[1:] for row in mesh_table(mesh_layer)), \
+        "NUMBERING=1 keeps the layer's n1, n2, n3"
+    assert bandwidth(numbered.triangles) < bandwidth(kept.triangles) / 5

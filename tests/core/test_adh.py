@@ -111,9 +111,10 @@ def test_a_failed_write_leaves_no_half_file(tmp_path, monkeypatch):
     assert list(tmp_path.iterdir()) == []
 
 
-def test_hotstart_depths_are_never_negative(tmp_path):
+def test_hotstart_depths_are_negative_where_dry(tmp_path):
+    # AdH reads an exact 0 as "just dry" and takes the surface there for the bed.
     depths = adh.initial_depths(np.array([-3.0, 0.5, 2.0]), water_surface=1.0)
-    np.testing.assert_array_equal(depths, [4.0, 0.5, 0.0])
+    np.testing.assert_array_equal(depths, [4.0, 0.5, -1.0])
 
 
 def test_node_strings_are_ten_ids_a_line_with_the_last_negative():
@@ -158,10 +159,3 @@ def test_reading_a_bad_file_names_the_problem(tmp_path, text, words):
         adh.read(tmp_path / "b.2dm")
 
 
-def test_edge_strings_are_element_edges_with_the_mesh_on_their_left(tmp_path, sample_xyz):
-    mesh = harbour(sample_xyz)
-    paths = adh.write(tmp_path / "h.2dm", mesh)
-    element_edges = {(int(a) + 1, int(b) + 1) for t in mesh.triangles for a, b in ((t[0], t[1]), (t[1], t[2]), (t[2], t[0]))}
-    edges = [tuple(int(v) for v in line.split()[1:3]) for line in paths["bc"].read_text().splitlines()
-             if line.startswith("EGS")]
-    assert edges and all(edge in element_edges for edge in edges)

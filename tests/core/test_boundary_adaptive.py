@@ -113,7 +113,7 @@ def test_carve_keeps_a_node_in_every_triangle_set():
 def test_detect_boundary_on_its_own_matches_the_pipeline(sample_xyz):
     xy = sample_xyz[:, :2]
     alone = detect_boundary(xy - xy.mean(axis=0), "adaptive", polygon_xyz=xy)
-    mesh = generate_mesh(sample_xyz)
+    mesh = generate_mesh(sample_xyz, numbering="input")
     assert alone.polygon.equals(mesh.boundary)
     found = find_boundary(sample_xyz)
     assert found.polygon.equals(mesh.boundary)

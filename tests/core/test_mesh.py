@@ -15,7 +15,7 @@ def square_corners():
 
 def test_compaction_keeps_used_nodes_in_input_order_and_remaps_rings(sample_xyz):
     xyz = np.vstack([sample_xyz, sample_xyz[:3]])  # three duplicates, dropped
-    mesh = generate_mesh(xyz)
+    mesh = generate_mesh(xyz, numbering="input")
     assert np.all(np.diff(mesh.node_rows) > 0), "input order"
     np.testing.assert_array_equal(mesh.nodes, xyz[mesh.node_rows])
     assert mesh.triangles.max() == mesh.nodes.shape[0] - 1
@@ -40,7 +40,9 @@ def test_renumbered_is_the_same_mesh(sample_xyz):
     np.testing.assert_array_equal(again.nodes[again.triangles], mesh.nodes[mesh.triangles])
     np.testing.assert_array_equal(again.node_rows, mesh.node_rows[order])
     for old, new in zip(mesh.rings, again.rings):
-        np.testing.assert_array_equal(again.nodes[new], mesh.nodes[old])
+        rotated = np.roll(again.nodes[new], -int(np.flatnonzero((again.nodes[new] == mesh.nodes[old[0]]).all(axis=1))[0]),
+                          axis=0)
+        np.testing.assert_array_equal(rotated, mesh.nodes[old], "the same ring, from another start")
 
 
 def test_corners_without_ids_become_distinct_nodes_counter_clockwise():
@@ -82,3 +84,29 @@ def test_bed_elevation_follows_the_depth_convention():
     elevation = Mesh(nodes=nodes, triangles=triangles, materials=np.ones(1, np.int64), rings=(), z_is_depth=False)
     np.testing.assert_array_equal(depth.bed_elevation, [-2, -3, 1])
     np.testing.assert_array_equal(elevation.bed_elevation, [2, 3, -1])
+
+
+def test_numbering_for_bandwidth_is_within_twice_rcm_whatever_the_row_order(sample_xyz):
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import reverse_cuthill_mckee
+
+    from automesh.core.topology import bandwidth
+
+    shuffled = sample_xyz[np.random.default_rng(5).permutation(sample_xyz.shape[0])]
+    as_input = generate_mesh(shuffled, numbering="input")
+    numbered = generate_mesh(shuffled)
+    assert triangle_set(numbered) == triangle_set(as_input)
+    t = as_input.triangles
+    graph = coo_matrix((np.ones(t.size * 2), (t[:, [0, 1, 2, 1, 2, 0]].ravel(), t[:, [1, 2, 0, 0, 1, 2]].ravel()))).tocsr()
+    order = reverse_cuthill_mckee(graph, symmetric_mode=True)
+    rank = np.empty_like(order)
+    rank[order] = np.arange(order.size)
+    rcm = bandwidth(rank[t])
+    assert bandwidth(numbered.triangles) <= 2 * rcm
+    assert bandwidth(as_input.triangles) > 20 * rcm, "shuffled rows: the input order is hopeless for AdH"
+    again = generate_mesh(sample_xyz)
+    np.testing.assert_array_equal(again.nodes, numbered.nodes, "the numbering depends on the mesh, not the row order")
+
+
+def triangle_set(mesh):
+    return {tuple(sorted(map(tuple, mesh.nodes[t, :2].tolist()))) for t in mesh.triangles}

@@ -37,7 +37,7 @@ def assert_valid_mesh(mesh, xyz):
 
 def test_uniform_set_meshes_every_node_with_the_centroid_filter(uniform_xyz):
     before = uniform_xyz.copy()
-    mesh = generate_mesh(uniform_xyz)
+    mesh = generate_mesh(uniform_xyz, numbering="input")
     assert_valid_mesh(mesh, uniform_xyz)
     assert mesh.dropped_rows.size == 0
     assert mesh.boundary.is_valid

@@ -30,8 +30,9 @@ def test_the_human_shinnecock_mesh_round_trips_through_the_adh_writer(tmp_path):
     assert len(back.rings) == 1, "one boundary loop, no islands"
     hot = paths["hot"].read_text().split()
     depths = np.array(hot[hot.index("0", hot.index("TS")) + 2:-1], dtype=float)
-    assert depths.size == 3070 and (depths >= 0).all()
-    assert (depths == 0).sum() == int((xyz[:, 2] <= 0).sum()), "dry nodes start dry"
+    assert depths.size == 3070
+    np.testing.assert_allclose(depths, xyz[:, 2], err_msg="water surface 0 minus the bed: the depth itself")
+    assert (depths < 0).sum() == int((xyz[:, 2] < 0).sum()) > 0, "dry nodes get a negative depth, not 0"
 
 
 def test_automesh_of_the_shinnecock_nodes_exports_for_adh(tmp_path):

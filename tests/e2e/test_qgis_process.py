@@ -48,7 +48,9 @@ def mesh_rows(path):
 
 
 def test_generatemesh_on_the_sample_writes_valid_outputs(tmp_path):
+    # What `make demo` runs.
     answer = run_json("automesh:generatemesh", "--", f"INPUT={SAMPLE_URI}", "Z_FIELD=depth",
+                      f"OPEN_BOUNDARIES={ROOT / 'samples' / 'harbour_open_boundaries.geojson'}", "DURATION=1",
                       f"OUTPUT_BOUNDARY={tmp_path / 'b.gpkg'}", f"OUTPUT_MESH={tmp_path / 'm.gpkg'}",
                       f"OUTPUT_DROPPED={tmp_path / 'd.gpkg'}", f"OUTPUT_ADH={tmp_path / 'harbour.2dm'}")
     results = answer["results"]
@@ -65,6 +67,13 @@ def test_generatemesh_on_the_sample_writes_valid_outputs(tmp_path):
     assert mesh.dataProvider().vertexCount() == results["NODE_COUNT"]
     for suffix in (".hot", ".bc", ".prj"):
         assert (tmp_path / f"harbour{suffix}").exists()
+    from automesh.core import adh
+
+    from ..adh_rules import check_bc
+
+    written = adh.read(tmp_path / "harbour.2dm")
+    found = check_bc((tmp_path / "harbour.bc").read_text(), written.materials, written.triangles)
+    assert sorted(c for cards in found["opened"].values() for c in cards) == ["NB OVH", "NB VEL"], "sea tide, river"
 
 
 def test_qgis_process_runs_the_engine_and_exits_cleanly(tmp_path):
@@ -91,6 +100,20 @@ def test_the_model_gives_the_same_mesh_as_generatemesh(tmp_path):
     step = (tmp_path / "step.2dm").read_text().replace('"step"', '"x"')
     whole = (tmp_path / "whole.2dm").read_text().replace('"whole"', '"x"')
     assert step == whole
+
+
+def test_the_model_takes_open_boundaries_into_a_bc_that_passes_the_rules(tmp_path):
+    from automesh.core import adh
+
+    from ..adh_rules import check_bc
+
+    run_json(str(ROOT / "models" / "automesh_step_by_step.model3"), "--", f"INPUT={SAMPLE_URI}", "Z_FIELD=depth",
+             f"OPEN_BOUNDARIES={ROOT / 'samples' / 'harbour_open_boundaries.geojson'}", "DURATION=2",
+             f"detect_boundary:Boundary={tmp_path / 'b.gpkg'}", f"mesh_within_boundary:Mesh={tmp_path / 'm.gpkg'}",
+             f"mesh_within_boundary:Dropped nodes={tmp_path / 'd.gpkg'}", f"export_adh:AdH mesh file={tmp_path / 'run.2dm'}")
+    mesh = adh.read(tmp_path / "run.2dm")
+    found = check_bc((tmp_path / "run.bc").read_text(), mesh.materials, mesh.triangles)
+    assert sorted(c for cards in found["opened"].values() for c in cards) == ["NB OVH", "NB VEL"]
 
 
 @pytest.mark.parametrize("rows, extra, words", [

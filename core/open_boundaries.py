@@ -1,0 +1,192 @@
+"""Open boundaries of an AdH run: lines the user draws along the mesh edge, snapped to a run of
+boundary-ring nodes, with the kind of condition and its time series.
+
+Two kinds, as they ran in AdH 4.31 (see the project's docs/adh-format.md): a ``tide`` (a water
+level series on the edge, written ``NB OVH`` with zero-velocity series) and an ``inflow`` (a
+discharge, written ``NB VEL`` as unit discharge: the total over the string's length). Every other
+edge is a wall, which AdH closes without any card.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import List, Optional, Sequence
+
+import numpy as np
+import shapely
+
+from .mesh import Mesh
+
+KINDS = ("tide", "inflow")
+M2_PERIOD_HOURS = 12.4206  # the principal lunar semi-diurnal tide
+TIDE_SAMPLES_PER_PERIOD = 48  # a tide series point every period / 48 (15.5 minutes for M2)
+
+
+@dataclass(frozen=True)
+class OpenBoundary:
+    """``kind`` (``"tide"`` or ``"inflow"``); ``nodes (k,) int64``: mesh nodes along the boundary,
+    k >= 2, consecutive ones joined by a boundary edge, in the direction the elements run their
+    edges (the mesh on the left); ``series (s, 2)``: time (s) and value: the water level (m) of
+    a tide, the total discharge (m^3/s, positive into the mesh) of an inflow; ``name``."""
+
+    kind: str
+    nodes: np.ndarray
+    series: np.ndarray
+    name: str = ""
+
+    def length(self, mesh: Mesh) -> float:
+        """The length of the string along its edges, in the mesh's units."""
+        xy = mesh.nodes[self.nodes, :2]
+        return float(np.hypot(*np.diff(xy, axis=0).T).sum())
+
+
+def tide_series(amplitude: float, period_hours: float = M2_PERIOD_HOURS, phase_degrees: float = 0.0,
+                level: float = 0.0, duration_s: float = 3600.0) -> np.ndarray:
+    """``(s, 2)``: a sine tide ``level + amplitude * sin(2 pi t / period + phase)`` sampled every
+    period / TIDE_SAMPLES_PER_PERIOD from 0 to past ``duration_s``."""
+    if not (period_hours > 0 and math.isfinite(period_hours)):
+        raise ValueError(f"the tide period must be a positive number of hours, not {period_hours!r}")
+    for name, value in (("amplitude", amplitude), ("phase", phase_degrees), ("level", level)):
+        if not math.isfinite(value):
+            raise ValueError(f"the tide {name} must be a number, not {value!r}")
+    period = period_hours * 3600.0
+    step = period / TIDE_SAMPLES_PER_PERIOD
+    times = np.arange(0.0, duration_s + step, step)
+    return np.column_stack([times, level + amplitude * np.sin(2 * math.pi * times / period + math.radians(phase_degrees))])
+
+
+def constant_series(value: float, duration_s: float = 3600.0) -> np.ndarray:
+    """``(2, 2)``: ``value`` from 0 to ``duration_s``."""
+    if not math.isfinite(value):
+        raise ValueError(f"the value of a constant series must be a number, not {value!r}")
+    return np.array([[0.0, value], [float(duration_s), value]])
+
+
+def read_series(path, duration_s: Optional[float] = None) -> np.ndarray:
+    """``(s, 2)``: a time series from a CSV file of rows ``time (s), value`` (comma, semicolon,
+    tab or space separated; a header line is skipped), checked: numbers, at least two rows, time
+    increasing, covering ``duration_s`` when given."""
+    path = Path(path)
+    try:
+        text = path.read_text(errors="replace")
+    except OSError as error:
+        raise ValueError(f"cannot read the series file {path}: {error.strerror}") from None
+    dialect = csv.Sniffer().sniff(text[:2048], delimiters=",; \t") if text.strip() else csv.excel
+    rows = []
+    for number, row in enumerate(csv.reader(text.splitlines(), dialect), start=1):
+        cells = [cell.strip() for cell in row if cell.strip()]
+        if not cells:
+            continue
+        try:
+            rows.append((float(cells[0]), float(cells[1])))
+        except (ValueError, IndexError):
+            if rows or number > 1:
+                raise ValueError(f"{path}, line {number}: expected 'time, value' numbers, got {','.join(row)!r}") from None
+    series = np.asarray(rows, dtype=np.float64).reshape(-1, 2)
+    if series.shape[0] < 2:
+        raise ValueError(f"the series file {path} needs at least two rows of 'time (s), value'")
+    if not np.isfinite(series).all() or (np.diff(series[:, 0]) <= 0).any():
+        raise ValueError(f"the series file {path} must have increasing times and finite values")
+    if duration_s is not None and (series[0, 0] > 0 or series[-1, 0] < duration_s):
+        raise ValueError(f"the series file {path} covers {series[0, 0]:g} to {series[-1, 0]:g} s but the run "
+                         f"lasts 0 to {duration_s:g} s; extend the series or shorten the run")
+    return series
+
+
+def snap_to_boundary(mesh: Mesh, line: np.ndarray, tolerance: float = 0.0) -> np.ndarray:
+    """``(k,) int64``: the run of boundary-ring nodes that a line ``(p, 2)`` drawn along the mesh
+    edge covers, in the direction the elements run their edges.
+
+    The run goes from the ring node nearest the line's first vertex to the one nearest its last,
+    the way round the ring that stays closer to the line. The two ends must lie within
+    ``tolerance`` of a ring node, or, for 0, within two boundary edges there (so a line drawn by
+    eye along a graded boundary snaps to it); of several rings, the nearest one is taken.
+    """
+    line = np.asarray(line, dtype=np.float64)[:, :2]
+    geometry = shapely.LineString(line)
+    best = None
+    for ring in mesh.rings:
+        xy = mesh.nodes[ring, :2]
+        edges = np.hypot(*(np.roll(xy, -1, axis=0) - xy).T)  # edge i runs from node i to i + 1
+        reach = np.full(ring.size, float(tolerance)) if tolerance > 0 else 2.0 * np.maximum(edges, np.roll(edges, 1))
+        ends = []
+        for vertex in (line[0], line[-1]):
+            distance = np.hypot(*(xy - vertex).T)
+            k = int(np.argmin(distance))
+            ends.append((k, distance[k], reach[k]))
+        (a, da, ra), (b, db, rb) = ends
+        if da > ra or db > rb or a == b:
+            continue
+        forward = np.arange(a, a + (b - a) % ring.size + 1) % ring.size
+        backward = np.arange(a, a - (a - b) % ring.size - 1, -1) % ring.size
+        runs = [(float(shapely.distance(geometry, shapely.points(xy[run])).mean()), k, run)
+                for k, run in enumerate((forward, backward))]
+        spread, _, run = min(runs, key=lambda entry: entry[:2])
+        score = (da + db, spread)
+        if best is None or score < best[0]:
+            best = (score, ring[run], run is forward)
+    if best is None:
+        raise ValueError("an OPEN_BOUNDARIES line does not start and end near the mesh boundary (within two boundary "
+                         "edges of different boundary nodes); draw it along the mesh edge, or give a larger snap "
+                         "tolerance")
+    _, nodes, with_ring = best
+    # Rings run clockwise round the mesh; its elements run their boundary edges the other way.
+    return nodes[::-1].copy() if with_ring else nodes.copy()
+
+
+def make_open_boundaries(mesh: Mesh, lines: Sequence[np.ndarray], specs: Sequence[dict], *,
+                         tolerance: float = 0.0, duration_s: float = 3600.0,
+                         water_surface: float = 0.0) -> List[OpenBoundary]:
+    """The open boundaries of ``lines`` (``(p, 2)`` each, in the mesh's CRS) with their ``specs``
+    (one dict per line: ``kind`` and, for a tide, ``amplitude`` (m), ``period`` (h, default M2),
+    ``phase`` (degrees), ``level`` (m, default ``water_surface``) or ``series`` (a CSV path); for
+    an inflow ``discharge`` (m^3/s) or ``series``). Lines of another kind are walls and are left
+    out. Two lines may not cover the same boundary edge."""
+    boundaries: List[OpenBoundary] = []
+    taken = {}
+    for number, (line, spec) in enumerate(zip(lines, specs), start=1):
+        kind = str(spec.get("kind") or "").strip().lower()
+        if kind not in KINDS:
+            continue
+        label = spec.get("name") or f"{kind}_{number}"
+        try:
+            nodes = snap_to_boundary(mesh, line, tolerance)
+        except ValueError as error:
+            raise ValueError(f"line {number} ({kind}): {error}") from None
+        for a, b in zip(nodes[:-1].tolist(), nodes[1:].tolist()):
+            edge = (min(a, b), max(a, b))
+            if edge in taken:
+                raise ValueError(f"lines {taken[edge]} and {number} of OPEN_BOUNDARIES both cover the boundary edge "
+                                 f"between nodes {a + 1} and {b + 1}; an edge takes one condition: shorten one line")
+            taken[edge] = number
+        boundaries.append(OpenBoundary(kind, nodes, _series(kind, spec, number, duration_s, water_surface), label))
+    return boundaries
+
+
+def _series(kind: str, spec: dict, number: int, duration_s: float, water_surface: float) -> np.ndarray:
+    def number_of(key: str, default=None):
+        value = spec.get(key)
+        if value is None or (isinstance(value, str) and not value.strip()):
+            return default
+        try:
+            return float(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"line {number} ({kind}): the {key} {value!r} is not a number") from None
+
+    if spec.get("series"):
+        return read_series(spec["series"], duration_s)
+    if kind == "tide":
+        amplitude = number_of("amplitude")
+        if amplitude is None:
+            raise ValueError(f"line {number} (tide) has neither an amplitude nor a series; give the tide's "
+                             "amplitude in metres (field 'amplitude') or a CSV series of time, level (field 'series')")
+        return tide_series(amplitude, number_of("period", M2_PERIOD_HOURS), number_of("phase", 0.0),
+                           number_of("level", water_surface), duration_s)
+    discharge = number_of("discharge")
+    if discharge is None:
+        raise ValueError(f"line {number} (inflow) has neither a discharge nor a series; give the inflow in m3/s "
+                         "(field 'discharge') or a CSV series of time, discharge (field 'series')")
+    return constant_series(discharge, duration_s)
