@@ -31,9 +31,11 @@ else:
 if hasattr(Qgis, "WkbType"):  # QGIS >= 3.30
     WKB_POINT_Z = Qgis.WkbType.PointZ
     WKB_POLYGON_Z = Qgis.WkbType.PolygonZ
+    WKB_LINESTRING = Qgis.WkbType.LineString
 else:
     WKB_POINT_Z = QgsWkbTypes.PointZ
     WKB_POLYGON_Z = QgsWkbTypes.PolygonZ
+    WKB_LINESTRING = QgsWkbTypes.LineString
 
 if hasattr(Qgis, "ProcessingParameterFlag"):  # QGIS >= 3.36
     PARAMETER_ADVANCED = Qgis.ProcessingParameterFlag.Advanced

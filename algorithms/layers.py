@@ -440,6 +440,73 @@ def read_triangle_layer(source, feedback) -> Tuple[np.ndarray, Optional[np.ndarr
             np.asarray(ids, dtype=np.int64) if has_ids else None, np.asarray(materials, dtype=np.float64))
 
 
+def read_mesh_layer(layer, crs: QgsCoordinateReferenceSystem, feedback) -> Mesh:
+    """The :class:`Mesh` of a QGIS mesh layer, z its bed elevation: a 2DM/3DM file (what
+    AutoMesh writes) through the core's reader, any other mesh through QGIS, its polygons split
+    into triangles."""
+    from qgis.core import QgsMesh, QgsProviderRegistry
+
+    from ..core import adh
+    from ..core.mesh import mesh_from_corners
+
+    if layer is None or not layer.isValid():
+        raise QgsProcessingException("the MESH layer could not be opened; choose a mesh layer or an AdH .2dm/.3dm file")
+    path = QgsProviderRegistry.instance().decodeUri(layer.providerType(), layer.source()).get("path") or ""
+    crs_text = crs_for_core(crs) if crs.isValid() else None
+    if path.lower().endswith(adh.MESH_EXTENSIONS) and Path(path).is_file():
+        return adh.read(path, crs=crs_text)  # no CRS on the layer: the .prj beside the file, if any
+    native = QgsMesh()
+    layer.dataProvider().populateMesh(native)
+    nodes = np.empty((native.vertexCount(), 3))
+    with collector_paused():
+        for i in range(native.vertexCount()):
+            if i % CHECK_EVERY == 0:
+                check_cancelled(feedback)
+            vertex = native.vertex(i)
+            nodes[i] = (vertex.x(), vertex.y(), vertex.z() if vertex.is3D() else math.nan)
+        faces = [native.face(i) for i in range(native.faceCount())]
+    triangles = [(face[0], face[k], face[k + 1]) for face in faces for k in range(1, len(face) - 1)]
+    if not triangles:
+        raise QgsProcessingException("the MESH layer has no faces; route on a 2D mesh of triangles or quads")
+    corners = nodes[np.asarray(triangles, dtype=np.int64)]
+    mesh, _ = mesh_from_corners(corners, np.asarray(triangles, dtype=np.int64) + 1, crs=crs_text, z_is_depth=False)
+    return mesh
+
+
+def mesh_vertex_values(layer, group: int, time_step: int) -> np.ndarray:
+    """``(N,)``: the values of dataset group ``group`` at time step ``time_step`` (-1: the last)
+    on the vertices of a mesh layer, e.g. a water depth computed by AdH."""
+    from qgis.core import QgsMeshDatasetIndex
+
+    if not 0 <= group < layer.datasetGroupCount():
+        raise QgsProcessingException(f"the mesh layer has no dataset group {group}; choose one of its datasets")
+    metadata = layer.datasetGroupMetadata(QgsMeshDatasetIndex(group))
+    if metadata.dataType() != metadata.DataOnVertices:
+        raise QgsProcessingException(f"the dataset '{metadata.name()}' is not defined on the mesh vertices; "
+                                     "choose a dataset of depths at the nodes")
+    count = layer.datasetCount(QgsMeshDatasetIndex(group))
+    index = time_step if time_step >= 0 else count + time_step
+    if not 0 <= index < count:
+        raise QgsProcessingException(f"the dataset '{metadata.name()}' has {count} time steps; choose one from 0 to "
+                                     f"{count - 1}, or -1 for the last")
+    vertices = layer.dataProvider().vertexCount()
+    block = layer.datasetValues(QgsMeshDatasetIndex(group, index), 0, vertices)
+    return np.asarray(block.values(), dtype=np.float64)[:vertices]
+
+
+ROUTE_FIELDS = (("length", compat.FIELD_DOUBLE), ("min_depth", compat.FIELD_DOUBLE), ("draft", compat.FIELD_DOUBLE),
+                ("under_keel", compat.FIELD_DOUBLE), ("controlling_depth", compat.FIELD_DOUBLE))
+
+
+def write_route(sink, route, draft: float, under_keel: float) -> None:
+    """The route as one LineString feature with its length, smallest depth and the vessel."""
+    feature = QgsFeature()
+    coordinates = np.ascontiguousarray(route.path, dtype="<f8")
+    feature.setGeometry(_geometry_from_wkb(struct.pack("<BII", 1, 2, coordinates.shape[0]) + coordinates.tobytes()))
+    feature.setAttributes([route.length, route.min_depth, float(draft), float(under_keel), route.controlling_depth])
+    _add_all(sink, [feature], "route")
+
+
 # --- writing ---------------------------------------------------------------------------------
 
 def fields_of(spec: Sequence[Tuple[str, object]]) -> QgsFields:

@@ -52,6 +52,22 @@ def style_dropped_layer(layer) -> None:
     layer.triggerRepaint()
 
 
+def style_route_layer(layer) -> None:
+    """A bold dark-blue line through every vertex of the route, with arrowheads along it and at
+    its end. (QGIS's arrow symbol layer, when not curved, draws first vertex to last only.)"""
+    from qgis.core import QgsLineSymbol, QgsMarkerLineSymbolLayer
+
+    symbol = QgsLineSymbol.createSimple({"line_color": "8,48,107,255", "line_width": "0.9", "capstyle": "round"})
+    for placement in ("interval", "lastvertex"):
+        heads = QgsMarkerLineSymbolLayer.create({"placement": placement, "interval": "25", "rotate": "1"})
+        heads.setSubSymbol(QgsMarkerSymbol.createSimple({"name": "filled_arrowhead", "color": "8,48,107,255",
+                                                         "outline_style": "no", "size": "4" if placement == "lastvertex"
+                                                         else "2.6"}))
+        symbol.appendSymbolLayer(heads)
+    layer.setRenderer(QgsSingleSymbolRenderer(symbol))
+    layer.triggerRepaint()
+
+
 def style_mesh_layer(layer) -> None:
     """Colour the mesh layer by its first dataset (the bed elevation of an AdH file) from blue
     (deep) to green (high), and draw the element edges."""

@@ -17,8 +17,9 @@ def algorithm_classes():
     from ..algorithms.generatemesh import GenerateMesh
     from ..algorithms.importadh import ImportAdh
     from ..algorithms.meshwithinboundary import MeshWithinBoundary
+    from ..algorithms.vesselroute import VesselRoute
 
-    return [GenerateMesh, DetectBoundary, MeshWithinBoundary, ExportAdh, ImportAdh]
+    return [GenerateMesh, DetectBoundary, MeshWithinBoundary, ExportAdh, ImportAdh, VesselRoute]
 
 
 class AutoMeshProvider(QgsProcessingProvider):

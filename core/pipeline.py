@@ -12,6 +12,7 @@ import shapely
 
 from . import scatter as sc
 from .boundary import BOUNDARY_METHODS, Boundary, detect_boundary
+from .boundary.adaptive import nearest_nodes
 from .filtering import FILTERS, filter_elements
 from .mesh import NUMBERINGS, Mesh
 from .progress import Progress, as_progress
@@ -87,8 +88,10 @@ def find_boundary(xyz, method: str = "adaptive", *, tightness: float = 1.0,
     _check_choices(method, FILTERS[0], 1)
     scatter = sc.read_scatter_set(xyz)
     meshed = _in_spatial_order(scatter)
-    triangulation = None if method == "chetn" else triangulate(scatter.xyz[meshed, :2], engine, ordered=True)
-    found = _detect(scatter.xyz[meshed], method, tightness, as_progress(progress), triangulation)
+    triangulation = nearest = None
+    if method != "chetn":
+        triangulation, nearest = _triangulate_with_nearest(scatter.xyz[meshed, :2], engine)
+    found = _detect(scatter.xyz[meshed], method, tightness, as_progress(progress), triangulation, nearest)
     rings = canonical_rings(scatter.xyz[:, :2], [meshed[r] for r in found.rings])
     return Boundary(rings=tuple(rings), polygon=found.polygon)
 
@@ -99,13 +102,26 @@ def _in_spatial_order(scatter: sc.ScatterSet) -> np.ndarray:
     return scatter.usable[spatial_order(scatter.usable_xy)]
 
 
+def _triangulate_with_nearest(xy: np.ndarray, engine: str) -> tuple:
+    """``(triangulation, nearest nodes)`` of ``xy (k, 2)`` (in the canonical spatial order): the
+    carving's nearest-node query needs only the positions, so it runs in a second thread while
+    the engine triangulates (both release Python's lock; two cores take half the time)."""
+    from concurrent.futures import ThreadPoolExecutor
+
+    local = xy - centre_of(xy)
+    with ThreadPoolExecutor(max_workers=1) as pool:
+        nearest = pool.submit(nearest_nodes, local, workers=1)
+        triangulation = triangulate(xy, engine, ordered=True)
+        return triangulation, nearest.result()
+
+
 def _detect(xyz: np.ndarray, method: str, tightness: float, progress: Progress,
-            triangulation: Optional[Triangulation] = None) -> Boundary:
+            triangulation: Optional[Triangulation] = None, nearest=None) -> Boundary:
     """The boundary of the nodes ``xyz (k, 3)``, found on coordinates shifted to their centre
     (the polygon unshifted, with z)."""
     xy = xyz[:, :2]
     return detect_boundary(xy - centre_of(xy), method, progress, triangulation=triangulation,
-                           tightness=tightness, polygon_xyz=xyz)
+                           tightness=tightness, polygon_xyz=xyz, nearest=nearest)
 
 
 def generate_mesh(xyz, *, boundary_method: str = "adaptive", filter: str = "centroid",
@@ -135,9 +151,10 @@ def generate_mesh(xyz, *, boundary_method: str = "adaptive", filter: str = "cent
         progress.report(0.9, triangulation.describe())
     else:
         # Methods that carve the triangulation get it first, so Delaunay runs once.
-        triangulation = triangulate(xy, engine, ordered=True)
+        triangulation, nearest = _triangulate_with_nearest(xy, engine)
         progress.report(0.5, triangulation.describe())
-        found = _detect(scatter.xyz[meshed], boundary_method, tightness, progress.step(0.5, 0.9), triangulation)
+        found = _detect(scatter.xyz[meshed], boundary_method, tightness, progress.step(0.5, 0.9), triangulation,
+                        nearest)
         progress.report(0.9, f"boundary: {found.nodes.size} boundary nodes in {len(found.rings)} rings")
     rings = None
     if found.kept is not None:

@@ -206,19 +206,18 @@ def bandwidth_order(triangles: np.ndarray, n: int, canonical: Optional[np.ndarra
     nodes in their ``canonical (n,)`` order (default: as numbered, when that is already the
     canonical spatial order), so the numbering depends on the mesh alone and not on the order its
     nodes came in."""
-    from scipy.sparse import csr_matrix
+    from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import reverse_cuthill_mckee
 
     if canonical is not None:
         rank = np.empty(n, dtype=np.int64)
         rank[canonical] = np.arange(n)
         triangles = rank[triangles]
-    # The neighbour lists sorted by node (edges as unique keys row * n + col): RCM breaks ties
-    # by their order, so the numbering depends on the mesh, not on the order of its triangles.
-    keys = np.unique(triangles[:, [0, 1, 2, 1, 2, 0]].ravel() * n + triangles[:, [1, 2, 0, 0, 1, 2]].ravel())
-    rows, cols = np.divmod(keys, n)
-    indptr = np.zeros(n + 1, dtype=np.int64)
-    np.cumsum(np.bincount(rows, minlength=n), out=indptr[1:])
-    graph = csr_matrix((np.ones(keys.size, dtype=np.int8), cols, indptr), shape=(n, n))
+    # Each edge once per direction, neighbour lists sorted by node (to CSR, scipy merges the
+    # edge's two triangles and sorts each row): RCM breaks ties by that order, so the numbering
+    # depends on the mesh, not on the order of its triangles.
+    rows = triangles[:, [0, 1, 2, 1, 2, 0]].ravel()
+    cols = triangles[:, [1, 2, 0, 0, 1, 2]].ravel()
+    graph = coo_matrix((np.ones(rows.size, dtype=np.int8), (rows, cols)), shape=(n, n)).tocsr()
     result = reverse_cuthill_mckee(graph, symmetric_mode=True).astype(np.int64)
     return result if canonical is None else canonical[result]

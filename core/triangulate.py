@@ -32,8 +32,6 @@ class Triangulation:
     degenerate: np.ndarray
     neighbours: np.ndarray = None
     engine: str = "qhull"
-    tree: cKDTree = None
-    order: np.ndarray = None
 
     def describe(self) -> str:
         """The log line of this step."""
@@ -84,14 +82,12 @@ def triangulate(xy: np.ndarray, engine: str = "auto", *, ordered: bool = False) 
     local = (xy - centre_of(xy))[order]
     extent = float(np.ptp(local, axis=0).max())
     triangles, neighbours = engines.delaunay(local, name)
-    tree = None
     # Two points within the tolerance are joined by a Delaunay edge (a nearest neighbour always
     # is): look for the rare coincident pairs only when there is such an edge, or when the
     # engine left a point out (Qhull does so by its own, other rule).
     if _shortest_edge(local, triangles) <= COINCIDENT_TOLERANCE * extent or \
             np.count_nonzero(np.bincount(triangles.ravel(), minlength=local.shape[0])) < local.shape[0]:
-        tree = cKDTree(local)
-        kept = np.flatnonzero(~coincident(tree))
+        kept = np.flatnonzero(~coincident(cKDTree(local)))
         triangles, neighbours = engines.delaunay(local[kept], name)
         triangles = kept[triangles]
     areas = signed_areas(local, triangles)
@@ -107,4 +103,4 @@ def triangulate(xy: np.ndarray, engine: str = "auto", *, ordered: bool = False) 
     still_used = np.zeros(xy.shape[0], dtype=bool)
     still_used[good.ravel()] = True
     return Triangulation(triangles=good, left_out=np.flatnonzero(~used), degenerate=np.flatnonzero(used & ~still_used),
-                         neighbours=good_neighbours, engine=name, tree=tree, order=order)
+                         neighbours=good_neighbours, engine=name)

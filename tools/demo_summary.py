@@ -5,7 +5,7 @@ import sys
 from pathlib import Path
 
 
-def main(path: str) -> int:
+def main(path: str, route_path: str = "") -> int:
     answer = json.loads(Path(path).read_text())
     results = answer.get("results", {})
     print("AutoMesh demo: samples/harbour.csv (WGS 84 lon/lat soundings, depth positive down)")
@@ -21,8 +21,13 @@ def main(path: str) -> int:
     for line in answer.get("log", {}).get("info", []):
         if line.startswith(("mesh:", "open boundary")):
             print(f"  {line}")
+    if route_path and Path(route_path).exists():
+        route = json.loads(Path(route_path).read_text())
+        for line in route.get("log", {}).get("info", []):
+            if line.startswith("route:"):
+                print(f"  vessel of 1.0 m draft, sea to basin: {line}")
     return 0
 
 
 if __name__ == "__main__":
-    sys.exit(main(sys.argv[1] if len(sys.argv) > 1 else "out/demo.json"))
+    sys.exit(main(*(sys.argv[1:] or ["out/demo.json"])))

@@ -3,7 +3,7 @@
     .venv/bin/python tools/render_png.py OUT.png LAYER [LAYER ...]
 
 Layers are GeoPackages or other OGR files written by the AutoMesh algorithms (mesh, boundary,
-dropped nodes) or an AdH .2dm/.3dm mesh; they are drawn in the order given, the first at the bottom.
+dropped nodes, route) or an AdH .2dm/.3dm mesh; they are drawn in the order given, the first at the bottom.
 """
 
 from __future__ import annotations
@@ -45,7 +45,8 @@ def render(out: Path, paths, size=(1200, 750)) -> Path:
             if layer.isValid():
                 name = path.stem.lower()
                 style = (styles.style_dropped_layer if "drop" in name else
-                         styles.style_boundary_layer if "bound" in name else styles.style_mesh_triangles)
+                         styles.style_boundary_layer if "bound" in name else
+                         styles.style_route_layer if "route" in name else styles.style_mesh_triangles)
                 style(layer)
         if not layer.isValid():
             raise SystemExit(f"render_png: cannot open {path}")

@@ -51,13 +51,15 @@ def boundary_from_rings(xy: np.ndarray, rings: Sequence[np.ndarray]) -> Boundary
 
 def detect_boundary(xy: np.ndarray, method: str = "chetn", progress: Optional[Progress] = None, *,
                     triangulation=None, tightness: float = 1.0,
-                    polygon_xyz: Optional[np.ndarray] = None) -> Boundary:
+                    polygon_xyz: Optional[np.ndarray] = None, nearest=None) -> Boundary:
     """The boundary of ``xy (n, 2)`` (distinct, finite points) by ``method``.
 
     ``"chetn"``: the paper's tracing (one ring). ``"adaptive"``: carved from the Delaunay
     ``triangulation`` of ``xy`` (made here when not given), with islands and separate water
-    bodies; ``tightness`` is its one knob. The polygon is built on ``polygon_xyz (n, 2 or 3)``
-    (default ``xy``): the same points in other coordinates, such as unshifted and with their z.
+    bodies; ``tightness`` is its one knob; ``nearest``: the nearest nodes of ``xy`` in the
+    canonical spatial order, where already found (see :func:`adaptive.nearest_nodes`). The
+    polygon is built on ``polygon_xyz (n, 2 or 3)`` (default ``xy``): the same points in other
+    coordinates, such as unshifted and with their z.
     """
     progress = as_progress(progress)
     if method not in BOUNDARY_METHODS:
@@ -73,8 +75,7 @@ def detect_boundary(xy: np.ndarray, method: str = "chetn", progress: Optional[Pr
 
         triangulation = triangulate(xy)
     triangles, neighbours = triangulation.triangles, triangulation.neighbours
-    kept = carve(xy, triangles, tightness=tightness, progress=progress, neighbours=neighbours,
-                 tree=triangulation.tree, order=triangulation.order)
+    kept = carve(xy, triangles, tightness=tightness, progress=progress, neighbours=neighbours, nearest=nearest)
     rings = boundary_rings(xy, triangles[kept], boundary_edges_of(triangles, neighbours, kept))
     boundary = boundary_from_rings(polygon_xyz, rings)
     return Boundary(rings=boundary.rings, polygon=boundary.polygon, kept=kept)

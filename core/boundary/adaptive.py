@@ -359,26 +359,37 @@ def base_scale(distance: np.ndarray, element: np.ndarray) -> np.ndarray:
     return np.maximum(element, distance[:, min(DENSITY_NEIGHBOUR, distance.shape[1] - 1)])
 
 
+def nearest_nodes(xy: np.ndarray, k: int = TRACK_NEIGHBOURS + 1, workers: int = -1) -> Tuple[np.ndarray, np.ndarray]:
+    """``(distance (n, k), index (n, k))``: the ``k`` nearest nodes of each node of ``xy (n, 2)``,
+    itself first. Ties among equal distances follow the order of ``xy``: give it the nodes in
+    the canonical spatial order for a result that does not depend on the order of input rows.
+    Needs only the positions, so the pipeline runs it beside the triangulation."""
+    k = min(k, xy.shape[0])
+    return cKDTree(xy).query(xy, k=k, workers=workers)
+
+
 def node_spacings(xy: np.ndarray, triangles: np.ndarray, longest: np.ndarray, radius: np.ndarray,
-                  corners: Optional[_Corners] = None, tree: Optional[cKDTree] = None,
-                  order: Optional[np.ndarray] = None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+                  corners: Optional[_Corners] = None,
+                  nearest: Optional[Tuple[np.ndarray, np.ndarray]] = None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(element, across, spacing)``, each ``(n,)``: a node's element size, its distance to the
-    nearest node off its own line, and the spacing its triangles are judged by. ``tree``: a
-    KD-tree of ``xy[order]`` (shifted or not) in a canonical ``order``, where one exists."""
+    nearest node off its own line, and the spacing its triangles are judged by. ``nearest``: the
+    :func:`nearest_nodes` of ``xy`` when ``xy`` is in the canonical spatial order (else they
+    are found here, on that order)."""
     n = xy.shape[0]
     corners = corners if corners is not None else _Corners(triangles, n)
     well = np.where(radius <= WELL_SHAPED_RADIUS * longest, longest, np.inf)
     element = corners.per_node(well, np.minimum, np.inf)
     element = np.where(np.isfinite(element), element, corners.per_node(longest, np.minimum, np.inf))
 
-    # Each node's own line: the main axis of its nearest nodes (tree over a canonical order, so
-    # that ties among equal distances do not depend on the order of the input rows).
-    if tree is None:
+    # Each node's own line: the main axis of its nearest nodes.
+    if nearest is None:
         order = spatial_order(xy)
-        tree = cKDTree(xy[order])
-    k = min(TRACK_NEIGHBOURS + 1, n)
-    sorted_xy = tree.data
-    distance, near = tree.query(sorted_xy, k=k, workers=-1)
+        sorted_xy = xy[order]
+        distance, near = nearest_nodes(sorted_xy)
+    else:
+        order, sorted_xy = np.arange(n), xy
+        distance, near = nearest
+    k = distance.shape[1]
     # Offsets to all k nearest, the node itself included: its zero offset adds nothing to the sums.
     sx, sy = sorted_xy[:, 0], sorted_xy[:, 1]
     dx = sx[near] - sx[:, None]
@@ -451,9 +462,10 @@ def levee_strips(triangles: np.ndarray, height: np.ndarray, element: np.ndarray,
 
 def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
           progress: Optional[Progress] = None, neighbours: Optional[np.ndarray] = None,
-          tree: Optional[cKDTree] = None, order: Optional[np.ndarray] = None) -> np.ndarray:
+          nearest: Optional[Tuple[np.ndarray, np.ndarray]] = None) -> np.ndarray:
     """``(m,) bool``: which of the Delaunay ``triangles (m, 3)`` over ``xy (n, 2)`` are water.
-    ``tree`` and ``order``: the triangulation's KD-tree and canonical order, where known.
+    ``nearest``: the :func:`nearest_nodes` of ``xy``, given when ``xy`` is in the canonical
+    spatial order (the pipeline's), else found here.
 
     Every node of ``triangles`` is in a kept triangle, and no node is a bow-tie.
     """
@@ -465,10 +477,7 @@ def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
         neighbours = triangle_neighbours(triangles)
     corners = _Corners(triangles, n)
     longest, radius, height = triangle_shape(xy, triangles)
-    if tree is None:
-        order = spatial_order(xy)
-        tree = cKDTree(xy[order])
-    element, across, spacing = node_spacings(xy, triangles, longest, radius, corners, tree, order)
+    element, across, spacing = node_spacings(xy, triangles, longest, radius, corners, nearest)
     progress.report(0.3)
     # Size is judged against the coarsest of the three nodes, so that an abrupt change of
     # spacing (a fine channel survey in a coarse model) does not look like land.
@@ -489,7 +498,7 @@ def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
     progress.report(0.7)
     _refill_specks(neighbours, keep)
     rank = np.empty(n, dtype=np.int64)
-    rank[order] = np.arange(n)
+    rank[np.arange(n) if nearest is not None else spatial_order(xy)] = np.arange(n)
     with np.errstate(divide="ignore", invalid="ignore"):
         long_size = longest / coarsest
     keep = _repair(triangles, neighbours, keep, long_size, 0.5 * height * longest, corners, rank, progress)
