@@ -4,11 +4,12 @@
 
 Each mesh: uniform random nodes in a square (AutoMesh's generate_mesh), the bed a basin 2 to
 20 m deep with a 5 m shoal across it that a dredged 12 m channel cuts, so the route must find
-the channel. One route corner to corner for a draft of 8 m; stages timed in the core: the graph
-of edges, the controlling depth (a maximum spanning tree), A* (scipy's Dijkstra on reduced
-costs), the string pulling. The peer: scipy's Dijkstra alone on the same edges from the start
-node (what the search costs without the heuristic's bookkeeping). Each size in its own
-process; peak memory is that process's. Prints a Markdown table.
+the channel. One route across the basin for a draft of 8 m (the shoal makes it take the
+channel). Stages timed in the core: the graph of edges, the controlling depth (a maximum
+spanning tree), A* (scipy's Dijkstra on reduced costs), the string pulling. The peer: scipy's
+Dijkstra alone on the same edges from the start node (what the search costs without the
+heuristic's bookkeeping). Each size in its own process; peak memory is that process's.
+Prints a Markdown table.
 """
 
 from __future__ import annotations
@@ -39,7 +40,7 @@ def child(n: int) -> dict:
     depth = np.where(shoal, 5.0, depth)
     depth = np.where(np.abs(x - y) < 0.02, np.maximum(depth, 12.0), depth)  # the dredged channel
     mesh = generate_mesh(np.column_stack([xy, depth]), numbering="input")
-    start, end = np.array([0.1, 0.1]) * side, np.array([0.9, 0.9]) * side
+    start, end = np.array([0.25, 0.4]) * side, np.array([0.75, 0.6]) * side  # either side of the shoal
     times = {}
     began = time.perf_counter()
     graph = routing._Graph(mesh)
@@ -50,7 +51,7 @@ def child(n: int) -> dict:
     last = int(np.argmin(np.hypot(*(mesh.nodes[:, :2] - end).T)))
     began = time.perf_counter()
     bottleneck, _ = routing.controlling_depth(graph, water, first, last)
-    times["controlling"] = time.perf_counter() - began
+    times["bottleneck"] = time.perf_counter() - began
     began = time.perf_counter()
     nodes = routing.shortest_path(graph, navigable, first, last)
     times["astar"] = time.perf_counter() - began
@@ -93,7 +94,7 @@ def main() -> int:
     while n <= args.max:
         answer = subprocess.run([sys.executable, __file__, "--child", str(n)], capture_output=True, text=True, check=True)
         row = json.loads(answer.stdout.strip().splitlines()[-1])
-        print(f"| {row['n']:,} | {row['elements']:,} | {row['graph']:.2f} | {row['controlling']:.2f} | {row['astar']:.2f} | "
+        print(f"| {row['n']:,} | {row['elements']:,} | {row['graph']:.2f} | {row['bottleneck']:.2f} | {row['astar']:.2f} | "
               f"{row['pulling']:.2f} | {row['total']:.2f} | {row['dijkstra']:.2f} | {row['length']:,.0f} | "
               f"{row['vertices']} ({row['node_path']}) | {row['controlling']:.2f} | {row['peak_mb']:,.0f} |", flush=True)
         n = n * 10 if n * 10 <= args.max or n == args.max else args.max if n < args.max else n * 10

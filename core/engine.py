@@ -73,12 +73,12 @@ def _pythoncdt(points: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
         triangulation.erase_super_triangle()
     except RuntimeError as error:
         raise ValueError(f"the triangulation failed ({str(error).splitlines()[0]}); check the coordinates") from None
-    table = triangulation.triangles_array()
+    table = triangulation.triangles_array(copy=False)
     triangles = table["vertices"].astype(np.int64)
-    neighbours = table["neighbors"].astype(np.int64)
-    neighbours[neighbours == cdt.NO_NEIGHBOR] = -1
-    # CDT's neighbour k lies across edge (k, k+1), which is opposite corner k+2.
-    return triangles, np.ascontiguousarray(neighbours[:, [1, 2, 0]])
+    # Read as int32, CDT's NO_NEIGHBOR (the largest uint32) is -1 already; CDT's neighbour k lies
+    # across edge (k, k+1), which is opposite corner k+2.
+    neighbours = table["neighbors"].view(np.int32)[:, [1, 2, 0]].astype(np.int64)
+    return triangles, neighbours
 
 
 def _qhull(points: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:

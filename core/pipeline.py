@@ -110,7 +110,7 @@ def _triangulate_with_nearest(xy: np.ndarray, engine: str) -> tuple:
 
     local = xy - centre_of(xy)
     with ThreadPoolExecutor(max_workers=1) as pool:
-        nearest = pool.submit(nearest_nodes, local, workers=1)
+        nearest = pool.submit(nearest_nodes, local, workers=-1)
         triangulation = triangulate(xy, engine, ordered=True)
         return triangulation, nearest.result()
 

@@ -107,7 +107,11 @@ def controlling_depth(graph: _Graph, depth: np.ndarray, start: int, end: int) ->
     finite = np.isfinite(edge_depth)
     # A maximum spanning tree as scipy's minimum one, on positive weights (zeros mean "no edge").
     top = float(edge_depth[finite].max()) if finite.any() else 0.0
-    tree = minimum_spanning_tree(graph.matrix(top - edge_depth + 1.0, finite))
+    from scipy.sparse import coo_matrix
+
+    weight = top - edge_depth[finite] + 1.0
+    edges = coo_matrix((weight, (graph.a[finite], graph.b[finite])), shape=(graph.n, graph.n)).tocsr()
+    tree = minimum_spanning_tree(edges)  # each edge given once: undirected for scipy
     tree = tree + tree.T
     _, predecessors = breadth_first_order(tree, start, directed=False, return_predecessors=True)
     if end != start and predecessors[end] < 0:
@@ -148,69 +152,68 @@ def shortest_path(graph: _Graph, navigable: np.ndarray, start: int, end: int) ->
     return np.asarray(path[::-1], dtype=np.int64)
 
 
-def _orient(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> float:
-    return float((b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0]))
+def _orient(a, b, c) -> float:
+    """Twice the signed area of a, b, c (pairs of floats): > 0 when c is left of a -> b."""
+    return (b[0] - a[0]) * (c[1] - a[1]) - (b[1] - a[1]) * (c[0] - a[0])
 
 
-def _crossings(graph: _Graph, open_element: np.ndarray, p: np.ndarray, q: np.ndarray,
-               first: int) -> Optional[List[Tuple[int, int, float]]]:
-    """Walk the straight line p -> q through elements from ``first`` (an element holding p);
-    the edges it crosses as ``(node a, node b, fraction along a -> b)``, or None when it leaves
-    the elements ``open_element`` allows, or meets a node on its way (then the caller keeps
-    the mesh path: never a guess)."""
+def _crossings(graph: _Graph, open_element: np.ndarray, p, q, first: int) -> Optional[List[Tuple[int, int, float]]]:
+    """Walk the straight line p -> q (pairs of floats) through elements from ``first`` (an
+    element holding p); the edges it crosses as ``(node a, node b, fraction along a -> b)``, or
+    None when it leaves the elements ``open_element`` allows, or meets a node on its way (then
+    the caller keeps the mesh path: never a guess). Plain floats: one element at a time, NumPy's
+    scalars would cost ten times more."""
     triangles, neighbours, xy = graph.triangles, graph.neighbours, graph.xy
     crossed: List[Tuple[int, int, float]] = []
     element, came_from = first, -1
+    length2 = (q[0] - p[0]) ** 2 + (q[1] - p[1]) ** 2
     for _ in range(triangles.shape[0]):
-        corners = triangles[element]
-        # q inside (or on the edge of) this element: done.
-        sides = [_orient(xy[corners[k]], xy[corners[(k + 1) % 3]], q) for k in range(3)]
-        if min(sides) >= 0:
-            return crossed
+        corners = triangles[element].tolist()
+        points = xy[corners].tolist()
+        if min(_orient(points[k], points[(k + 1) % 3], q) for k in range(3)) >= 0:
+            return crossed  # q inside (or on the edge of) this element
+        across = neighbours[element].tolist()
         exit_edge = None
         for k in range(3):  # the edge opposite corner k joins corners k+1, k+2
-            u, v = corners[(k + 1) % 3], corners[(k + 2) % 3]
-            if neighbours[element, k] == came_from and came_from >= 0:
+            if came_from >= 0 and across[k] == came_from:
                 continue
-            su, sv = _orient(p, q, xy[u]), _orient(p, q, xy[v])
+            u, v = points[(k + 1) % 3], points[(k + 2) % 3]
+            su, sv = _orient(p, q, u), _orient(p, q, v)
             if su == 0 or sv == 0:
-                if (su == 0 and _ahead(p, q, xy[u])) or (sv == 0 and _ahead(p, q, xy[v])):
-                    return None  # through a node
+                for r, side in ((u, su), (v, sv)):
+                    t = ((r[0] - p[0]) * (q[0] - p[0]) + (r[1] - p[1]) * (q[1] - p[1])) / length2
+                    if side == 0 and 0.0 < t < 1.0:
+                        return None  # through a node
                 continue
-            if (su > 0) != (sv > 0) and _orient(xy[u], xy[v], q) < 0:
+            if (su > 0) != (sv > 0) and _orient(u, v, q) < 0:
                 exit_edge = k
-                crossed.append((int(u), int(v), su / (su - sv)))
+                crossed.append((corners[(k + 1) % 3], corners[(k + 2) % 3], su / (su - sv)))
                 break
         if exit_edge is None:
             return None
-        following = int(neighbours[element, exit_edge])
+        following = across[exit_edge]
         if following < 0 or not open_element[following]:
             return None
         element, came_from = following, element
     return None
 
 
-def _ahead(p: np.ndarray, q: np.ndarray, r: np.ndarray) -> bool:
-    """r lies strictly between p and q on their line."""
-    t = float(np.dot(r - p, q - p)) / float(np.dot(q - p, q - p))
-    return 0.0 < t < 1.0
-
-
 def _sight(graph: _Graph, open_element: np.ndarray, p: np.ndarray, q: np.ndarray, anchor: Tuple[str, int]):
     """The crossings of the straight line from p to q through open elements, or None. ``anchor``:
     ``("node", n)`` when p is node n, ``("element", e)`` when p lies inside element e."""
     kind, index = anchor
+    p, q = (float(p[0]), float(p[1])), (float(q[0]), float(q[1]))
     if kind == "element":
         return _crossings(graph, open_element, p, q, index)
-    for element in graph.incident(index):
+    for element in graph.incident(index).tolist():
         if not open_element[element]:
             continue
-        corners = graph.triangles[element]
-        k = int(np.flatnonzero(corners == index)[0])
-        u, v = graph.xy[corners[(k + 1) % 3]], graph.xy[corners[(k + 2) % 3]]
+        corners = graph.triangles[element].tolist()
+        k = corners.index(index)
+        u, v = graph.xy[corners[(k + 1) % 3]].tolist(), graph.xy[corners[(k + 2) % 3]].tolist()
         # q's direction within this element's angle at p (between the edges p->u and p->v).
         if _orient(p, u, q) >= 0 and _orient(p, v, q) <= 0:
-            found = _crossings(graph, open_element, p, q, int(element))
+            found = _crossings(graph, open_element, p, q, element)
             if found is not None:
                 return found
     return None
@@ -218,16 +221,33 @@ def _sight(graph: _Graph, open_element: np.ndarray, p: np.ndarray, q: np.ndarray
 
 def pull_string(graph: _Graph, open_element: np.ndarray, stops: List[Tuple[np.ndarray, Tuple[str, int]]]) -> List[int]:
     """Indices into ``stops`` (``(xy (2,), anchor)`` along the mesh path) kept by shortening it:
-    from each kept stop the route jumps to the farthest later stop in straight sight through
-    open elements."""
+    from each kept stop the route jumps as far along the path as a straight line stays in open
+    elements, found by doubling the jump while it does and halving back (each jump taken is
+    one that was walked and seen clear). Consecutive stops are always joined (a mesh edge)."""
+
+    def clear(i: int, j: int) -> bool:
+        return _sight(graph, open_element, stops[i][0], stops[j][0], stops[i][1]) is not None
+
     kept = [0]
     i, last = 0, len(stops) - 1
     while i < last:
-        j = i + 1
-        while j < last and _sight(graph, open_element, stops[i][0], stops[j + 1][0], stops[i][1]) is not None:
-            j += 1
-        kept.append(j)
-        i = j
+        good, step = i + 1, 1
+        bad = None
+        while good < last:  # doubling
+            probe = min(i + 2 * step, last)
+            if clear(i, probe):
+                good, step = probe, 2 * step
+            else:
+                bad = probe
+                break
+        while bad is not None and bad - good > 1:  # halving between the last clear and the first blocked
+            middle = (good + bad) // 2
+            if clear(i, middle):
+                good = middle
+            else:
+                bad = middle
+        kept.append(good)
+        i = good
     return kept
 
 
@@ -255,9 +275,9 @@ def _containing_element(graph: _Graph, point: np.ndarray) -> int:
 
 def _interpolated(graph: _Graph, depth: np.ndarray, element: int, point: np.ndarray) -> float:
     """The depth at ``point`` inside ``element``, linear between its corners."""
-    a, b, c = graph.xy[graph.triangles[element]]
-    area = _orient(a, b, c)
-    weights = np.array([_orient(b, c, point), _orient(c, a, point), _orient(a, b, point)]) / area
+    a, b, c = graph.xy[graph.triangles[element]].tolist()
+    point = (float(point[0]), float(point[1]))
+    weights = np.array([_orient(b, c, point), _orient(c, a, point), _orient(a, b, point)]) / _orient(a, b, c)
     return float(weights @ depth[graph.triangles[element]])
 
 

@@ -96,10 +96,13 @@ def triangulate(xy: np.ndarray, engine: str = "auto", *, ordered: bool = False) 
     flat = areas <= 1e-14 * extent * extent
     used = np.zeros(xy.shape[0], dtype=bool)
     used[triangles.ravel()] = True
-    good = triangles[~flat]
-    renumber = np.full(triangles.shape[0] + 1, -1, dtype=np.int64)  # last slot: the engines' -1
-    renumber[np.flatnonzero(~flat)] = np.arange(good.shape[0])
-    good_neighbours = renumber[neighbours[~flat]]
+    if flat.any():
+        good = triangles[~flat]
+        renumber = np.full(triangles.shape[0] + 1, -1, dtype=np.int64)  # last slot: the engines' -1
+        renumber[np.flatnonzero(~flat)] = np.arange(good.shape[0])
+        good_neighbours = renumber[neighbours[~flat]]
+    else:
+        good, good_neighbours = triangles, neighbours
     still_used = np.zeros(xy.shape[0], dtype=bool)
     still_used[good.ravel()] = True
     return Triangulation(triangles=good, left_out=np.flatnonzero(~used), degenerate=np.flatnonzero(used & ~still_used),
