@@ -58,6 +58,7 @@ def child(n: int) -> dict:
     began = time.perf_counter()
     open_element = navigable[graph.triangles].all(axis=1)
     stops = [(graph.xy[v], ("node", int(v))) for v in nodes]
+    graph.prepare_incident(nodes)
     kept = routing.pull_string(graph, open_element, stops)
     times["pulling"] = time.perf_counter() - began
     began = time.perf_counter()

@@ -14,6 +14,7 @@ from . import scatter as sc
 from .boundary import BOUNDARY_METHODS, Boundary, detect_boundary
 from .boundary.adaptive import nearest_nodes
 from .filtering import FILTERS, filter_elements
+from .memory import reusing_freed_memory
 from .mesh import NUMBERINGS, Mesh
 from .progress import Progress, as_progress
 from .topology import bandwidth_order, boundary_edges_of, boundary_rings, canonical_rings, spatial_order
@@ -81,6 +82,7 @@ def _assemble(scatter: sc.ScatterSet, meshed: np.ndarray, triangulation: Triangu
     return mesh
 
 
+@reusing_freed_memory
 def find_boundary(xyz, method: str = "adaptive", *, tightness: float = 1.0,
                   progress: Optional[Progress] = None, engine: str = "auto") -> Boundary:
     """Steps 1 to 3 on ``xyz (n, 3)``: the boundary, its rings as input rows and its polygon with
@@ -124,6 +126,7 @@ def _detect(xyz: np.ndarray, method: str, tightness: float, progress: Progress,
                            tightness=tightness, polygon_xyz=xyz, nearest=nearest)
 
 
+@reusing_freed_memory
 def generate_mesh(xyz, *, boundary_method: str = "adaptive", filter: str = "centroid",
                   material=1, progress: Optional[Progress] = None,
                   crs: Optional[str] = None, tightness: float = 1.0, z_is_depth: bool = True,
@@ -178,6 +181,7 @@ def _rings_on_polygon(xy: np.ndarray, polygon, tolerance: float) -> np.ndarray:
     return shapely.dwithin(lines, shapely.points(xy), tolerance)
 
 
+@reusing_freed_memory
 def mesh_within_boundary(xyz, boundary_polygon, *, filter: str = "centroid", material=1,
                          progress: Optional[Progress] = None, crs: Optional[str] = None,
                          z_is_depth: bool = True, engine: str = "auto", numbering: str = "bandwidth") -> Mesh:

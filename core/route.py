@@ -21,7 +21,6 @@ from typing import List, Optional, Tuple
 import numpy as np
 
 from .mesh import Mesh
-from .topology import triangle_neighbours
 
 
 @dataclass(frozen=True)
@@ -45,36 +44,51 @@ class NoRouteError(ValueError):
 
 
 class _Graph:
-    """The mesh as a graph: its undirected edges, each node's edges (CSR), its elements' neighbours."""
+    """The mesh as a graph: its undirected edges (``a < b``, lengths), its elements' neighbours
+    (``(M, 3)``, across the edge opposite each corner, -1 outside), both from one sort of the
+    elements' edges, and the elements round the nodes a route passes (on demand)."""
 
     def __init__(self, mesh: Mesh) -> None:
         triangles = mesh.triangles
         n = mesh.nodes.shape[0]
-        pairs = np.sort(np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]), axis=1)
-        keys = np.unique(pairs[:, 0] * n + pairs[:, 1])
-        self.a, self.b = np.divmod(keys, n)
+        m = triangles.shape[0]
+        first = triangles[:, [1, 2, 0]].ravel()  # the edge opposite corner k joins corners k+1, k+2
+        second = triangles[:, [2, 0, 1]].ravel()
+        key = np.minimum(first, second).astype(np.int64) * n + np.maximum(first, second)
+        order = np.argsort(key)
+        sorted_key = key[order]
+        new = np.ones(sorted_key.size, dtype=bool)
+        new[1:] = sorted_key[1:] != sorted_key[:-1]
+        self.a, self.b = np.divmod(sorted_key[new], n)
         self.length = np.hypot(*(mesh.nodes[self.a, :2] - mesh.nodes[self.b, :2]).T)
+        shared = np.flatnonzero(~new)  # the second of two equal keys: an interior edge
+        neighbours = np.full(3 * m, -1, dtype=np.int64)
+        neighbours[order[shared]] = order[shared - 1] // 3
+        neighbours[order[shared - 1]] = order[shared] // 3
+        self.neighbours = neighbours.reshape(m, 3)
         self.n = n
         self.xy = mesh.nodes[:, :2]
         self.triangles = triangles
-        self._neighbours = None
-        self._incident = None
+        self._incident: dict = {}
 
-    @property
-    def neighbours(self) -> np.ndarray:
-        if self._neighbours is None:
-            self._neighbours = triangle_neighbours(self.triangles)
-        return self._neighbours
+    def prepare_incident(self, nodes: np.ndarray) -> None:
+        """Find the elements round each of ``nodes`` in one pass over the elements."""
+        wanted = np.zeros(self.n, dtype=bool)
+        wanted[nodes] = True
+        rows, corners = np.nonzero(wanted[self.triangles])
+        owner = self.triangles[rows, corners]
+        order = np.argsort(owner, kind="stable")
+        owner, rows = owner[order], rows[order]
+        bounds = np.flatnonzero(np.diff(owner)) + 1
+        for group in np.split(np.arange(owner.size), bounds):
+            if group.size:
+                self._incident[int(owner[group[0]])] = rows[group]
 
     def incident(self, node: int) -> np.ndarray:
         """The elements with ``node`` as a corner."""
-        if self._incident is None:
-            corners = self.triangles.ravel()
-            order = np.argsort(corners, kind="stable")
-            starts = np.searchsorted(corners[order], np.arange(self.n + 1))
-            self._incident = (order // 3, starts)
-        elements, starts = self._incident
-        return elements[starts[node]:starts[node + 1]]
+        if node not in self._incident:
+            self.prepare_incident(np.array([node]))
+        return self._incident.get(node, np.zeros(0, dtype=np.int64))
 
     def matrix(self, weights: np.ndarray, keep: np.ndarray):
         """The symmetric sparse matrix of the edges ``keep`` with ``weights``."""
@@ -347,6 +361,7 @@ def vessel_route(mesh: Mesh, start: np.ndarray, end: np.ndarray, *, draft: float
         kind, index = stop[1]
         return float(water[index]) if kind == "node" else _interpolated(graph, water, index, stop[0])
 
+    graph.prepare_incident(nodes)
     kept = pull_string(graph, open_element, stops)
     path = np.array([stops[k][0] for k in kept])
     length = float(np.hypot(*np.diff(path, axis=0).T).sum()) if len(kept) > 1 else 0.0

@@ -89,7 +89,7 @@ ISLAND_SEED_TRIANGLES = 3  # such triangles side by side that make an island (on
 
 def triangle_shape(xy: np.ndarray, triangles: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(longest edge, circumradius, height over the longest edge)``, each ``(m,)``."""
-    x, y = xy[:, 0], xy[:, 1]
+    x, y = np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1])  # gathers from strided columns are slower
     a, b, c = triangles[:, 0], triangles[:, 1], triangles[:, 2]
     ax, ay, bx, by, cx, cy = x[a], y[a], x[b], y[b], x[c], y[c]
     la = np.hypot(cx - bx, cy - by)  # the edge opposite each corner
@@ -368,6 +368,60 @@ def nearest_nodes(xy: np.ndarray, k: int = TRACK_NEIGHBOURS + 1, workers: int = 
     return cKDTree(xy).query(xy, k=k, workers=workers)
 
 
+CHUNK = 1 << 16  # nodes per block of the per-node loops: small temporaries, reused memory
+
+
+def _line_axes(xy: np.ndarray, near: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """``(angle, flatness)``, each ``(n,)``: the direction of the main axis of each node's
+    ``near (n, k)`` nearest nodes (itself included: its zero offset adds nothing) and how flat
+    they lie (minor over major variance; 0 on a straight track)."""
+    n, k = near.shape
+    x, y = np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1])
+    angle, flatness = np.empty(n), np.empty(n)
+    for lo in range(0, n, CHUNK):
+        hi = min(lo + CHUNK, n)
+        dx = x[near[lo:hi]] - x[lo:hi, None]
+        dy = y[near[lo:hi]] - y[lo:hi, None]
+        cxx = (dx * dx).sum(axis=1) / (k - 1)
+        cyy = (dy * dy).sum(axis=1) / (k - 1)
+        cxy = (dx * dy).sum(axis=1) / (k - 1)
+        angle[lo:hi] = 0.5 * np.arctan2(2.0 * cxy, cxx - cyy)
+        trace, det = cxx + cyy, cxx * cyy - cxy ** 2
+        root = np.sqrt(np.maximum(trace ** 2 / 4 - det, 0))
+        flatness[lo:hi] = (trace / 2 - root) / np.maximum(trace / 2 + root, 1e-300)
+    return angle, flatness
+
+
+def _off_line_edges(xy: np.ndarray, corners: _Corners, cos_axis: np.ndarray, sin_axis: np.ndarray,
+                    along: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """``(across, next_track)``, each ``(n,)``: per node, its shortest edge more than
+    LEVEE_OFF_ROW_SINE (and TRACK_OFF_LINE_SINE) off its own line, ignoring edges shorter than
+    TRACK_NEAR_DUPLICATE of ``along`` (GPS noise along a track lies in any direction); inf
+    where none. Squared lengths and squared sines (cross product over length) spare a root per
+    edge; the edges are taken in blocks of nodes."""
+    x, y = np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1])
+    across, next_track = np.full(corners.n, np.inf), np.full(corners.n, np.inf)
+    present, first = corners.present, corners.first
+    ends = np.append(first[1:], corners.node.size)
+    for lo in range(0, present.size, CHUNK):
+        hi = min(lo + CHUNK, present.size)
+        c0, c1 = int(first[lo]), int(ends[hi - 1])
+        start, end = corners.node[c0:c1], corners.edge_end[c0:c1]
+        vx = x[end] - x[start]
+        vy = y[end] - y[start]
+        length2 = vx * vx + vy * vy
+        cross = vx * sin_axis[start] - vy * cos_axis[start]
+        cross *= cross
+        real = length2 >= (TRACK_NEAR_DUPLICATE * along[start]) ** 2
+        off_row = real & (cross > LEVEE_OFF_ROW_SINE ** 2 * length2)
+        offsets = first[lo:hi] - c0
+        nodes = present[lo:hi]
+        across[nodes] = np.minimum.reduceat(np.where(off_row, length2, np.inf), offsets)
+        off_row &= cross > TRACK_OFF_LINE_SINE ** 2 * length2  # now off the line (a steeper angle)
+        next_track[nodes] = np.minimum.reduceat(np.where(off_row, length2, np.inf), offsets)
+    return np.sqrt(across), np.sqrt(next_track)
+
+
 def node_spacings(xy: np.ndarray, triangles: np.ndarray, longest: np.ndarray, radius: np.ndarray,
                   corners: Optional[_Corners] = None,
                   nearest: Optional[Tuple[np.ndarray, np.ndarray]] = None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -379,7 +433,8 @@ def node_spacings(xy: np.ndarray, triangles: np.ndarray, longest: np.ndarray, ra
     corners = corners if corners is not None else _Corners(triangles, n)
     well = np.where(radius <= WELL_SHAPED_RADIUS * longest, longest, np.inf)
     element = corners.per_node(well, np.minimum, np.inf)
-    element = np.where(np.isfinite(element), element, corners.per_node(longest, np.minimum, np.inf))
+    if not np.isfinite(element[corners.present]).all():
+        element = np.where(np.isfinite(element), element, corners.per_node(longest, np.minimum, np.inf))
 
     # Each node's own line: the main axis of its nearest nodes.
     if nearest is None:
@@ -389,35 +444,13 @@ def node_spacings(xy: np.ndarray, triangles: np.ndarray, longest: np.ndarray, ra
     else:
         order, sorted_xy = np.arange(n), xy
         distance, near = nearest
-    k = distance.shape[1]
-    # Offsets to all k nearest, the node itself included: its zero offset adds nothing to the sums.
-    sx, sy = sorted_xy[:, 0], sorted_xy[:, 1]
-    dx = sx[near] - sx[:, None]
-    dy = sy[near] - sy[:, None]
-    cxx = (dx * dx).sum(axis=1) / (k - 1)
-    cyy = (dy * dy).sum(axis=1) / (k - 1)
-    cxy = (dx * dy).sum(axis=1) / (k - 1)
-    angle = np.empty(n)
-    angle[order] = 0.5 * np.arctan2(2.0 * cxy, cxx - cyy)
+    angle, flatness = np.empty(n), np.empty(n)
+    angle[order], flatness[order] = _line_axes(sorted_xy, near)
     cos_axis, sin_axis = np.cos(angle), np.sin(angle)
-    # How flat the nearest nodes lie: minor over major variance (0 on a straight track).
-    trace, det = cxx + cyy, cxx * cyy - cxy ** 2
-    root = np.sqrt(np.maximum(trace ** 2 / 4 - det, 0))
-    flatness = np.empty(n)
-    flatness[order] = (trace / 2 - root) / np.maximum(trace / 2 + root, 1e-300)
     along = np.empty(n)
-    along[order] = distance[:, min(2, k - 1)]  # the second nearest: one near-duplicate is ignored
-
-    start, end = corners.node, corners.edge_end  # every edge out of a node, grouped by node
-    vx = xy[end, 0] - xy[start, 0]
-    vy = xy[end, 1] - xy[start, 1]
-    length = np.hypot(vx, vy)
-    sine = np.abs(vx * sin_axis[start] - vy * cos_axis[start]) / np.where(length > 0, length, 1)
-    # A near-duplicate (GPS noise along a track) lies in any direction: it is not "across".
-    real = length >= TRACK_NEAR_DUPLICATE * along[start]
-    across = corners.reduce(np.where(real & (sine > LEVEE_OFF_ROW_SINE), length, np.inf), np.minimum, np.inf)
+    along[order] = distance[:, min(2, distance.shape[1] - 1)]  # the second nearest: one near-duplicate is ignored
+    across, next_track = _off_line_edges(xy, corners, cos_axis, sin_axis, along)
     across = np.where(np.isfinite(across), across, element)
-    next_track = corners.reduce(np.where(real & (sine > TRACK_OFF_LINE_SINE), length, np.inf), np.minimum, np.inf)
     next_track = np.where(np.isfinite(next_track), next_track, element)
     # Only on a survey track, where the next track is much further than the soundings are
     # apart, does the next track set the spacing; tracks further apart than TRACK_MAX_ANISOTROPY times
