@@ -13,6 +13,7 @@ from qgis.core import (
 
 from ..core import generate_mesh
 from ..core.open_boundaries import make_open_boundaries
+from ..core.remesh import quality_mesh
 from . import compat
 from .adh_output import export_adh_files
 from .base import AutoMeshAlgorithm
@@ -34,16 +35,21 @@ from .layers import (
 )
 from .parameters import (
     MESH_FILE_FILTER,
+    QUALITY_HELP,
+    QualityParameterNames,
     add_adh_parameters,
     add_boundary_parameters,
     add_filter_parameters,
     add_numbering_parameter,
     add_open_boundary_parameters,
+    add_quality_parameters,
     add_scatter_parameters,
     adh_choice,
     boundary_choice,
+    check_quality_parameters,
     filter_choice,
     numbering_choice,
+    quality_choice,
     run_choice,
 )
 from .styles import style_boundary_layer, style_dropped_layer, style_mesh_triangles, style_on_load
@@ -66,6 +72,7 @@ the nodes more closely (more islands open, narrow water more at risk), above 1 i
 (the paper's rule; can drop nodes), 1 = keep elements whose centroid is inside the boundary
 (the paper's proposed fix; default).</li>
 <li><b>Material</b> (MATERIAL): material number of every element (>= 1).</li>
+""" + QUALITY_HELP + """
 <li><b>Depth convention</b> (DEPTH_CONVENTION): 0 = z is depth, positive down (it is negated to
 bed elevation in the AdH file); 1 = z is bed elevation, positive up.</li>
 <li><b>Initial water surface</b> (WATER_SURFACE): elevation of the still water for the AdH
@@ -107,7 +114,7 @@ without which AdH 4.31 reads it as 3D). The mesh is loaded as a QGIS mesh layer.
 """
 
 
-class GenerateMesh(AutoMeshAlgorithm):
+class GenerateMesh(QualityParameterNames, AutoMeshAlgorithm):
     INPUT = "INPUT"
     Z_FIELD = "Z_FIELD"
     TARGET_CRS = "TARGET_CRS"
@@ -146,6 +153,7 @@ class GenerateMesh(AutoMeshAlgorithm):
         add_scatter_parameters(self)
         add_boundary_parameters(self)
         add_filter_parameters(self)
+        add_quality_parameters(self)
         add_numbering_parameter(self)
         add_adh_parameters(self)
         add_open_boundary_parameters(self)
@@ -166,8 +174,13 @@ class GenerateMesh(AutoMeshAlgorithm):
         self.addOutput(QgsProcessingOutputNumber("DROPPED_COUNT", self.tr("Dropped nodes")))
         self.addOutput(QgsProcessingOutputString("OUTPUT_CRS", self.tr("CRS of the outputs")))
 
+    def checkParameterValues(self, parameters, context):  # noqa: N802
+        ok, message = check_quality_parameters(self, parameters, context)
+        return (ok, message) if not ok else super().checkParameterValues(parameters, context)
+
     def run_algorithm(self, parameters, context, feedback):
         started = time.perf_counter()
+        quality = quality_choice(self, parameters, context)
         method, tightness = boundary_choice(self, parameters, context)
         rule, material = filter_choice(self, parameters, context)
         z_is_depth, surface = adh_choice(self, parameters, context)
@@ -186,9 +199,14 @@ class GenerateMesh(AutoMeshAlgorithm):
 
         steps.setCurrentStep(1)
         stage = time.perf_counter()
+        progress = core_progress(steps)
         mesh = generate_mesh(points.xyz, boundary_method=method, filter=rule, material=material,
-                             progress=core_progress(steps), crs=crs_for_core(target), tightness=tightness,
-                             z_is_depth=z_is_depth, numbering=numbering)
+                             progress=progress.step(0.0, 0.3) if quality else progress, crs=crs_for_core(target),
+                             tightness=tightness, z_is_depth=z_is_depth, numbering=numbering)
+        if quality:
+            feedback.pushInfo(f"soundings mesh: {mesh.summary()} ({time.perf_counter() - stage:.1f} s)")
+            mesh = quality_mesh(mesh, options=quality, material=material, numbering=numbering,
+                                progress=progress.step(0.3, 1.0))
         feedback.pushInfo(f"mesh: {mesh.summary()} ({time.perf_counter() - stage:.1f} s)")
         open_boundaries = make_open_boundaries(mesh, lines, specs, tolerance=snap, duration_s=duration,
                                                water_surface=surface) if adh_path else []

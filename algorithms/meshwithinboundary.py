@@ -10,6 +10,7 @@ from qgis.core import (
 )
 
 from ..core import mesh_within_boundary
+from ..core.remesh import quality_mesh
 from . import compat
 from .base import AutoMeshAlgorithm
 from .layers import (
@@ -25,16 +26,21 @@ from .layers import (
     write_dropped,
 )
 from .parameters import (
+    QUALITY_HELP,
+    QualityParameterNames,
     add_filter_parameters,
     add_numbering_parameter,
+    add_quality_parameters,
     add_scatter_parameters,
+    check_quality_parameters,
     filter_choice,
     numbering_choice,
+    quality_choice,
 )
 from .styles import style_dropped_layer, style_mesh_triangles, style_on_load
 
 
-class MeshWithinBoundary(AutoMeshAlgorithm):
+class MeshWithinBoundary(QualityParameterNames, AutoMeshAlgorithm):
     INPUT = "INPUT"
     Z_FIELD = "Z_FIELD"
     TARGET_CRS = "TARGET_CRS"
@@ -60,7 +66,8 @@ class MeshWithinBoundary(AutoMeshAlgorithm):
         "of the paper's filter.</li>"
         "<li>FILTER: 0 = delete elements with three boundary nodes, 1 = keep elements whose centroid "
         "is inside the boundary (default).</li><li>MATERIAL: material number (>= 1).</li>"
-        "<li>NUMBERING: 0 = nodes numbered for a small bandwidth (default), 1 = input order.</li></ul>"
+        "<li>NUMBERING: 0 = nodes numbered for a small bandwidth (default), 1 = input order.</li>"
+        + QUALITY_HELP.replace("the water domain", "the boundary polygon") + "</ul>"
         "<h3>Outputs</h3><ul><li>OUTPUT_MESH: triangles with element_id, n1, n2, n3 (AdH node ids), "
         "material, area, min_angle, aspect_ratio.</li><li>OUTPUT_DROPPED: the nodes in no element, "
         "with node_id (input number), fid, z and reason.</li></ul>"
@@ -71,6 +78,7 @@ class MeshWithinBoundary(AutoMeshAlgorithm):
         self.addParameter(QgsProcessingParameterFeatureSource(
             self.BOUNDARY, self.tr("Boundary polygon layer"), [compat.SOURCE_POLYGON]))
         add_filter_parameters(self)
+        add_quality_parameters(self)
         add_numbering_parameter(self)
         self.addParameter(QgsProcessingParameterFeatureSink(self.OUTPUT_MESH, self.tr("Mesh"), compat.SOURCE_POLYGON))
         self.addParameter(QgsProcessingParameterFeatureSink(
@@ -80,7 +88,13 @@ class MeshWithinBoundary(AutoMeshAlgorithm):
         self.addOutput(QgsProcessingOutputNumber("DROPPED_COUNT", self.tr("Dropped nodes")))
         self.addOutput(QgsProcessingOutputString("OUTPUT_CRS", self.tr("CRS of the outputs")))
 
+    def checkParameterValues(self, parameters, context):  # noqa: N802
+        ok, message = check_quality_parameters(self, parameters, context)
+        return (ok, message) if not ok else super().checkParameterValues(parameters, context)
+
     def run_algorithm(self, parameters, context, feedback):
+        quality = quality_choice(self, parameters, context)
+        numbering = numbering_choice(self, parameters, context)
         boundary_source = self.parameterAsSource(parameters, self.BOUNDARY, context)
         rule, material = filter_choice(self, parameters, context)
         steps = multi_step(3, feedback)
@@ -88,9 +102,14 @@ class MeshWithinBoundary(AutoMeshAlgorithm):
         points = read_scatter(self, parameters, context, steps)
         polygon = read_polygons(boundary_source, points.crs, context)
         steps.setCurrentStep(1)
+        progress = core_progress(steps)
         mesh = mesh_within_boundary(points.xyz, polygon, filter=rule, material=material,
-                                    progress=core_progress(steps), crs=crs_for_core(points.crs),
-                                    numbering=numbering_choice(self, parameters, context))
+                                    progress=progress.step(0.0, 0.3) if quality else progress,
+                                    crs=crs_for_core(points.crs), numbering=numbering)
+        if quality:
+            feedback.pushInfo(f"soundings mesh: {mesh.summary()}")
+            mesh = quality_mesh(mesh, domain=polygon, options=quality, material=material, numbering=numbering,
+                                progress=progress.step(0.3, 1.0))
         feedback.pushInfo(f"mesh: {mesh.summary()}")
         steps.setCurrentStep(2)
         mesh_id = triangle_output(self, parameters, self.OUTPUT_MESH, context, mesh, points.crs, steps)

@@ -143,3 +143,111 @@ def run_choice(alg, parameters, context):
     return (3600.0 * alg.parameterAsDouble(parameters, alg.DURATION, context),
             alg.parameterAsDouble(parameters, alg.TIME_STEP, context),
             alg.parameterAsDouble(parameters, alg.SNAP_TOLERANCE, context))
+
+
+NODES_OPTIONS = (
+    ("soundings", "The soundings are the nodes (CHETN-VI-47; default)"),
+    ("quality", "A quality mesh of the water at the element size asked for, depths from the soundings (needs Gmsh)"),
+)
+SIZE_MODE_OPTIONS = (
+    ("constant", "Constant: ELEMENT_SIZE everywhere"),
+    ("data", "Following the data: the local spacing of the soundings"),
+    ("depth", "Growing with depth: ELEMENT_SIZE at the median depth, times the square root of depth over it"),
+)
+DEPTH_METHOD_OPTIONS = (
+    ("auto", "Automatic: linear on the soundings' TIN, the mean of the soundings where elements are coarser"),
+    ("linear", "Linear on the soundings' TIN"),
+    ("mean", "Mean of the soundings within half an element"),
+)
+
+
+QUALITY_HELP = """
+<li><b>Mesh nodes</b> (NODES): 0 = the soundings are the nodes (CHETN-VI-47, default); 1 = a quality
+mesh of the water domain at the element size asked for, each node's depth from the soundings
+(linear on their TIN where the mesh is finer than the data, the mean of the soundings round the
+node where it is coarser). Needs Gmsh (<code>python3 -m pip install gmsh</code>). Soundings in the
+water feed the depths and are not dropped; the log says how many did.</li>
+<li><b>Element size</b> (ELEMENT_SIZE, m): 0 = the size that gives about as many nodes as soundings.</li>
+<li>Advanced, NODES=1 only: SIZE_MODE 0 = constant, 1 = the local spacing of the data, 2 = growing
+with the square root of depth; MIN_SIZE and MAX_SIZE (m; 0 = a fifth and ten times the element
+size, or the data's 1st and 99th percentile spacing); SHORE_SIZE (m; 0 = none); GRADING (0.25:
+neighbouring elements differ by at most about 25%); CHANNEL_ELEMENTS (3: at least three elements
+across every channel wider than three minimum sizes; 0 = off); DEPTH_METHOD 0 = automatic,
+1 = linear, 2 = mean. Water narrower than MIN_SIZE and islands or water bodies smaller than four
+elements are left out and reported in the log.</li>
+"""
+
+
+class QualityParameterNames:
+    """The names of the quality-mesh parameters, for the algorithms that have them."""
+
+    NODES = "NODES"
+    ELEMENT_SIZE = "ELEMENT_SIZE"
+    SIZE_MODE = "SIZE_MODE"
+    MIN_SIZE = "MIN_SIZE"
+    MAX_SIZE = "MAX_SIZE"
+    SHORE_SIZE = "SHORE_SIZE"
+    GRADING = "GRADING"
+    CHANNEL_ELEMENTS = "CHANNEL_ELEMENTS"
+    DEPTH_METHOD = "DEPTH_METHOD"
+
+
+def add_quality_parameters(alg) -> None:
+    """NODES, ELEMENT_SIZE and (advanced) SIZE_MODE, MIN_SIZE, MAX_SIZE, SHORE_SIZE, GRADING,
+    CHANNEL_ELEMENTS, DEPTH_METHOD: the model-ready mesh (core.remesh.QualityOptions)."""
+    alg.addParameter(QgsProcessingParameterEnum(
+        alg.NODES, alg.tr("Mesh nodes"), [label for _, label in NODES_OPTIONS], defaultValue=0))
+    alg.addParameter(QgsProcessingParameterNumber(
+        alg.ELEMENT_SIZE, alg.tr("Element size of the quality mesh (m; 0: as many nodes as soundings)"),
+        type=compat.NUMBER_DOUBLE, defaultValue=0.0, minValue=0.0))
+    advanced = [
+        QgsProcessingParameterEnum(alg.SIZE_MODE, alg.tr("Element size of the quality mesh follows"),
+                                   [label for _, label in SIZE_MODE_OPTIONS], defaultValue=0),
+        QgsProcessingParameterNumber(alg.MIN_SIZE, alg.tr("Minimum element size (m; 0: chosen from the data)"),
+                                     type=compat.NUMBER_DOUBLE, defaultValue=0.0, minValue=0.0),
+        QgsProcessingParameterNumber(alg.MAX_SIZE, alg.tr("Maximum element size (m; 0: chosen from the data)"),
+                                     type=compat.NUMBER_DOUBLE, defaultValue=0.0, minValue=0.0),
+        QgsProcessingParameterNumber(alg.SHORE_SIZE, alg.tr("Element size at the shore (m; 0: no shore refinement)"),
+                                     type=compat.NUMBER_DOUBLE, defaultValue=0.0, minValue=0.0),
+        QgsProcessingParameterNumber(alg.GRADING, alg.tr("Grading: how much neighbouring elements may differ in size"),
+                                     type=compat.NUMBER_DOUBLE, defaultValue=0.25, minValue=0.05, maxValue=2.0),
+        QgsProcessingParameterNumber(alg.CHANNEL_ELEMENTS, alg.tr("Elements across channels (0: off)"),
+                                     type=compat.NUMBER_INTEGER, defaultValue=3, minValue=0, maxValue=20),
+        QgsProcessingParameterEnum(alg.DEPTH_METHOD, alg.tr("Depths of the quality mesh's nodes"),
+                                   [label for _, label in DEPTH_METHOD_OPTIONS], defaultValue=0),
+    ]
+    for parameter in advanced:
+        parameter.setFlags(parameter.flags() | compat.PARAMETER_ADVANCED)
+        alg.addParameter(parameter)
+
+
+def quality_choice(alg, parameters, context):
+    """The ``QualityOptions`` of a NODES=1 run, or None for the soundings-as-nodes mesh."""
+    from ..core.remesh import QualityOptions
+
+    if NODES_OPTIONS[alg.parameterAsEnum(parameters, alg.NODES, context)][0] != "quality":
+        return None
+    return QualityOptions(
+        element_size=alg.parameterAsDouble(parameters, alg.ELEMENT_SIZE, context),
+        size_mode=SIZE_MODE_OPTIONS[alg.parameterAsEnum(parameters, alg.SIZE_MODE, context)][0],
+        min_size=alg.parameterAsDouble(parameters, alg.MIN_SIZE, context),
+        max_size=alg.parameterAsDouble(parameters, alg.MAX_SIZE, context),
+        shore_size=alg.parameterAsDouble(parameters, alg.SHORE_SIZE, context),
+        grading=alg.parameterAsDouble(parameters, alg.GRADING, context),
+        channel_elements=alg.parameterAsInt(parameters, alg.CHANNEL_ELEMENTS, context),
+        depth_method=DEPTH_METHOD_OPTIONS[alg.parameterAsEnum(parameters, alg.DEPTH_METHOD, context)][0])
+
+
+def check_quality_parameters(alg, parameters, context):
+    """``(ok, message)`` for checkParameterValues: a NODES=1 run needs Gmsh, and options in range."""
+    options = quality_choice(alg, parameters, context)
+    if options is None:
+        return True, ""
+    from ..core.remesh import require_gmsh
+
+    try:
+        options.check()
+        require_gmsh()
+    except ValueError as error:
+        return False, str(error)
+    return True, ""

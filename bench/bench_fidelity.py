@@ -115,15 +115,8 @@ def score(xy, triangles, truth):
 
 
 def real_cases():
-    for name, label in (("shinnecock", "Shinnecock Inlet"), ("mississippi", "Mississippi at New Orleans"),
-                        ("apes", "Albemarle-Pamlico Sounds")):
-        case = realdata.read_case(name)
-        if case is None:
-            print(f"\n({label}: skipped, {realdata.missing_reason(*realdata.CASES[name])})")
-            continue
-        nodes, triangles = case
-        xy = realdata.project(nodes[:, :2], realdata.UTM_OF[name])
-        yield label, np.column_stack([xy, nodes[:, 2]]), domain_of(xy, triangles)
+    for label, xyz, triangles in realdata.human_meshes():
+        yield label, xyz, domain_of(xyz[:, :2], triangles)
 
 
 def synthetic_cases():
@@ -133,14 +126,8 @@ def synthetic_cases():
 
 
 def coos_cases():
-    grid = realdata.real_file("coos_bay", "CoosBay_Bathy_ModelGrid_Conroy.dat")
-    if grid is not None:
-        yield "Coos Bay model-grid bathymetry", realdata.read_coos_bay_grid(grid), None
-    survey = realdata.real_file("coos_bay", "SingleBeam_2018Survey_text_files.zip")
-    if survey is not None:
-        data = realdata.read_coos_bay_singlebeam(survey)
-        xy = realdata.project(data[:, :2], "EPSG:32610")
-        yield "Coos Bay 2018 single-beam survey", np.column_stack([xy, data[:, 2]]), None
+    for label, xyz in realdata.coos_bay_sets():
+        yield label, xyz, None
 
 
 def picture(path: Path, label: str, xy, triangles, truth, domain) -> None:

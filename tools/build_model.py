@@ -32,12 +32,15 @@ def build(out: Path = OUT) -> Path:
         DEFAULT_BOUNDARY_METHOD,
         DEPTH_OPTIONS,
         FILTER_OPTIONS,
+        NODES_OPTIONS,
+        SIZE_MODE_OPTIONS,
     )
 
     model = QgsProcessingModelAlgorithm("AutoMesh step by step", "Step by step", "stepbystep")
     model.setHelpContent({
         "ALG_DESC": "The CHETN-VI-47 pipeline as three steps: Detect scatter set boundary, Mesh nodes within "
-                    "a boundary, Export AdH mesh. Open it in the graphical modeller to insert your own steps "
+                    "a boundary (the soundings as nodes, or with NODES=1 a quality mesh at ELEMENT_SIZE), Export "
+                    "AdH mesh. Open it in the graphical modeller to insert your own steps "
                     "(for example editing or simplifying the boundary) between them. It gives the same mesh as "
                     "Generate mesh from scatter set.",
         "ALG_CREATOR": "AutoMesh for QGIS",
@@ -55,6 +58,11 @@ def build(out: Path = OUT) -> Path:
         QgsProcessingParameterEnum("FILTER", "Element filter", [label for _, label in FILTER_OPTIONS], defaultValue=1),
         QgsProcessingParameterNumber("MATERIAL", "Material number of the elements", type=compat.NUMBER_INTEGER,
                                      defaultValue=1, minValue=1),
+        QgsProcessingParameterEnum("NODES", "Mesh nodes", [label for _, label in NODES_OPTIONS], defaultValue=0),
+        QgsProcessingParameterNumber("ELEMENT_SIZE", "Element size of the quality mesh (m; 0: chosen from the data)",
+                                     type=compat.NUMBER_DOUBLE, defaultValue=0.0, minValue=0.0),
+        QgsProcessingParameterEnum("SIZE_MODE", "Element size of the quality mesh follows",
+                                   [label for _, label in SIZE_MODE_OPTIONS], defaultValue=0),
         QgsProcessingParameterEnum("DEPTH_CONVENTION", "Depth convention of z", [label for _, label in DEPTH_OPTIONS],
                                    defaultValue=0),
         QgsProcessingParameterNumber("WATER_SURFACE", "Initial water surface elevation for the hotstart",
@@ -90,7 +98,8 @@ def build(out: Path = OUT) -> Path:
 
     child("detect_boundary", "automesh:detectboundary",
           from_model("INPUT", "Z_FIELD", "TARGET_CRS", "BOUNDARY_METHOD", "TIGHTNESS"), {"OUTPUT": "Boundary"}, 450, 120)
-    mesh_sources = from_model("INPUT", "Z_FIELD", "TARGET_CRS", "FILTER", "MATERIAL")
+    mesh_sources = from_model("INPUT", "Z_FIELD", "TARGET_CRS", "FILTER", "MATERIAL", "NODES", "ELEMENT_SIZE",
+                              "SIZE_MODE")
     mesh_sources["BOUNDARY"] = [QgsProcessingModelChildParameterSource.fromChildOutput("detect_boundary", "OUTPUT")]
     child("mesh_within_boundary", "automesh:meshwithinboundary", mesh_sources,
           {"OUTPUT_MESH": "Mesh", "OUTPUT_DROPPED": "Dropped nodes"}, 450, 300)

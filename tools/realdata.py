@@ -104,3 +104,30 @@ def project(lonlat: np.ndarray, crs: str) -> np.ndarray:
     transformer = Transformer.from_crs("EPSG:4326", crs, always_xy=True)
     x, y = transformer.transform(lonlat[:, 0], lonlat[:, 1])
     return np.column_stack([x, y])
+
+
+LABELS = {"shinnecock": "Shinnecock Inlet", "mississippi": "Mississippi at New Orleans",
+          "apes": "Albemarle-Pamlico Sounds"}
+
+
+def human_meshes():
+    """``(label, nodes (n, 3) in UTM metres with depth, triangles (m, 3))`` of each real human
+    mesh present; prints why one is skipped."""
+    for name, label in LABELS.items():
+        case = read_case(name)
+        if case is None:
+            print(f"\n({label}: skipped, {missing_reason(*CASES[name])})")
+            continue
+        nodes, triangles = case
+        yield label, np.column_stack([project(nodes[:, :2], UTM_OF[name]), nodes[:, 2]]), triangles
+
+
+def coos_bay_sets():
+    """``(label, xyz (n, 3) in metres with depth)``: the Coos Bay grid and survey, where present."""
+    grid = real_file("coos_bay", "CoosBay_Bathy_ModelGrid_Conroy.dat")
+    if grid is not None:
+        yield "Coos Bay model-grid bathymetry", read_coos_bay_grid(grid)
+    survey = real_file("coos_bay", "SingleBeam_2018Survey_text_files.zip")
+    if survey is not None:
+        data = read_coos_bay_singlebeam(survey)
+        yield "Coos Bay 2018 single-beam survey", np.column_stack([project(data[:, :2], "EPSG:32610"), data[:, 2]])

@@ -6,7 +6,7 @@
 #      the exact command to run and stops).
 #   2. .venv from /usr/bin/python3 with --system-site-packages: the distribution's numpy, scipy,
 #      pyproj, shapely and QGIS bindings stay; pip adds the test tools, the plugin's optional
-#      dependencies (requirements-optional.txt: PythonCDT), and shapely 2 where the
+#      dependencies (requirements-optional.txt: PythonCDT, Gmsh), and shapely 2 where the
 #      distribution's is older (Debian 12). That shapely is compiled here against the
 #      distribution's GEOS: a PyPI wheel brings its own GEOS, whose symbols clash with the GEOS
 #      QGIS links, and qgis_process then segfaults in shapely's predicates.
@@ -26,6 +26,8 @@ say() { printf 'setup: %s\n' "$*"; }
 APT_PACKAGES="qgis python3-qgis qgis-providers python3-numpy python3-scipy python3-pyproj python3-shapely python3-venv"
 BUILD_PACKAGES="libgeos-dev python3-dev gcc"   # only where shapely 2 has to be built
 DESKTOP_PACKAGES="xvfb xauth"
+# The Gmsh wheel's own libgmsh links these X/OpenGL libraries even when it never opens a window.
+GMSH_RUNTIME_PACKAGES="libglu1-mesa libxcursor1 libxinerama1 libxft2"
 
 missing_packages() {
     local pkg missing=""
@@ -36,7 +38,7 @@ missing_packages() {
 }
 
 # --- 1. system packages -------------------------------------------------------------------------
-wanted="$APT_PACKAGES"
+wanted="$APT_PACKAGES $GMSH_RUNTIME_PACKAGES"
 [ "$WITH_DESKTOP" = 1 ] && wanted="$wanted $DESKTOP_PACKAGES"
 if ! command -v dpkg-query >/dev/null 2>&1; then
     say "this set-up needs a Debian or Ubuntu system (dpkg/apt); install QGIS >= 3.22 and its Python bindings by hand"

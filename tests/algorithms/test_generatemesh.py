@@ -464,3 +464,73 @@ def test_a_3dm_gets_its_faces_file_and_the_log_says_which_adh_reads_which(autome
     run({"INPUT": memory_points(projected_xyz), "OUTPUT_ADH": str(tmp_path / "m.3dm")}, feedback=feedback)
     assert (tmp_path / "m.faces").read_text() == ""
     assert any("m.faces (empty)" in line and "BASE.2dm" in line for line in feedback.infos)
+
+
+def _gmsh_missing():
+    from automesh.core.remesh import gmsh_version
+
+    return gmsh_version()[1] if gmsh_version()[0] is None else ""
+
+
+needs_gmsh = pytest.mark.skipif(bool(_gmsh_missing()), reason=f"Gmsh cannot run here ({_gmsh_missing()})")
+
+
+@needs_gmsh
+def test_a_quality_mesh_gives_valid_layers_and_adh_files(automesh_provider, tmp_path):
+    from qgis.core import QgsMeshLayer
+
+    from automesh.core import adh
+
+    from ..adh_rules import check_bc
+
+    feedback = LogRecorder()
+    target = tmp_path / "quality.2dm"
+    result, context = run({"INPUT": sample_layer(), "Z_FIELD": "depth", "NODES": 1, "ELEMENT_SIZE": 60.0,
+                           "OPEN_BOUNDARIES": str(SAMPLE_BOUNDARIES), "OUTPUT_NODES": "memory:",
+                           "OUTPUT_ADH": str(target)}, feedback=feedback)
+    written = adh.read(target)
+    assert written.triangles.shape[0] == result["ELEMENT_COUNT"] and written.nodes.shape[0] == result["NODE_COUNT"]
+    check_bc(target.with_suffix(".bc").read_text(), written.materials, written.triangles)
+    quality = triangle_quality_of(written)
+    assert (quality >= 25).mean() >= 0.99
+    nodes = layer_of(result, "OUTPUT_NODES", context)
+    from qgis.core import NULL
+
+    assert all(feature["input_row"] is None or feature["input_row"] == NULL for feature in nodes.getFeatures())
+    soundings, _ = run({"INPUT": sample_layer(), "Z_FIELD": "depth"})
+    assert result["DROPPED_COUNT"] == soundings["DROPPED_COUNT"], "soundings in the water are not dropped"
+    assert any("soundings fed the depths" in line for line in feedback.infos)
+    assert any(line.startswith("soundings mesh:") for line in feedback.infos)
+    layer = QgsMeshLayer(str(target), "quality", "mdal")
+    assert layer.isValid() and layer.dataProvider().faceCount() == result["ELEMENT_COUNT"]
+    mesh_layer = layer_of(result, "OUTPUT_MESH", context)
+    assert mesh_layer.crs().authid() == "EPSG:32618" and mesh_layer.featureCount() == result["ELEMENT_COUNT"]
+
+
+def test_without_gmsh_a_quality_run_is_refused_with_the_install_command(automesh_provider, monkeypatch):
+    from qgis.core import QgsApplication
+
+    from automesh.core.remesh import gmsh_mesher
+
+    monkeypatch.setenv("AUTOMESH_PYTHON", "/bin/false")
+    gmsh_mesher.gmsh_version.cache_clear()
+    try:
+        algorithm = QgsApplication.processingRegistry().algorithmById("automesh:generatemesh")
+        context = QgsProcessingContext()
+        ok, message = algorithm.checkParameterValues({"INPUT": sample_layer(), "NODES": 1,
+                                                      "OUTPUT_MESH": "memory:"}, context)
+        assert not ok and "pip install gmsh" in message
+        ok, _ = algorithm.checkParameterValues({"INPUT": sample_layer(), "NODES": 0, "OUTPUT_MESH": "memory:"},
+                                               context)
+        assert ok, "the soundings-as-nodes mesh needs no Gmsh"
+        assert algorithm.canExecute()[0]
+    finally:
+        monkeypatch.delenv("AUTOMESH_PYTHON")
+        gmsh_mesher.gmsh_version.cache_clear()
+
+
+def triangle_quality_of(mesh):
+    from automesh.core.mesh import triangle_quality
+
+    return triangle_quality(mesh.nodes[:, :2], mesh.triangles)["min_angle"]
+

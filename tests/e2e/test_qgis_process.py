@@ -167,3 +167,22 @@ def test_a_polygon_layer_exits_non_zero(tmp_path):
     output = result.stdout + result.stderr
     assert result.returncode != 0 and "Traceback" not in output
     assert "not a point layer" in output or "not match" in output.lower() or "invalid" in output.lower()
+
+
+def test_a_quality_mesh_through_qgis_process_and_the_model(tmp_path):
+    from automesh.core.remesh import gmsh_version
+
+    if gmsh_version()[0] is None:
+        pytest.skip(f"Gmsh cannot run here ({gmsh_version()[1]})")
+    answer = run_json("automesh:generatemesh", "--", f"INPUT={SAMPLE_URI}", "Z_FIELD=depth", "NODES=1",
+                      "ELEMENT_SIZE=80", f"OUTPUT_MESH={tmp_path / 'q.gpkg'}", f"OUTPUT_ADH={tmp_path / 'q.2dm'}")
+    results = answer["results"]
+    rows, _ = mesh_rows(tmp_path / "q.gpkg")
+    assert len(rows) == results["ELEMENT_COUNT"] > 0
+    model = ROOT / "models" / "automesh_step_by_step.model3"
+    run_json(str(model), "--", f"INPUT={SAMPLE_URI}", "Z_FIELD=depth", "NODES=1", "ELEMENT_SIZE=80",
+             f"detect_boundary:Boundary={tmp_path / 'sb.gpkg'}", f"mesh_within_boundary:Mesh={tmp_path / 'sm.gpkg'}",
+             f"mesh_within_boundary:Dropped nodes={tmp_path / 'sd.gpkg'}",
+             f"export_adh:AdH mesh file={tmp_path / 'step.2dm'}")
+    step_rows, _ = mesh_rows(tmp_path / "sm.gpkg")
+    assert abs(len(step_rows) - len(rows)) <= 0.02 * len(rows), "the model's quality mesh is the same size"

@@ -1,0 +1,165 @@
+"""Model-ready meshes: a quality mesh of the water domain at the element size the modeller asks
+for, with every node's depth from the soundings.
+
+The nodes-as-soundings mesh of the pipeline (its boundary and its TIN) comes first; then
+:func:`quality_mesh` sizes the domain (:mod:`.sizing`), resamples its rings at that size
+(:mod:`.domain`), meshes it with Gmsh (:mod:`.gmsh_mesher`) and takes the depths from the
+soundings (:mod:`.depths`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import List, Optional, Tuple
+
+import numpy as np
+import shapely
+
+from ..mesh import NO_ROW, Mesh, element_materials, quality_summary, triangle_quality
+from ..progress import Progress, as_progress
+from ..topology import boundary_rings, orient_counter_clockwise, signed_areas
+from .depths import DEPTH_METHODS, node_depths
+from .domain import drop_small_parts, open_domain, resample_domain
+from .gmsh_mesher import INSTALL_HINT, gmsh_version, mesh_domain, require_gmsh
+from .sizing import SIZE_MODES, size_field
+
+MIN_SIZE_FRACTION = 0.2  # MIN_SIZE 0: a fifth of the element size
+MAX_SIZE_FACTOR = 10.0  # MAX_SIZE 0: ten times the element size
+NODE_AREA = 0.5 * math.sqrt(3.0)  # water per node of a mesh of equilateral triangles of edge 1
+
+__all__ = ["DEPTH_METHODS", "INSTALL_HINT", "SIZE_MODES", "QualityOptions", "chosen_sizes", "data_spacing", "gmsh_version",
+           "quality_mesh", "require_gmsh"]
+
+
+@dataclass(frozen=True)
+class QualityOptions:
+    """How the quality mesh is sized and how its depths are found. Sizes in metres; 0 means
+    "chosen from the data": ``element_size`` the size at which the mesh has as many nodes as
+    there are soundings (the data's mean density, whatever the survey pattern), ``min_size``
+    a fifth and ``max_size`` ten times it (size mode "data": the 1st and 99th percentiles of the
+    soundings' spacing, the minimum at least a fifth of the element size)."""
+
+    element_size: float = 0.0
+    size_mode: str = "constant"
+    min_size: float = 0.0
+    max_size: float = 0.0
+    shore_size: float = 0.0
+    grading: float = 0.25
+    channel_elements: int = 3
+    depth_method: str = "auto"
+
+    def check(self) -> None:
+        """Raise ``ValueError`` naming the parameter that is out of range."""
+        if self.size_mode not in SIZE_MODES:
+            raise ValueError(f"unknown size mode {self.size_mode!r}; choose one of {', '.join(SIZE_MODES)}")
+        if self.depth_method not in DEPTH_METHODS:
+            raise ValueError(f"unknown depth method {self.depth_method!r}; choose one of {', '.join(DEPTH_METHODS)}")
+        for name, value in (("ELEMENT_SIZE", self.element_size), ("MIN_SIZE", self.min_size),
+                            ("MAX_SIZE", self.max_size), ("SHORE_SIZE", self.shore_size)):
+            if not (math.isfinite(value) and value >= 0):
+                raise ValueError(f"{name} must be zero (chosen from the data) or a positive size in metres, "
+                                 f"not {value!r}")
+        if self.min_size and self.max_size and self.min_size > self.max_size:
+            raise ValueError(f"MIN_SIZE ({self.min_size:g} m) is larger than MAX_SIZE ({self.max_size:g} m); "
+                             "swap them or leave one at 0")
+        if not (0.05 <= self.grading <= 2.0):
+            raise ValueError(f"GRADING must be between 0.05 and 2 (0.25: neighbouring elements differ by at "
+                             f"most about 25%), not {self.grading!r}")
+        if not (0 <= self.channel_elements <= 20) or int(self.channel_elements) != self.channel_elements:
+            raise ValueError(f"CHANNEL_ELEMENTS must be a whole number from 0 (off) to 20, not "
+                             f"{self.channel_elements!r}")
+
+
+def data_spacing(xy: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """``(n,)``: the local spacing of the soundings ``xy (n, 2)`` with their TIN ``triangles``:
+    the node spacing of the adaptive boundary (the distance to the next track on a survey
+    line, the local node spacing elsewhere)."""
+    from ..boundary.adaptive import node_spacings, triangle_shape
+
+    local = xy - 0.5 * (xy.min(axis=0) + xy.max(axis=0))
+    longest, radius, _ = triangle_shape(local, triangles)
+    _, _, spacing = node_spacings(local, triangles, longest, radius)
+    return spacing
+
+
+def _two_digits(value: float) -> float:
+    """``value`` rounded to two significant digits (a size a modeller would write down)."""
+    if value <= 0 or not math.isfinite(value):
+        return value
+    scale = 10.0 ** (math.floor(math.log10(value)) - 1)
+    return round(value / scale) * scale
+
+
+def chosen_sizes(spacing: np.ndarray, area: float, options: QualityOptions) -> Tuple[float, float, float]:
+    """``(element_size, min_size, max_size)`` in metres: ``options``' own, or where 0, chosen
+    from the soundings' local ``spacing (n,)`` and the water's ``area`` (m2; see
+    :class:`QualityOptions`)."""
+    base = options.element_size or _two_digits(math.sqrt(area / (NODE_AREA * max(spacing.size, 1))))
+    if options.size_mode == "data":  # the data's own range of spacings
+        low, high = np.percentile(spacing, [1.0, 99.0])  # never below a fifth of the element size:
+        low = max(low, MIN_SIZE_FRACTION * base)  # clusters of soundings are not features of the water
+        min_size, max_size = options.min_size or _two_digits(low), options.max_size or _two_digits(high)
+    else:
+        min_size = options.min_size or _two_digits(MIN_SIZE_FRACTION * base)
+        max_size = options.max_size or _two_digits(MAX_SIZE_FACTOR * base)
+    if options.size_mode == "constant":
+        min_size = min(min_size, base)
+        max_size = max(max_size, base)
+    return base, min_size, max_size
+
+
+def quality_mesh(soundings: Mesh, domain=None, options: Optional[QualityOptions] = None, *,
+                 material=1, numbering: str = "bandwidth", progress: Optional[Progress] = None) -> Mesh:
+    """A quality mesh of ``domain`` (shapely (Multi)Polygon; default: the soundings mesh's
+    boundary) sized by ``options``, its depths from ``soundings`` (the nodes-as-soundings
+    :class:`Mesh`, whose TIN interpolates them). The soundings' own dropped points are carried
+    over; its nodes made the depths and are not dropped."""
+    progress = as_progress(progress)
+    options = options or QualityOptions()
+    options.check()
+    require_gmsh()
+    domain = shapely.force_2d(soundings.boundary if domain is None else domain)
+    xyz = soundings.nodes
+    depth = xyz[:, 2] if soundings.z_is_depth else -xyz[:, 2]
+    spacing = data_spacing(xyz[:, :2], soundings.triangles)
+    base, min_size, max_size = chosen_sizes(spacing, float(shapely.area(domain)), options)
+    notes: List[str] = []
+    if not options.element_size:
+        notes.append(f"element size {base:g} m: as many nodes as soundings")
+    progress.report(0.05, f"quality mesh: {options.size_mode} size {base:g} m, between {min_size:g} and "
+                          f"{max_size:g} m, grading {options.grading:g}")
+    opened, opening_notes = open_domain(domain, min_size)
+    notes.extend(opening_notes)
+    size, field_note = size_field(opened, mode=options.size_mode, element_size=base, min_size=min_size,
+                                  max_size=max_size, grading=options.grading,
+                                  channel_elements=int(options.channel_elements), shore_size=options.shore_size,
+                                  soundings=np.column_stack([xyz[:, :2], depth]), spacing=spacing)
+    notes.extend([field_note] if field_note else [])
+    progress.report(0.12, f"size function on {size.points.shape[0]} background nodes")
+    kept, part_notes = drop_small_parts(opened, size)
+    resampled, ring_notes = resample_domain(kept, size)
+    notes.extend(part_notes + ring_notes)
+    for note in notes:
+        progress.report(0.15, note)
+    nodes_xy, triangles = mesh_domain(resampled, size, min_size=min_size, max_size=max_size,
+                                      progress=progress.step(0.15, 0.9))
+    clockwise = signed_areas(nodes_xy - nodes_xy.mean(axis=0), triangles) < 0
+    if clockwise.any():
+        triangles = orient_counter_clockwise(nodes_xy, triangles)
+    progress.report(0.9, f"Gmsh {gmsh_version()[0]}: {triangles.shape[0]} elements")
+    node_depth, averaged, fed = node_depths(np.column_stack([xyz[:, :2], depth]), soundings.triangles, nodes_xy,
+                                            size.at(nodes_xy), spacing, options.depth_method)
+    z = node_depth if soundings.z_is_depth else -node_depth
+    nodes = np.column_stack([nodes_xy, z])
+    progress.report(0.97, f"depths: {int((~averaged).sum())} nodes interpolated linearly on the soundings' TIN, "
+                          f"{int(averaged.sum())} the mean of the soundings round them; {fed.size} of "
+                          f"{xyz.shape[0]} soundings fed the depths")
+    rings = boundary_rings(nodes_xy, triangles)
+    mesh = Mesh(nodes=nodes, triangles=triangles, materials=element_materials(triangles.shape[0], material),
+                rings=tuple(rings), node_rows=np.full(nodes.shape[0], NO_ROW, dtype=np.int64),
+                dropped_rows=soundings.dropped_rows, dropped_xyz=soundings.dropped_xyz,
+                dropped_reasons=soundings.dropped_reasons, crs=soundings.crs, z_is_depth=soundings.z_is_depth)
+    mesh = mesh.numbered(numbering)
+    progress.report(1.0, f"quality: {quality_summary(triangle_quality(mesh.nodes, mesh.triangles))}")
+    return mesh

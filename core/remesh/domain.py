@@ -1,0 +1,168 @@
+"""The water domain of a model-ready mesh: the detected (or given) boundary without the water
+too narrow or too small for the elements asked for, its rings resampled at the local size."""
+
+from __future__ import annotations
+
+import math
+from typing import List, Sequence, Tuple
+
+import numpy as np
+import shapely
+
+from .sizing import SizeField, ring_arrays
+
+MIN_PART_ELEMENTS = 4.0  # an island or water body smaller than this many elements (h^2 each) is left out
+SAMPLES_PER_ELEMENT = 8  # how finely the size is read along a ring before its vertices are placed
+MIN_RING_VERTICES = 4
+MAX_REPAIRS = 30  # rounds of splitting chords that cross, before a ring keeps its own vertices
+
+
+def _parts(domain) -> list:
+    return [g for g in getattr(domain, "geoms", [domain]) if not g.is_empty]
+
+
+def _described(kind: str, plural: str, areas: Sequence[float], places: Sequence[Tuple[float, float]], why: str) -> str:
+    largest = int(np.argmax(areas))
+    x, y = places[largest]
+    return (f"{len(areas)} {kind if len(areas) == 1 else plural} {why} ({sum(areas):.0f} m2 in all; the largest, "
+            f"{areas[largest]:.0f} m2, at {x:.0f}, {y:.0f})")
+
+
+def open_domain(domain, min_size: float) -> Tuple[object, List[str]]:
+    """``(polygon, notes)``: ``domain`` without the water narrower than ``min_size`` (a
+    morphological opening by a disk of half that size: no element that small fits there); the
+    notes say how much was left out. Its soundings still feed the depths."""
+    radius = 0.5 * min_size
+    opened = shapely.make_valid(domain.buffer(-radius).buffer(radius))
+    opened = shapely.union_all([g for g in getattr(opened, "geoms", [opened]) if g.geom_type in ("Polygon", "MultiPolygon")])
+    lost = float(domain.area - shapely.area(shapely.intersection(domain, opened)))
+    notes = []
+    if lost > 1e-6 * domain.area:
+        notes.append(f"{lost:.0f} m2 of water narrower than the minimum element size ({min_size:g} m) left out "
+                     f"({100 * lost / domain.area:.2f}% of the domain)")
+    if opened.is_empty:
+        raise ValueError(f"all the water is narrower than the minimum element size ({min_size:g} m); give a smaller "
+                         "MIN_SIZE (or ELEMENT_SIZE)")
+    return shapely.intersection(opened, domain), notes
+
+
+def drop_small_parts(domain, size: SizeField) -> Tuple[object, List[str]]:
+    """``(polygon, notes)``: ``domain`` without the water bodies smaller than MIN_PART_ELEMENTS
+    elements and with the islands that small meshed over; the notes count them."""
+    notes = []
+    kept, lost, lost_at, filled, filled_at = [], [], [], [], []
+    for part in _parts(domain):
+        h = float(np.median(size.at(np.asarray(part.exterior.coords)[:, :2])))
+        if part.area < MIN_PART_ELEMENTS * h * h:
+            c = part.representative_point()
+            lost.append(part.area)
+            lost_at.append((c.x, c.y))
+            continue
+        holes = []
+        for ring in part.interiors:
+            hole = shapely.Polygon(ring)
+            hh = float(np.median(size.at(np.asarray(ring.coords)[:, :2])))
+            if hole.area < MIN_PART_ELEMENTS * hh * hh:
+                c = hole.representative_point()
+                filled.append(hole.area)
+                filled_at.append((c.x, c.y))
+            else:
+                holes.append(ring)
+        kept.append(shapely.Polygon(part.exterior, holes))
+    if lost:
+        notes.append(_described("water body", "water bodies", lost, lost_at,
+                                f"smaller than {MIN_PART_ELEMENTS:g} elements left out"))
+    if filled:
+        notes.append(_described("island", "islands", filled, filled_at,
+                                f"smaller than {MIN_PART_ELEMENTS:g} elements meshed over"))
+    if not kept:
+        raise ValueError("no part of the water domain is big enough for a few elements of the chosen size; "
+                         "give a smaller ELEMENT_SIZE (or MIN_SIZE)")
+    return (kept[0] if len(kept) == 1 else shapely.MultiPolygon(kept)), notes
+
+
+def _placed(coords: np.ndarray, size: SizeField) -> Tuple[np.ndarray, np.ndarray]:
+    """``(positions (k,), along (p + 1,))``: arc lengths of vertices along the closed ring
+    ``coords (p + 1, 2)`` spaced by the local element size (uniformly in integral ds / h), and
+    the arc length of each of its own vertices."""
+    along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(coords, axis=0).T))])
+    perimeter = float(along[-1])
+    h_min = float(size.values.min())
+    count = min(max(int(math.ceil(perimeter / (h_min / SAMPLES_PER_ELEMENT))), 16), 4_000_000)
+    s = np.linspace(0.0, perimeter, count)
+    inverse = 1.0 / size.at(_at(coords, along, s))
+    elements = np.concatenate([[0.0], np.cumsum(0.5 * (inverse[1:] + inverse[:-1]) * np.diff(s))])
+    total = max(int(round(float(elements[-1]))), MIN_RING_VERTICES)
+    return np.interp(np.arange(total) * (float(elements[-1]) / total), elements, s), along
+
+
+def _at(coords: np.ndarray, along: np.ndarray, s: np.ndarray) -> np.ndarray:
+    return np.column_stack([np.interp(s, along, coords[:, 0]), np.interp(s, along, coords[:, 1])])
+
+
+def _crossing_chords(rings: List[np.ndarray]) -> List[np.ndarray]:
+    """Per ring, ``(c,) bool`` over its chords: those that cross or touch a chord other than
+    their two neighbours (of any ring of the same polygon)."""
+    chords, owner, index = [], [], []
+    for r, ring in enumerate(rings):
+        closed = np.vstack([ring, ring[:1]])
+        chords.append(np.stack([closed[:-1], closed[1:]], axis=1))
+        owner.append(np.full(ring.shape[0], r))
+        index.append(np.arange(ring.shape[0]))
+    segments = shapely.linestrings(np.concatenate(chords))
+    owner, index = np.concatenate(owner), np.concatenate(index)
+    tree = shapely.STRtree(segments)
+    a, b = tree.query(segments, predicate="intersects")
+    size = np.array([ring.shape[0] for ring in rings])[owner[a]]
+    step = (index[a] - index[b]) % np.maximum(size, 1)
+    neighbours = (owner[a] == owner[b]) & ((step == 0) | (step == 1) | (step == size - 1))
+    bad = np.zeros(segments.size, dtype=bool)
+    bad[a[~neighbours]] = True
+    offsets = np.cumsum([0] + [ring.shape[0] for ring in rings])
+    return [bad[offsets[r]:offsets[r + 1]] for r in range(len(rings))]
+
+
+def resample_polygon(part, size: SizeField) -> Tuple[object, bool]:
+    """``(polygon, resampled)``: ``part`` with each ring resampled at the local element size,
+    every vertex on the ring. Where two chords cross (two shores closer than an element), the
+    chords are split at their middle along the ring until none does; a part that will not come
+    right keeps its own vertices (``resampled`` False)."""
+    rings = [np.asarray(part.exterior.coords)[:, :2]] + [np.asarray(r.coords)[:, :2] for r in part.interiors]
+    placed = [_placed(coords, size) for coords in rings]
+    positions = [p for p, _ in placed]
+    for _ in range(MAX_REPAIRS):
+        points = [_at(coords, along, s) for coords, (_, along), s in zip(rings, placed, positions)]
+        bad = _crossing_chords(points)
+        if not any(b.any() for b in bad):
+            polygon = shapely.Polygon(points[0], points[1:])
+            if polygon.is_valid:
+                return polygon, True
+            break
+        for r, flags in enumerate(bad):
+            if flags.any():
+                s = positions[r]
+                perimeter = placed[r][1][-1]
+                ends = np.append(s[1:], perimeter)
+                positions[r] = np.sort(np.concatenate([s, 0.5 * (s[flags] + ends[flags])]))
+    return shapely.Polygon(rings[0], rings[1:]), False
+
+
+def resample_domain(domain, size: SizeField) -> Tuple[object, List[str]]:
+    """``(polygon, notes)``: every part of ``domain`` resampled (:func:`resample_polygon`)."""
+    parts, notes = [], []
+    for part in _parts(domain):
+        polygon, resampled = resample_polygon(part, size)
+        if not resampled:
+            c = part.representative_point()
+            notes.append(f"the rings round ({c.x:.0f}, {c.y:.0f}) would cross when resampled at the element size; "
+                         "they keep their own vertices")
+        parts.append(polygon)
+    return (parts[0] if len(parts) == 1 else shapely.MultiPolygon(parts)), notes
+
+
+def fit(domain, resampled) -> float:
+    """The largest distance (m) between the boundaries of ``domain`` and ``resampled``."""
+    return float(shapely.hausdorff_distance(shapely.boundary(domain), shapely.boundary(resampled)))
+
+
+__all__ = ["drop_small_parts", "fit", "open_domain", "resample_domain", "resample_polygon", "ring_arrays"]

@@ -1,0 +1,168 @@
+"""The quality mesher: Gmsh's Frontal-Delaunay on the water domain, sized by a size grid, run in
+a process of its own (:mod:`.gmsh_worker` says why), so that a run can be cancelled at any time.
+
+Gmsh (GPL-2-or-later with linking exceptions) is optional: ``pip install gmsh`` (its wheels
+bring their own libraries), or ``python3-gmsh`` on Debian and Ubuntu. :func:`gmsh_version` says whether it can run.
+"""
+
+from __future__ import annotations
+
+import functools
+import os
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from typing import List, Optional, Tuple
+
+import numpy as np
+import shapely
+
+from ..progress import Cancelled, Progress, as_progress
+from .sizing import SizeField
+
+WORKER = os.path.join(os.path.dirname(os.path.abspath(__file__)), "gmsh_worker.py")
+INSTALL_HINT = ("install Gmsh into the Python QGIS runs: `python3 -m pip install gmsh` (on Windows in the OSGeo4W "
+                "Shell; on Debian and Ubuntu `sudo apt install python3-gmsh` also works), then restart QGIS")
+FRONTAL_DELAUNAY = 6  # Gmsh's 2D algorithm: the best-shaped triangles of its 2D meshers
+ELEMENTS_PER_SECOND = 25_000.0  # Gmsh's Frontal-Delaunay on this project's VM, for the progress estimate
+MAX_ELEMENTS = 20_000_000  # beyond this a run takes hours and tens of GB: refuse with advice
+
+
+def worker_python() -> str:
+    """The Python interpreter to run the worker with: ``AUTOMESH_PYTHON`` where set, else this
+    interpreter (inside QGIS ``sys.executable`` is QGIS itself, so the Python beside it)."""
+    chosen = os.environ.get("AUTOMESH_PYTHON")
+    if chosen:
+        return chosen
+    name = os.path.basename(sys.executable or "").lower()
+    if name.startswith("python"):
+        return sys.executable
+    here = os.path.dirname(sys.executable or "")
+    candidates = [os.path.join(prefix, *tail) for prefix in (sys.exec_prefix, sys.base_exec_prefix, here)
+                  for tail in (("bin", "python3"), ("python3",), ("python.exe",), ("python3.exe",))]
+    for candidate in candidates:
+        if os.path.isfile(candidate):
+            return candidate
+    return shutil.which("python3") or shutil.which("python") or "python3"
+
+
+def _environment() -> dict:
+    """The worker sees the packages this process sees (a venv, QGIS's own site folders)."""
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(p for p in sys.path if p and os.path.isdir(p))
+    return env
+
+
+def _run(arguments: List[str], **kwargs) -> subprocess.Popen:
+    flags = getattr(subprocess, "CREATE_NO_WINDOW", 0)  # no console window flashing up on Windows
+    return subprocess.Popen([worker_python(), WORKER, *arguments], env=_environment(), stdout=subprocess.PIPE,
+                            stderr=subprocess.PIPE, text=True, creationflags=flags, **kwargs)
+
+
+@functools.lru_cache(maxsize=1)
+def gmsh_version() -> Tuple[Optional[str], str]:
+    """``(version, reason)``: Gmsh's version where the worker can run it, else None and why."""
+    try:
+        process = _run(["--version"])
+        out, err = process.communicate(timeout=120)
+    except (OSError, subprocess.TimeoutExpired) as error:
+        return None, f"cannot start {worker_python()} ({error})"
+    if process.returncode == 0 and out.strip():
+        return out.strip().splitlines()[-1], ""
+    return None, (err.strip().splitlines() or ["Gmsh did not start"])[-1]
+
+
+def require_gmsh() -> str:
+    """Gmsh's version, or a ``ValueError`` that says how to install it."""
+    version, reason = gmsh_version()
+    if version is None:
+        raise ValueError(f"the quality mesh (NODES=1) needs Gmsh, which is not available ({reason}); {INSTALL_HINT}")
+    return version
+
+
+def estimated_elements(size: SizeField, domain) -> float:
+    """How many triangles ``size`` asks for over ``domain``: each background triangle whose
+    centroid is in the water holds its area over that of an equilateral triangle of its size."""
+    corners = size.points[size.triangles]
+    centroid = corners.mean(axis=1)
+    shapely.prepare(domain)
+    wet = shapely.contains_xy(domain, centroid[:, 0], centroid[:, 1])
+    a, b, c = corners[wet, 0], corners[wet, 1], corners[wet, 2]
+    area = 0.5 * np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+    h = size.values[size.triangles[wet]].mean(axis=1)
+    return float((area / (0.25 * np.sqrt(3.0) * h * h)).sum())
+
+
+def _rings(domain, centre: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(points (p, 2), ring_sizes (r,), ring_part (r,))`` of the polygons of ``domain``,
+    shells counter-clockwise and holes clockwise, shifted by ``centre``, not closed."""
+    chunks, sizes, parts = [], [], []
+    for part_index, part in enumerate(getattr(domain, "geoms", [domain])):
+        part = shapely.orient_polygons(part) if hasattr(shapely, "orient_polygons") else shapely.geometry.polygon.orient(part)
+        for ring in [part.exterior, *part.interiors]:
+            coords = np.asarray(ring.coords)[:-1, :2] - centre
+            chunks.append(coords)
+            sizes.append(coords.shape[0])
+            parts.append(part_index)
+    return np.concatenate(chunks), np.asarray(sizes), np.asarray(parts)
+
+
+def mesh_domain(domain, size: SizeField, *, min_size: float, max_size: float,
+                progress: Optional[Progress] = None, threads: int = 1) -> Tuple[np.ndarray, np.ndarray]:
+    """``(nodes (N, 2), triangles (M, 3))``: Gmsh's quality mesh of ``domain`` (a shapely
+    (Multi)Polygon whose ring vertices are spaced at the element size: they become the
+    boundary nodes, one element edge per ring segment), sized by ``size``."""
+    progress = as_progress(progress)
+    require_gmsh()
+    expected = estimated_elements(size, domain)
+    if expected > MAX_ELEMENTS:
+        raise ValueError(f"the chosen element size asks for about {expected / 1e6:.0f} million elements "
+                         f"(more than {MAX_ELEMENTS / 1e6:.0f} million); give a larger ELEMENT_SIZE or MIN_SIZE")
+    west, south, east, north = shapely.bounds(domain)
+    centre = np.array([0.5 * (west + east), 0.5 * (south + north)])
+    points, ring_sizes, ring_part = _rings(domain, centre)
+    with tempfile.TemporaryDirectory(prefix="automesh-gmsh-") as folder:
+        source, target = os.path.join(folder, "in.npz"), os.path.join(folder, "out.npz")
+        np.savez(source, points=points, ring_sizes=ring_sizes, ring_part=ring_part,
+                 field_points=size.points - centre, field_triangles=size.triangles, field_values=size.values,
+                 min_size=min_size, max_size=max_size, algorithm=FRONTAL_DELAUNAY, threads=threads)
+        process = _run([source, target], cwd=folder)
+        _wait(process, progress, expected)
+        data = np.load(target)
+        nodes, triangles = data["nodes"] + centre, data["triangles"].astype(np.int64)
+    return nodes, triangles
+
+
+def _wait(process: subprocess.Popen, progress: Progress, expected: float) -> None:
+    """Follow the worker to its end, reporting an estimated fraction (from the expected element
+    count) and stopping it when the run is cancelled."""
+    import threading
+
+    lines: List[str] = []
+    errors: List[str] = []
+    readers = [threading.Thread(target=lambda: lines.extend(process.stdout), daemon=True),
+               threading.Thread(target=lambda: errors.extend(process.stderr), daemon=True)]
+    for reader in readers:
+        reader.start()
+    started = time.perf_counter()
+    seconds = max(expected / ELEMENTS_PER_SECOND, 1.0)
+    try:
+        while process.poll() is None:
+            try:
+                process.wait(timeout=0.25)
+            except subprocess.TimeoutExpired:
+                pass
+            progress.report(min(0.95, (time.perf_counter() - started) / seconds))
+    except Cancelled:
+        process.kill()
+        process.wait()
+        raise
+    for reader in readers:
+        reader.join()
+    if process.returncode != 0:
+        said = [line.strip() for line in errors if line.strip()]
+        detail = said[-1] if said else f"exit status {process.returncode}"
+        raise ValueError(f"Gmsh could not mesh the water domain ({detail}); check the boundary for rings that "
+                         "touch or cross, or give a smaller MIN_SIZE")

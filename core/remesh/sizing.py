@@ -1,0 +1,271 @@
+"""The size function of a model-ready mesh: the element size the modeller asks for, given at the
+nodes of a background triangulation and linear inside its triangles (what Gmsh's PostView field
+reads).
+
+The background nodes are the soundings, points along the shore (spaced at half the minimum size,
+so thin water is resolved however large the domain) and the centres of the water's medial disks.
+The size at a node is the smallest of: the base size (constant, the local spacing of the data,
+or growing with the square root of the depth, as wave- and Courant-based sizing do), the shore
+size at the shore when one is asked for, and the local width of the water over the number of
+elements wanted across it (a feature size, as OceanMesh2D's: here the width at a place is the
+diameter of the widest disk in the water that covers it, so a bend, a corner or a jagged shore
+is not taken for a channel); bounded by a minimum and a maximum, then graded: h(v) <= h(u) +
+grading * |uv| along the background edges (one Dijkstra run from every node at once), so that
+neighbouring elements differ by at most about ``grading``.
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from dataclasses import dataclass
+from typing import Optional, Tuple
+
+import numpy as np
+import shapely
+from scipy.spatial import cKDTree
+
+SIZE_MODES = ("constant", "data", "depth")
+SAMPLES_PER_MIN_SIZE = 2  # shore samples per minimum element size: thin water is resolved at that scale
+CHANNEL_MARGIN = 1.1  # Gmsh's elements come out up to ~10% over the size asked: ask that much less across channels
+MAX_SHORE_SAMPLES = 2_000_000  # beyond this the shore is sampled more coarsely (and the log says so)
+
+
+@dataclass(frozen=True)
+class SizeField:
+    """Element sizes ``values (b,)`` at the nodes ``points (b, 2)`` of the background
+    ``triangles (t, 3)`` (counter-clockwise), linear inside each triangle."""
+
+    points: np.ndarray
+    triangles: np.ndarray
+    values: np.ndarray
+
+    @functools.cached_property
+    def _locator(self):
+        from .depths import Locator
+
+        return Locator(self.points, self.triangles)
+
+    def at(self, xy: np.ndarray) -> np.ndarray:
+        """``(q,)``: the size at ``xy (q, 2)``; the nearest node's outside the triangles."""
+        xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+        element, weights = self._locator.locate(xy)
+        out = np.empty(xy.shape[0])
+        inside = element >= 0
+        out[inside] = (weights[inside] * self.values[self.triangles[element[inside]]]).sum(axis=1)
+        if (~inside).any():
+            _, nearest = self._locator.tree.query(xy[~inside], k=1)
+            out[~inside] = self.values[nearest]
+        return out
+
+
+def ring_arrays(domain):
+    """Every ring of ``domain`` as a closed ``(p + 1, 2)`` array (shells and holes)."""
+    for part in getattr(domain, "geoms", [domain]):
+        yield np.asarray(part.exterior.coords)[:, :2]
+        for ring in part.interiors:
+            yield np.asarray(ring.coords)[:, :2]
+
+
+def shore_samples(domain, spacing: float) -> Tuple[np.ndarray, float]:
+    """``(points (s, 2), spacing)``: points along every ring of ``domain``, at most ``spacing``
+    apart (more coarsely where that would exceed MAX_SHORE_SAMPLES), every vertex included."""
+    length = float(shapely.length(shapely.boundary(domain)))
+    spacing = max(spacing, length / MAX_SHORE_SAMPLES)
+    chunks = []
+    for coords in ring_arrays(domain):
+        start, end = coords[:-1], coords[1:]
+        pieces = np.maximum(np.ceil(np.hypot(*(end - start).T) / spacing).astype(np.int64), 1)
+        segment = np.repeat(np.arange(start.shape[0]), pieces)
+        step = np.arange(segment.size) - np.repeat(np.cumsum(pieces) - pieces, pieces)
+        t = (step / pieces[segment])[:, None]
+        chunks.append(start[segment] + t * (end[segment] - start[segment]))
+    return np.concatenate(chunks), spacing
+
+
+@dataclass(frozen=True)
+class ShoreDisks:
+    """The empty circles of the Delaunay triangulation of the shore samples: per triangle its
+    circumcentre ``centres (t, 2)``, radius ``radii (t,)`` and whether the centre lies in the
+    water (``wet (t,)``: then it is a disk in the water touching the shore at three places; the
+    wet centres trace the medial axis). ``delaunay`` is scipy's, for point location."""
+
+    delaunay: object
+    origin: np.ndarray
+    centres: np.ndarray
+    radii: np.ndarray
+    wet: np.ndarray
+
+
+def shore_disks(samples: np.ndarray, domain) -> ShoreDisks:
+    """The :class:`ShoreDisks` of the shore ``samples (s, 2)`` of ``domain``."""
+    from scipy.spatial import Delaunay
+
+    origin = samples.mean(axis=0)
+    delaunay = Delaunay(samples - origin)
+    local = delaunay.points
+    triangles = delaunay.simplices
+    a, b, c = local[triangles[:, 0]], local[triangles[:, 1]], local[triangles[:, 2]]
+    bx, by, cx, cy = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1], c[:, 0] - a[:, 0], c[:, 1] - a[:, 1]
+    d = 2.0 * (bx * cy - by * cx)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ux = (cy * (bx * bx + by * by) - by * (cx * cx + cy * cy)) / d
+        uy = (bx * (cx * cx + cy * cy) - cx * (bx * bx + by * by)) / d
+    finite = np.isfinite(ux) & np.isfinite(uy)
+    ux, uy = np.where(finite, ux, 0.0), np.where(finite, uy, 0.0)
+    centres = np.column_stack([ux, uy]) + a + origin
+    radii = np.where(finite, np.hypot(ux, uy), 0.0)
+    shapely.prepare(domain)
+    wet = finite & shapely.contains_xy(domain, centres[:, 0], centres[:, 1])
+    return ShoreDisks(delaunay=delaunay, origin=origin, centres=centres, radii=radii, wet=wet)
+
+
+def channel_disks(domain, narrowest: float, spacing: float) -> ShoreDisks:
+    """The :class:`ShoreDisks` of ``domain`` without its water narrower than ``narrowest`` (a
+    morphological opening): the rule of elements across applies to wider channels only, and a
+    shore that is jagged at the scale of the soundings (each notch a tiny disk) would otherwise
+    shrink the elements all along it."""
+    radius = 0.5 * narrowest
+    opened = shapely.make_valid(shapely.buffer(shapely.buffer(domain, -radius), radius))
+    if shapely.is_empty(opened):
+        opened = domain
+    samples, _ = shore_samples(opened, spacing)
+    return shore_disks(samples, opened)
+
+
+def widest_covering(points: np.ndarray, disks: ShoreDisks, value: np.ndarray, cap: float) -> np.ndarray:
+    """``(b,)``: at each of ``points (b, 2)``, the largest ``value (t,)`` of the wet disks that
+    cover it (0 where none does), or inf once one of ``cap`` or more does.
+
+    The disks covering a point are the triangles whose circumcircle holds it: a connected set
+    round the triangle it lies in (the cavity of a Delaunay insertion), walked in rounds for all
+    points at once, a point leaving the walk as soon as a wide disk covers it.
+    """
+    delaunay = disks.delaunay
+    local = points - disks.origin
+    start = delaunay.find_simplex(local)
+    best = np.zeros(points.shape[0])
+    wide = np.zeros(points.shape[0], dtype=bool)
+    inside = np.flatnonzero(start >= 0)
+    count = delaunay.simplices.shape[0]
+    centre = disks.centres - disks.origin
+    squared = disks.radii ** 2 * (1 + 1e-9) + 1e-12
+    # A breadth-first walk: the pairs met one round back and this round are all a new pair can
+    # repeat (neighbours of a layer lie in the layers beside it), so each round costs its size.
+    previous = np.empty(0, dtype=np.int64)
+    current = np.unique(inside * count + start[inside])
+    while current.size:
+        point, triangle = current // count, current % count
+        wet = disks.wet[triangle]
+        np.maximum.at(best, point[wet], value[triangle[wet]])
+        wide[point[wet & (value[triangle] >= cap)]] = True
+        going = ~wide[point]
+        point, triangle = np.repeat(point[going], 3), delaunay.neighbors[triangle[going]].ravel()
+        valid = triangle >= 0
+        point, triangle = point[valid], triangle[valid]
+        holds = ((local[point] - centre[triangle]) ** 2).sum(axis=1) <= squared[triangle]
+        following = np.unique(point[holds] * count + triangle[holds])
+        following = following[~np.isin(following, current, assume_unique=True)]
+        following = following[~np.isin(following, previous, assume_unique=True)]
+        previous, current = current, following
+    best[wide] = np.inf
+    return best
+
+
+def width_limit(points: np.ndarray, disks: ShoreDisks, elements: int, cap: float) -> np.ndarray:
+    """``(b,)``: the size that puts ``elements`` across the water at each of ``points (b, 2)``;
+    inf where the water is ``cap`` wide or more.
+
+    The width at the centre of a disk is the diameter of the widest disk covering that centre
+    (so the small disks in the notches of a jagged shore, or in a corner, which lie inside a
+    bigger one, take its width); the width at a point is the largest width at the centres of
+    the disks that cover it.
+    """
+    diameter = 2.0 * disks.radii
+    at_centres = widest_covering(disks.centres, disks, diameter, cap)
+    width = widest_covering(points, disks, np.where(disks.wet, at_centres, 0.0), cap)
+    out = np.full(points.shape[0], np.inf)
+    narrow = np.isfinite(width) & (width > 0)
+    out[narrow] = width[narrow] / (elements * CHANNEL_MARGIN)
+    return out
+
+
+def graded(points: np.ndarray, triangles: np.ndarray, sizes: np.ndarray, grading: float) -> np.ndarray:
+    """``(b,)``: ``sizes`` lowered until h(v) <= h(u) + grading * |uv| along every path of edges
+    of ``triangles`` (a Dijkstra run from a source joined to every node by its own size)."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    n = points.shape[0]
+    pairs = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
+    pairs = np.unique(np.sort(pairs, axis=1), axis=0)
+    length = grading * np.hypot(*(points[pairs[:, 0]] - points[pairs[:, 1]]).T) + 1e-12
+    source = np.full(n, n)
+    rows = np.concatenate([pairs[:, 0], pairs[:, 1], source])
+    cols = np.concatenate([pairs[:, 1], pairs[:, 0], np.arange(n)])
+    weights = np.concatenate([length, length, np.maximum(sizes, 1e-12)])
+    graph = coo_matrix((weights, (rows, cols)), shape=(n + 1, n + 1)).tocsr()
+    return np.minimum(dijkstra(graph, directed=True, indices=n)[:n], sizes)
+
+
+def size_field(domain, *, mode: str = "constant", element_size: float, min_size: float, max_size: float,
+               grading: float = 0.25, channel_elements: int = 3, shore_size: float = 0.0,
+               soundings: Optional[np.ndarray] = None, spacing: Optional[np.ndarray] = None) -> Tuple[SizeField, str]:
+    """``(field, note)``: the size function over ``domain`` (shapely (Multi)Polygon, metres),
+    and a note for the log where the shore had to be sampled more coarsely than asked.
+
+    ``mode``: ``"constant"`` (``element_size`` everywhere), ``"data"`` (the local ``spacing
+    (n,)`` of the ``soundings (n, 3)`` x, y, depth positive down, at the nearest sounding),
+    ``"depth"`` (``element_size`` at the median depth, growing with the square root of the
+    depth; shallower water finer, dry ground at the minimum). ``shore_size`` > 0: that size at
+    the shore, growing away from it by ``grading``. ``channel_elements`` elements across water
+    narrower than that many maximum sizes. Bounded by ``min_size`` and ``max_size``, then graded.
+    """
+    if mode not in SIZE_MODES:
+        raise ValueError(f"unknown size mode {mode!r}; choose one of {', '.join(SIZE_MODES)}")
+    if not (0 < min_size <= max_size and math.isfinite(max_size)):
+        raise ValueError(f"the minimum element size ({min_size:g} m) must be positive and at most the maximum "
+                         f"({max_size:g} m)")
+    if mode != "constant" and (soundings is None or soundings.shape[0] == 0):
+        raise ValueError(f"the size mode {mode!r} needs the soundings")
+    wanted = min_size / SAMPLES_PER_MIN_SIZE
+    shore, used = shore_samples(domain, wanted)
+    note = "" if used <= wanted * (1 + 1e-9) else (
+        f"the shore is sampled every {used:.3g} m (not {wanted:.3g} m) to keep the size function under "
+        f"{MAX_SHORE_SAMPLES} shore points: water narrower than about {2 * used:.3g} m is not resolved")
+    cap = channel_elements * max_size  # water at least this wide takes any size up to the maximum
+    parts = [shore]
+    if channel_elements > 0:
+        disks = channel_disks(domain, channel_elements * min_size, wanted)
+        parts.append(disks.centres[disks.wet & (disks.radii < 0.5 * cap)])  # the size across narrow water
+    if soundings is not None:
+        parts.append(soundings[:, :2])
+    points = np.concatenate(parts)
+    _, first = np.unique(points, axis=0, return_index=True)  # a sounding on a ring vertex, twice
+    points = points[np.sort(first)]
+    if mode == "constant":
+        sizes = np.full(points.shape[0], float(element_size))
+    else:
+        _, nearest = cKDTree(soundings[:, :2]).query(points, k=1, workers=-1)
+        if mode == "data":
+            if spacing is None:
+                raise ValueError("the size mode 'data' needs the spacing of the soundings")
+            sizes = np.asarray(spacing, dtype=np.float64)[nearest]
+        else:
+            depth = soundings[nearest, 2]
+            wet = soundings[:, 2][soundings[:, 2] > 0]
+            reference = float(np.median(wet)) if wet.size else 1.0
+            sizes = element_size * np.sqrt(np.clip(depth, 0.0, None) / reference)
+    if shore_size > 0:
+        on_shore = cKDTree(shore).query(points, k=1, workers=-1)[0] <= 1e-9 * max(min_size, 1.0)
+        sizes = np.where(on_shore, np.minimum(sizes, shore_size), sizes)
+    sizes = np.clip(sizes, min_size, max_size)
+    if channel_elements > 0:
+        sizes = np.minimum(sizes, np.maximum(width_limit(points, disks, channel_elements, cap),
+                                             min_size))
+    from ..triangulate import triangulate
+
+    triangulation = triangulate(points)
+    triangles = triangulation.triangles
+    values = graded(points, triangles, sizes, grading)
+    return SizeField(points=points, triangles=triangles, values=values), note

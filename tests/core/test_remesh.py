@@ -1,0 +1,218 @@
+"""The model-ready mesh (NODES=1): Gmsh's quality mesh of the water, sized and with depths from
+the soundings. Gmsh is optional: these tests skip, saying so, where it cannot run."""
+
+import numpy as np
+import pytest
+import shapely
+
+from automesh.core import generate_mesh
+from automesh.core.mesh import NO_ROW, triangle_quality
+from automesh.core.progress import Cancelled, Progress
+from automesh.core.remesh import QualityOptions, gmsh_mesher, gmsh_version, quality_mesh
+from automesh.core.remesh import report as rp
+from automesh.core.remesh.depths import node_depths
+from automesh.core.remesh.sizing import shore_disks, shore_samples, width_limit
+from automesh.core.topology import signed_areas
+
+needs_gmsh = pytest.mark.skipif(gmsh_version()[0] is None,
+                                reason=f"Gmsh cannot run here ({gmsh_version()[1]}); tools/setup.sh installs it")
+
+ORIGIN = np.array([500000.0, 4500000.0])
+
+
+def linear_bed(xy):
+    """A bed whose linear interpolation is exact anywhere: 2 m plus 1 m per 100 m east, 0.5 north."""
+    local = xy - ORIGIN
+    return 2.0 + 0.01 * local[:, 0] + 0.005 * local[:, 1]
+
+
+def basin_and_channel(spacing=20.0, seed=3):
+    """Soundings over a 2 km square basin with a 1 km channel 150 m wide leaving it and a 400 m
+    island in the basin; ``(xyz (n, 3), water polygon)``."""
+    basin = shapely.box(0, 0, 2000, 2000)
+    channel = shapely.box(2000, 900, 3000, 1050)
+    island = shapely.box(800, 800, 1200, 1200)
+    water = shapely.difference(shapely.union(basin, channel), island)
+    rng = np.random.default_rng(seed)
+    x, y = np.meshgrid(np.arange(0, 3000 + spacing / 2, spacing), np.arange(0, 2000 + spacing / 2, spacing))
+    xy = np.column_stack([x.ravel(), y.ravel()]) + rng.normal(0, spacing * 0.05, (x.size, 2))
+    xy = xy[shapely.contains_xy(water, xy[:, 0], xy[:, 1])]
+    xy = xy + ORIGIN
+    return np.column_stack([xy, linear_bed(xy)]), shapely.affinity.translate(water, *ORIGIN)
+
+
+@pytest.fixture(scope="module")
+def soundings():
+    xyz, _ = basin_and_channel()
+    return xyz, generate_mesh(xyz)
+
+
+@pytest.fixture(scope="module")
+def constant(soundings):
+    messages = []
+    mesh = quality_mesh(soundings[1], options=QualityOptions(element_size=60.0),
+                        progress=Progress(lambda f, m: messages.append(m)))
+    return mesh, messages
+
+
+@needs_gmsh
+def test_a_constant_size_mesh_is_valid_well_shaped_and_sized(soundings, constant):
+    mesh, _ = constant
+    xy = mesh.nodes[:, :2]
+    assert (signed_areas(xy - xy.mean(axis=0), mesh.triangles) > 0).all(), "counter-clockwise"
+    shape = rp.shape_report(mesh)
+    assert shape["share_25"] >= 0.99 and shape["under_10"] == 0 and shape["median_angle"] >= 40
+    sizes = rp.size_report(mesh, 0.25)
+    assert abs(sizes["median_edge"] / 60.0 - 1) < 0.1
+    # No overlaps: the elements' areas add up to the area of their union.
+    polygons = shapely.polygons(xy[mesh.triangles])
+    assert shapely.area(polygons).sum() == pytest.approx(shapely.union_all(polygons).area, rel=1e-9)
+    assert len(mesh.rings) == 2, "the shore and the island, each a node string"
+
+
+@needs_gmsh
+def test_three_elements_across_the_channel_and_the_boundary_is_followed(soundings, constant):
+    mesh, _ = constant
+    domain = soundings[1].boundary
+    channels = rp.channel_report(mesh, domain, 12.0)
+    assert channels["channel_points"] > 50 and channels["share_across"] >= 0.95 and channels["p1_across"] > 2.5
+    middle = np.array([[2500.0, 975.0]]) + ORIGIN
+    element, _ = rp.Locator(mesh.nodes[:, :2], mesh.triangles).locate(middle)
+    assert 150.0 / rp.element_sizes(mesh.nodes[:, :2], mesh.triangles)[element[0]] >= 3.0
+    fit = rp.fit_report(mesh, domain)
+    assert fit["fit_max_elements"] <= 0.5 and fit["area_outside"] < 0.01
+    assert fit["elements_outside"] <= 2e-3 * mesh.triangles.shape[0], "a sliver across a notch at most"
+
+
+@needs_gmsh
+@pytest.mark.parametrize("method", ["linear", "mean"])
+def test_depths_are_exact_on_a_linear_bed_and_no_sounding_inside_is_dropped(soundings, method):
+    xyz, nodes_mesh = soundings
+    messages = []
+    mesh = quality_mesh(nodes_mesh, options=QualityOptions(element_size=60.0, depth_method=method),
+                        progress=Progress(lambda f, m: messages.append(m)))
+    error = np.abs(mesh.nodes[:, 2] - linear_bed(mesh.nodes[:, :2]))
+    boundary = np.zeros(mesh.nodes.shape[0], dtype=bool)
+    boundary[np.concatenate(mesh.rings)] = True
+    inside = 1e-6 if method == "linear" else 0.15  # a mean over half an element: 1 cm per metre of slope
+    assert np.median(error[~boundary]) < min(inside, 0.05) and error[~boundary].max() < inside
+    assert error[boundary].max() < 3 * inside + 0.05, "on the shore, within the soundings' reach"
+    assert (mesh.node_rows == NO_ROW).all()
+    assert nodes_mesh.dropped_rows.tolist() == mesh.dropped_rows.tolist() == []
+    assert any("soundings fed the depths" in m for m in messages if m)
+
+
+@needs_gmsh
+def test_the_same_input_gives_the_same_mesh(soundings, constant):
+    again = quality_mesh(soundings[1], options=QualityOptions(element_size=60.0))
+    assert np.array_equal(again.nodes, constant[0].nodes) and np.array_equal(again.triangles, constant[0].triangles)
+
+
+@needs_gmsh
+def test_depth_sizing_is_finer_in_shallow_water_and_graded():
+    xyz, _ = basin_and_channel(spacing=25.0)
+    mesh = quality_mesh(generate_mesh(xyz), options=QualityOptions(element_size=80.0, size_mode="depth",
+                                                                    channel_elements=0))
+    sizes = rp.element_sizes(mesh.nodes[:, :2], mesh.triangles)
+    depth = mesh.nodes[mesh.triangles, 2].mean(axis=1)
+    shallow, deep = depth < np.percentile(depth, 20), depth > np.percentile(depth, 80)
+    assert np.median(sizes[shallow]) < 0.8 * np.median(sizes[deep])
+    assert rp.size_report(mesh, 0.25)["graded_pairs"] >= 0.95
+    assert rp.shape_report(mesh)["share_25"] >= 0.99
+
+
+@needs_gmsh
+def test_a_coarse_mesh_over_a_dense_noisy_survey_takes_the_mean():
+    xyz, _ = basin_and_channel(spacing=10.0)
+    noise = np.random.default_rng(5).normal(0, 0.5, xyz.shape[0])
+    noisy = xyz.copy()
+    noisy[:, 2] += noise
+    soundings_mesh = generate_mesh(noisy)
+    means = quality_mesh(soundings_mesh, options=QualityOptions(element_size=100.0))
+    linear = quality_mesh(soundings_mesh, options=QualityOptions(element_size=100.0, depth_method="linear"))
+    truth = linear_bed(means.nodes[:, :2])
+    assert np.abs(means.nodes[:, 2] - truth).mean() < 0.5 * np.abs(linear.nodes[:, 2] - truth).mean()
+
+
+@needs_gmsh
+def test_small_islands_and_narrow_water_are_left_out_and_reported():
+    xyz, water = basin_and_channel(spacing=10.0)
+    # A 30 m islet: with 60 m elements, smaller than four elements.
+    islet = shapely.affinity.translate(shapely.box(300, 300, 330, 330), *ORIGIN)
+    keep = ~shapely.contains_xy(islet.buffer(5), xyz[:, 0], xyz[:, 1])
+    soundings_mesh = generate_mesh(xyz[keep])
+    assert len(soundings_mesh.rings) == 3, "the soundings mesh has the islet's hole"
+    messages = []
+    mesh = quality_mesh(soundings_mesh, options=QualityOptions(element_size=60.0),
+                        progress=Progress(lambda f, m: messages.append(m or "")))
+    assert len(mesh.rings) == 2
+    assert any("island smaller than 4 elements meshed over" in m for m in messages)
+
+
+def test_width_limit_follows_the_channel_and_ignores_open_water():
+    water = shapely.union(shapely.box(0, 0, 2000, 2000), shapely.box(2000, 900, 3000, 1050))
+    samples, _ = shore_samples(water, 5.0)
+    disks = shore_disks(samples, water)
+    points = np.array([[2500.0, 975.0], [2500.0, 910.0], [1000.0, 1000.0], [20.0, 1000.0]])
+    limit = width_limit(points, disks, 3, cap=3 * 400.0)
+    assert limit[0] == pytest.approx(150.0 / (3 * 1.1), rel=0.02)
+    assert limit[1] == pytest.approx(150.0 / (3 * 1.1), rel=0.02), "the whole width, not the distance to the shore"
+    assert np.isinf(limit[2]) and np.isinf(limit[3]), "open water, even at its shore"
+
+
+def test_node_depths_choose_linear_or_mean_by_the_element_size():
+    xy = np.random.default_rng(1).random((4000, 2)) * 1000
+    from automesh.core.triangulate import triangulate
+
+    triangles = triangulate(xy).triangles
+    xyz = np.column_stack([xy, xy[:, 0] * 0.01])
+    points = np.array([[500.0, 500.0], [250.0, 750.0]])
+    depth, averaged, used = node_depths(xyz, triangles, points, np.array([5.0, 200.0]), np.full(4000, 16.0))
+    assert averaged.tolist() == [False, True]
+    assert depth[0] == pytest.approx(5.0, abs=1e-9)
+    assert depth[1] == pytest.approx(2.5, abs=0.3)
+    assert used.size > 10
+
+
+@pytest.mark.parametrize("options, words", [
+    (QualityOptions(size_mode="waves"), "unknown size mode"),
+    (QualityOptions(min_size=50, max_size=10), "MIN_SIZE (50 m) is larger than MAX_SIZE"),
+    (QualityOptions(element_size=-1), "ELEMENT_SIZE must be zero"),
+    (QualityOptions(grading=5), "GRADING must be between"),
+    (QualityOptions(channel_elements=2.5), "CHANNEL_ELEMENTS must be a whole number"),
+    (QualityOptions(depth_method="nearest"), "unknown depth method"),
+])
+def test_bad_options_say_which_parameter_and_what_to_give(soundings, options, words):
+    with pytest.raises(ValueError, match=words.replace("(", r"\(").replace(")", r"\)")):
+        quality_mesh(soundings[1], options=options)
+
+
+def test_without_gmsh_the_error_says_how_to_install_it(soundings, monkeypatch):
+    monkeypatch.setenv("AUTOMESH_PYTHON", "/bin/false")
+    gmsh_mesher.gmsh_version.cache_clear()
+    try:
+        with pytest.raises(ValueError, match="needs Gmsh.*pip install gmsh"):
+            quality_mesh(soundings[1], options=QualityOptions(element_size=60.0))
+    finally:
+        monkeypatch.delenv("AUTOMESH_PYTHON")
+        gmsh_mesher.gmsh_version.cache_clear()
+
+
+@needs_gmsh
+def test_a_cancelled_run_stops_the_mesher(soundings):
+    state = {"meshing": False}
+
+    def on_progress(fraction, message):
+        state["meshing"] = state["meshing"] or fraction > 0.2
+
+    with pytest.raises(Cancelled):
+        quality_mesh(soundings[1], options=QualityOptions(element_size=5.0),
+                     progress=Progress(on_progress, lambda: state["meshing"]))
+
+
+@needs_gmsh
+def test_quality_meets_the_human_mesh_on_every_element():
+    xyz, _ = basin_and_channel(spacing=30.0)
+    mesh = quality_mesh(generate_mesh(xyz), options=QualityOptions(size_mode="data"))
+    angles = triangle_quality(mesh.nodes[:, :2], mesh.triangles)["min_angle"]
+    assert np.percentile(angles, 1) >= 25.0
