@@ -1,6 +1,6 @@
 """Scale: the core on 5,000,000 nodes, and generatemesh end to end on GeoPackages of points.
 
-    .venv/bin/python bench/bench_scale.py [--core 5000000] [--layer 5000,100000,1000000] [--method adaptive]
+    .venv/bin/python bench/bench_scale.py [--core 5000000] [--layer 5000,100000,1000000] [--method adaptive] [--no-peers]
 
 Each run is a separate process, so its peak memory (max RSS) is its own. A layer run goes
 through processing.run with a feedback that records the progress and the log lines it reports,
@@ -68,7 +68,7 @@ def soundings_gpkg(n: int, folder: Path):
     return path, xyz
 
 
-def layer_run(n: int, method: str) -> dict:
+def layer_run(n: int, method: str, peers: bool = True) -> dict:
     import os
 
     os.environ.setdefault("QT_QPA_PLATFORM", "offscreen")
@@ -119,6 +119,11 @@ def layer_run(n: int, method: str) -> dict:
               "done": logged(r"^done in ([\d.]+) s")}
     engine = next((re.search(r"\((.*?)[;)]", line).group(1) for line in feedback.lines
                    if line.startswith("triangulation (")), "?")
+    if not peers:
+        return {"seconds": seconds, "peak_mb": peak, "elements": int(result["ELEMENT_COUNT"]),
+                "progress": f"{len(feedback.values)} updates, last {max(feedback.values):.0f}%",
+                "stages": stages, "after": seconds - stages["done"], "engine": engine, "tin": float("nan"),
+                "qhull": float("nan"), "cdt": None}
     began = time.perf_counter()
     processing.run("native:tinmeshcreation", {
         "SOURCE_DATA": [{"source": str(path), "type": 0, "attributeIndex": 1}], "MESH_FORMAT": 0,
@@ -152,19 +157,20 @@ def main() -> int:
     parser.add_argument("--core", type=int, default=5_000_000)
     parser.add_argument("--layer", default="5000,100000,1000000", help="comma-separated point counts")
     parser.add_argument("--method", default="adaptive")
+    parser.add_argument("--no-peers", action="store_true", help="time generatemesh alone (no QGIS TIN, Qhull, PythonCDT)")
     parser.add_argument("--child", choices=("core", "layer"), help=argparse.SUPPRESS)
     parser.add_argument("--n", type=int, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
-        run = core_run if args.child == "core" else layer_run
-        print(json.dumps(run(args.n, args.method)))
+        row = core_run(args.n, args.method) if args.child == "core" else layer_run(args.n, args.method, not args.no_peers)
+        print(json.dumps(row))
         return 0
     sys.path.insert(0, str(HERE))
     from machine import machine_line
 
     def child(kind: str, n: int):
-        answer = subprocess.run([sys.executable, __file__, "--child", kind, "--n", str(n), "--method", args.method],
-                                capture_output=True, text=True)
+        answer = subprocess.run([sys.executable, __file__, "--child", kind, "--n", str(n), "--method", args.method]
+                                + (["--no-peers"] if args.no_peers else []), capture_output=True, text=True)
         if answer.returncode != 0:
             why = answer.stderr.strip().splitlines()[-1] if answer.stderr.strip() else f"exit {answer.returncode}"
             print(f"| {kind} {n:,} | failed: {why} |")

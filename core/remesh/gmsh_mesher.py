@@ -26,7 +26,7 @@ WORKER = os.path.join(os.path.dirname(os.path.abspath(__file__)), "gmsh_worker.p
 INSTALL_HINT = ("install Gmsh into the Python QGIS runs: `python3 -m pip install gmsh` (on Windows in the OSGeo4W "
                 "Shell; on Debian and Ubuntu `sudo apt install python3-gmsh` also works), then restart QGIS")
 FRONTAL_DELAUNAY = 6  # Gmsh's 2D algorithm: the best-shaped triangles of its 2D meshers
-ELEMENTS_PER_SECOND = 25_000.0  # Gmsh's Frontal-Delaunay on this project's VM, for the progress estimate
+ELEMENTS_PER_SECOND = 16_000.0  # Gmsh's Frontal-Delaunay on this project's VM (1M in 63 s), for the progress estimate
 MAX_ELEMENTS = 20_000_000  # beyond this a run takes hours and tens of GB: refuse with advice
 
 

@@ -27,7 +27,8 @@ from scipy.spatial import cKDTree
 
 SIZE_MODES = ("constant", "data", "depth")
 SAMPLES_PER_MIN_SIZE = 2  # shore samples per minimum element size: thin water is resolved at that scale
-CHANNEL_MARGIN = 1.1  # Gmsh's elements come out up to ~10% over the size asked: ask that much less across channels
+GRADING_MARGIN = 1.0  # the size function is graded by this times the grading asked (Gmsh's own scatter on top)
+CHANNEL_MARGIN = 1.25  # Gmsh's elements come out up to ~20% over the size asked: ask that much less across channels
 MAX_SHORE_SAMPLES = 2_000_000  # beyond this the shore is sampled more coarsely (and the log says so)
 
 
@@ -267,5 +268,5 @@ def size_field(domain, *, mode: str = "constant", element_size: float, min_size:
 
     triangulation = triangulate(points)
     triangles = triangulation.triangles
-    values = graded(points, triangles, sizes, grading)
+    values = graded(points, triangles, sizes, grading * GRADING_MARGIN)
     return SizeField(points=points, triangles=triangles, values=values), note

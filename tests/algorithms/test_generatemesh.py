@@ -485,7 +485,7 @@ def test_a_quality_mesh_gives_valid_layers_and_adh_files(automesh_provider, tmp_
 
     feedback = LogRecorder()
     target = tmp_path / "quality.2dm"
-    result, context = run({"INPUT": sample_layer(), "Z_FIELD": "depth", "NODES": 1, "ELEMENT_SIZE": 60.0,
+    result, context = run({"INPUT": sample_layer(), "Z_FIELD": "depth", "NODES": 1, "ELEMENT_SIZE": 60.0, "SNAP_TOLERANCE": 150.0,
                            "OPEN_BOUNDARIES": str(SAMPLE_BOUNDARIES), "OUTPUT_NODES": "memory:",
                            "OUTPUT_ADH": str(target)}, feedback=feedback)
     written = adh.read(target)

@@ -11,7 +11,7 @@ from automesh.core.progress import Cancelled, Progress
 from automesh.core.remesh import QualityOptions, gmsh_mesher, gmsh_version, quality_mesh
 from automesh.core.remesh import report as rp
 from automesh.core.remesh.depths import node_depths
-from automesh.core.remesh.sizing import shore_disks, shore_samples, width_limit
+from automesh.core.remesh.sizing import CHANNEL_MARGIN, shore_disks, shore_samples, width_limit
 from automesh.core.topology import signed_areas
 
 needs_gmsh = pytest.mark.skipif(gmsh_version()[0] is None,
@@ -155,8 +155,8 @@ def test_width_limit_follows_the_channel_and_ignores_open_water():
     disks = shore_disks(samples, water)
     points = np.array([[2500.0, 975.0], [2500.0, 910.0], [1000.0, 1000.0], [20.0, 1000.0]])
     limit = width_limit(points, disks, 3, cap=3 * 400.0)
-    assert limit[0] == pytest.approx(150.0 / (3 * 1.1), rel=0.02)
-    assert limit[1] == pytest.approx(150.0 / (3 * 1.1), rel=0.02), "the whole width, not the distance to the shore"
+    assert limit[0] == pytest.approx(150.0 / (3 * CHANNEL_MARGIN), rel=0.02)
+    assert limit[1] == pytest.approx(150.0 / (3 * CHANNEL_MARGIN), rel=0.02), "the whole width, not the distance to the shore"
     assert np.isinf(limit[2]) and np.isinf(limit[3]), "open water, even at its shore"
 
 
