@@ -7,6 +7,13 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from hypothesis import HealthCheck, settings
+
+# One profile for every property test, loaded before any test module is imported: no deadline
+# and no "too slow" health check (a loaded CI machine is slow, not wrong), the same examples each run.
+settings.register_profile("automesh", deadline=None, derandomize=True, max_examples=25,
+                          suppress_health_check=[HealthCheck.too_slow])
+settings.load_profile("automesh")
 
 ROOT = Path(__file__).resolve().parent.parent
 TOOLS = ROOT / "tools"

@@ -4,17 +4,13 @@ duplicate-heavy and UTM-offset sets, for every boundary method and filter."""
 import numpy as np
 import pytest
 import shapely
-from hypothesis import HealthCheck, assume, given, settings
+from hypothesis import assume, given
 from hypothesis import strategies as st
 
 from automesh.core import BOUNDARY_METHODS, FILTERS, generate_mesh
 from automesh.core.adh import MIN_ELEMENT_AREA
 from automesh.core.engine import pythoncdt_version
 from automesh.core.topology import signed_areas
-
-settings.register_profile("automesh", deadline=None, derandomize=True, max_examples=25,
-                          suppress_health_check=[HealthCheck.too_slow])
-settings.load_profile("automesh")
 
 
 def uniform(rng, n):
