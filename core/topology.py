@@ -51,6 +51,12 @@ def orient_counter_clockwise(xy: np.ndarray, triangles: np.ndarray) -> np.ndarra
     return triangles
 
 
+def unique_edges(triangles: np.ndarray) -> np.ndarray:
+    """``(e, 2) int64``: every edge of ``triangles (m, 3)`` once, its smaller node first, sorted."""
+    pairs = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]).astype(np.int64)
+    return np.unique(np.sort(pairs, axis=1), axis=0)
+
+
 def triangle_neighbours(triangles: np.ndarray) -> np.ndarray:
     """``(m, 3) int64``: the triangle across the edge opposite each vertex, -1 on the outside."""
     m = triangles.shape[0]

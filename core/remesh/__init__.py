@@ -18,7 +18,7 @@ import shapely
 
 from ..mesh import NO_ROW, Mesh, element_materials, quality_summary, triangle_quality
 from ..progress import Progress, as_progress
-from ..topology import boundary_rings, orient_counter_clockwise, signed_areas
+from ..topology import boundary_rings, orient_counter_clockwise
 from .depths import DEPTH_METHODS, node_depths
 from .domain import drop_small_parts, open_domain, resample_domain
 from .gmsh_mesher import INSTALL_HINT, gmsh_version, mesh_domain, require_gmsh
@@ -144,9 +144,7 @@ def quality_mesh(soundings: Mesh, domain=None, options: Optional[QualityOptions]
         progress.report(0.15, note)
     nodes_xy, triangles = mesh_domain(resampled, size, min_size=min_size, max_size=max_size,
                                       progress=progress.step(0.15, 0.9))
-    clockwise = signed_areas(nodes_xy - nodes_xy.mean(axis=0), triangles) < 0
-    if clockwise.any():
-        triangles = orient_counter_clockwise(nodes_xy, triangles)
+    triangles = orient_counter_clockwise(nodes_xy - nodes_xy.mean(axis=0), triangles)
     progress.report(0.9, f"Gmsh {gmsh_version()[0]}: {triangles.shape[0]} elements")
     node_depth, averaged, fed = node_depths(np.column_stack([xyz[:, :2], depth]), soundings.triangles, nodes_xy,
                                             size.at(nodes_xy), spacing, options.depth_method)

@@ -20,6 +20,7 @@ import numpy as np
 import shapely
 
 from ..progress import Cancelled, Progress, as_progress
+from ..topology import signed_areas
 from .sizing import SizeField
 
 WORKER = os.path.join(os.path.dirname(os.path.abspath(__file__)), "gmsh_worker.py")
@@ -89,8 +90,7 @@ def estimated_elements(size: SizeField, domain) -> float:
     centroid = corners.mean(axis=1)
     shapely.prepare(domain)
     wet = shapely.contains_xy(domain, centroid[:, 0], centroid[:, 1])
-    a, b, c = corners[wet, 0], corners[wet, 1], corners[wet, 2]
-    area = 0.5 * np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+    area = np.abs(signed_areas(size.points, size.triangles[wet]))
     h = size.values[size.triangles[wet]].mean(axis=1)
     return float((area / (0.25 * np.sqrt(3.0) * h * h)).sum())
 

@@ -11,7 +11,7 @@ import numpy as np
 import shapely
 
 from ..mesh import Mesh, triangle_quality
-from ..topology import triangle_neighbours
+from ..topology import triangle_neighbours, unique_edges
 from .depths import Locator
 from .sizing import channel_disks, widest_covering
 
@@ -26,8 +26,7 @@ def element_sizes(xy: np.ndarray, triangles: np.ndarray) -> np.ndarray:
 
 def edge_lengths(xy: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """``(e,)``: the length of every distinct edge."""
-    pairs = np.sort(np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]), axis=1)
-    pairs = np.unique(pairs, axis=0)
+    pairs = unique_edges(triangles)
     return np.hypot(*(xy[pairs[:, 0]] - xy[pairs[:, 1]]).T)
 
 

@@ -25,6 +25,8 @@ import numpy as np
 import shapely
 from scipy.spatial import cKDTree
 
+from ..topology import unique_edges
+
 SIZE_MODES = ("constant", "data", "depth")
 SAMPLES_PER_MIN_SIZE = 2  # shore samples per minimum element size: thin water is resolved at that scale
 GRADING_MARGIN = 1.0  # the size function is graded by this times the grading asked (Gmsh's own scatter on top)
@@ -198,8 +200,7 @@ def graded(points: np.ndarray, triangles: np.ndarray, sizes: np.ndarray, grading
     from scipy.sparse.csgraph import dijkstra
 
     n = points.shape[0]
-    pairs = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]])
-    pairs = np.unique(np.sort(pairs, axis=1), axis=0)
+    pairs = unique_edges(triangles)
     length = grading * np.hypot(*(points[pairs[:, 0]] - points[pairs[:, 1]]).T) + 1e-12
     source = np.full(n, n)
     rows = np.concatenate([pairs[:, 0], pairs[:, 1], source])
