@@ -7,12 +7,19 @@ from qgis.core import QgsProcessingOutputNumber, QgsProcessingParameterFeatureSi
 from ..core import find_boundary
 from . import compat
 from .base import AutoMeshAlgorithm
-from .layers import BOUNDARY_FIELDS, core_progress, fields_of, multi_step, read_scatter, write_boundary
-from .parameters import add_boundary_parameters, add_scatter_parameters, boundary_choice
+from .layers import BOUNDARY_FIELDS, core_progress, fields_of, multi_step, read_scatter, read_shoreline, write_boundary
+from .parameters import (
+    SHORELINE_HELP,
+    ShorelineParameterNames,
+    add_boundary_parameters,
+    add_scatter_parameters,
+    add_shoreline_parameters,
+    boundary_choice,
+)
 from .styles import style_boundary_layer, style_on_load
 
 
-class DetectBoundary(AutoMeshAlgorithm):
+class DetectBoundary(ShorelineParameterNames, AutoMeshAlgorithm):
     INPUT = "INPUT"
     Z_FIELD = "Z_FIELD"
     TARGET_CRS = "TARGET_CRS"
@@ -34,7 +41,8 @@ class DetectBoundary(AutoMeshAlgorithm):
         "depth and repeated positions are left out, as there.</li>"
         "<li>BOUNDARY_METHOD: 0 = CHETN-VI-47 boundary tracing (one ring); 1 = adaptive (default: "
         "islands as holes, separate water bodies as separate polygons). TIGHTNESS: the adaptive "
-        "method's knob, 1 by default.</li></ul>"
+        "method's knob, 1 by default.</li>"
+        + SHORELINE_HELP.split("<li><b>Breaklines")[0] + "</ul>"
         "<h3>Outputs</h3><ul><li>OUTPUT: one polygon per part (fields part, nodes, holes, area, "
         "perimeter), in the target CRS, z of the nodes kept.</li></ul>"
     )
@@ -42,6 +50,7 @@ class DetectBoundary(AutoMeshAlgorithm):
     def initAlgorithm(self, config=None):  # noqa: N802
         add_scatter_parameters(self)
         add_boundary_parameters(self)
+        add_shoreline_parameters(self, breaklines=False)
         self.addParameter(QgsProcessingParameterFeatureSink(self.OUTPUT, self.tr("Boundary"), compat.SOURCE_POLYGON))
         self.addOutput(QgsProcessingOutputNumber("BOUNDARY_NODE_COUNT", self.tr("Boundary nodes")))
 
@@ -50,8 +59,10 @@ class DetectBoundary(AutoMeshAlgorithm):
         steps = multi_step(3, feedback)
         steps.setCurrentStep(0)
         points = read_scatter(self, parameters, context, steps)
+        shoreline = read_shoreline(self, parameters, points.crs, context)
         steps.setCurrentStep(1)
-        found = find_boundary(points.xyz, method, tightness=tightness, progress=core_progress(steps))
+        found = find_boundary(points.xyz, method, tightness=tightness, progress=core_progress(steps),
+                              shoreline=shoreline)
         steps.setCurrentStep(2)
         sink, dest = self.sink(parameters, self.OUTPUT, context, fields_of(BOUNDARY_FIELDS),
                                compat.WKB_POLYGON_Z, points.crs)

@@ -4,39 +4,26 @@ from __future__ import annotations
 
 import time
 
-from qgis.core import (
-    QgsProcessingOutputNumber,
-    QgsProcessingOutputString,
-    QgsProcessingParameterFeatureSink,
-    QgsProcessingParameterFileDestination,
-)
-
 from ..core import generate_mesh
 from ..core.open_boundaries import make_open_boundaries
 from ..core.remesh import quality_mesh
-from . import compat
 from .adh_output import export_adh_files
 from .base import AutoMeshAlgorithm
 from .layers import (
-    BOUNDARY_FIELDS,
-    DROPPED_FIELDS,
-    NODE_FIELDS,
     core_progress,
     crs_for_core,
-    dropped_count,
-    fields_of,
     multi_step,
+    read_breaklines,
     read_open_boundaries,
     read_scatter,
-    triangle_output,
-    write_boundary,
-    write_dropped,
-    write_nodes,
+    read_shoreline,
 )
+from .mesh_outputs import add_mesh_outputs, write_mesh_outputs
 from .parameters import (
-    MESH_FILE_FILTER,
     QUALITY_HELP,
+    SHORELINE_HELP,
     QualityParameterNames,
+    ShorelineParameterNames,
     add_adh_parameters,
     add_boundary_parameters,
     add_filter_parameters,
@@ -44,15 +31,16 @@ from .parameters import (
     add_open_boundary_parameters,
     add_quality_parameters,
     add_scatter_parameters,
+    add_shoreline_parameters,
     adh_choice,
     boundary_choice,
+    check_breaklines_engine,
     check_quality_parameters,
     filter_choice,
     numbering_choice,
     quality_choice,
     run_choice,
 )
-from .styles import style_boundary_layer, style_dropped_layer, style_mesh_triangles, style_on_load
 
 PARAMETERS_HELP = """
 <h3>Parameters</h3>
@@ -72,7 +60,7 @@ the nodes more closely (more islands open, narrow water more at risk), above 1 i
 (the paper's rule; can drop nodes), 1 = keep elements whose centroid is inside the boundary
 (the paper's proposed fix; default).</li>
 <li><b>Material</b> (MATERIAL): material number of every element (>= 1).</li>
-""" + QUALITY_HELP + """
+""" + SHORELINE_HELP + QUALITY_HELP + """
 <li><b>Depth convention</b> (DEPTH_CONVENTION): 0 = z is depth, positive down (it is negated to
 bed elevation in the AdH file); 1 = z is bed elevation, positive up.</li>
 <li><b>Initial water surface</b> (WATER_SURFACE): elevation of the still water for the AdH
@@ -114,7 +102,7 @@ without which AdH 4.31 reads it as 3D). The mesh is loaded as a QGIS mesh layer.
 """
 
 
-class GenerateMesh(QualityParameterNames, AutoMeshAlgorithm):
+class GenerateMesh(QualityParameterNames, ShorelineParameterNames, AutoMeshAlgorithm):
     INPUT = "INPUT"
     Z_FIELD = "Z_FIELD"
     TARGET_CRS = "TARGET_CRS"
@@ -153,30 +141,19 @@ class GenerateMesh(QualityParameterNames, AutoMeshAlgorithm):
         add_scatter_parameters(self)
         add_boundary_parameters(self)
         add_filter_parameters(self)
+        add_shoreline_parameters(self)
         add_quality_parameters(self)
         add_numbering_parameter(self)
         add_adh_parameters(self)
         add_open_boundary_parameters(self)
-        self.addParameter(QgsProcessingParameterFeatureSink(
-            self.OUTPUT_BOUNDARY, self.tr("Boundary"), compat.SOURCE_POLYGON, optional=True, createByDefault=True))
-        self.addParameter(QgsProcessingParameterFeatureSink(
-            self.OUTPUT_MESH, self.tr("Mesh"), compat.SOURCE_POLYGON))
-        self.addParameter(QgsProcessingParameterFeatureSink(
-            self.OUTPUT_DROPPED, self.tr("Dropped nodes"), compat.SOURCE_POINT, optional=True, createByDefault=True))
-        self.addParameter(QgsProcessingParameterFeatureSink(
-            self.OUTPUT_NODES, self.tr("Mesh nodes (AdH id and input row)"), compat.SOURCE_POINT, optional=True,
-            createByDefault=False))
-        self.addParameter(QgsProcessingParameterFileDestination(
-            self.OUTPUT_ADH, self.tr("AdH mesh file (.2dm or .3dm, with .hot, .bc and .prj)"),
-            MESH_FILE_FILTER, optional=True, createByDefault=False))
-        self.addOutput(QgsProcessingOutputNumber("NODE_COUNT", self.tr("Nodes in the mesh")))
-        self.addOutput(QgsProcessingOutputNumber("ELEMENT_COUNT", self.tr("Elements")))
-        self.addOutput(QgsProcessingOutputNumber("DROPPED_COUNT", self.tr("Dropped nodes")))
-        self.addOutput(QgsProcessingOutputString("OUTPUT_CRS", self.tr("CRS of the outputs")))
+        add_mesh_outputs(self)
 
     def checkParameterValues(self, parameters, context):  # noqa: N802
-        ok, message = check_quality_parameters(self, parameters, context)
-        return (ok, message) if not ok else super().checkParameterValues(parameters, context)
+        for check in (check_quality_parameters, check_breaklines_engine):
+            ok, message = check(self, parameters, context)
+            if not ok:
+                return ok, message
+        return super().checkParameterValues(parameters, context)
 
     def run_algorithm(self, parameters, context, feedback):
         started = time.perf_counter()
@@ -192,6 +169,8 @@ class GenerateMesh(QualityParameterNames, AutoMeshAlgorithm):
         steps.setCurrentStep(0)
         points = read_scatter(self, parameters, context, steps)
         target = points.crs
+        shoreline = read_shoreline(self, parameters, target, context)
+        breaklines = read_breaklines(self, parameters, target, context)
         lines, specs = read_open_boundaries(self, parameters, self.OPEN_BOUNDARIES, target, context)
         if lines and not adh_path:
             feedback.pushWarning("OPEN_BOUNDARIES is only used in the AdH files: give OUTPUT_ADH to write them")
@@ -202,45 +181,20 @@ class GenerateMesh(QualityParameterNames, AutoMeshAlgorithm):
         progress = core_progress(steps)
         mesh = generate_mesh(points.xyz, boundary_method=method, filter=rule, material=material,
                              progress=progress.step(0.0, 0.3) if quality else progress, crs=crs_for_core(target),
-                             tightness=tightness, z_is_depth=z_is_depth, numbering=numbering)
+                             tightness=tightness, z_is_depth=z_is_depth, numbering=numbering, shoreline=shoreline,
+                             breaklines=None if quality else breaklines)
         if quality:
             feedback.pushInfo(f"soundings mesh: {mesh.summary()} ({time.perf_counter() - stage:.1f} s)")
             mesh = quality_mesh(mesh, options=quality, material=material, numbering=numbering,
-                                progress=progress.step(0.3, 1.0))
+                                progress=progress.step(0.3, 1.0), breaklines=breaklines)
         feedback.pushInfo(f"mesh: {mesh.summary()} ({time.perf_counter() - stage:.1f} s)")
         open_boundaries = make_open_boundaries(mesh, lines, specs, tolerance=snap, duration_s=duration,
                                                water_surface=surface) if adh_path else []
 
         steps.setCurrentStep(2)
         stage = time.perf_counter()
-        boundary_sink, boundary_id = self.sink(parameters, self.OUTPUT_BOUNDARY, context,
-                                               fields_of(BOUNDARY_FIELDS), compat.WKB_POLYGON_Z, target)
-        if boundary_sink is not None:
-            write_boundary(boundary_sink, mesh.boundary)
-        mesh_id = triangle_output(self, parameters, self.OUTPUT_MESH, context, mesh, target, steps)
-        dropped_sink, dropped_id = self.sink(parameters, self.OUTPUT_DROPPED, context,
-                                             fields_of(DROPPED_FIELDS), compat.WKB_POINT_Z, target)
-        if dropped_sink is not None:
-            write_dropped(dropped_sink, mesh, points)
-        node_sink, nodes_id = self.sink(parameters, self.OUTPUT_NODES, context,
-                                        fields_of(NODE_FIELDS), compat.WKB_POINT_Z, target)
-        if node_sink is not None:
-            write_nodes(node_sink, mesh)
-        for dest, style in ((boundary_id, style_boundary_layer), (mesh_id, style_mesh_triangles),
-                            (dropped_id, style_dropped_layer)):
-            style_on_load(context, dest, style)
+        results = write_mesh_outputs(self, parameters, context, mesh, points, target, steps)
         feedback.pushInfo(f"writing layers: {time.perf_counter() - stage:.1f} s")
-
-        results = {
-            self.OUTPUT_BOUNDARY: boundary_id,
-            self.OUTPUT_MESH: mesh_id,
-            self.OUTPUT_DROPPED: dropped_id,
-            self.OUTPUT_NODES: nodes_id,
-            "NODE_COUNT": int(mesh.nodes.shape[0]),
-            "ELEMENT_COUNT": int(mesh.triangles.shape[0]),
-            "DROPPED_COUNT": dropped_count(mesh, points),
-            "OUTPUT_CRS": target.authid(),
-        }
         steps.setCurrentStep(3)
         if adh_path:
             stage = time.perf_counter()

@@ -334,10 +334,8 @@ def read_scatter(alg, parameters, context, feedback) -> PointSet:
     return points
 
 
-def read_polygons(source, target: QgsCoordinateReferenceSystem, context):
-    """The union of a polygon layer's features as one shapely geometry in ``target``."""
-    if source is None:
-        raise QgsProcessingException("the boundary layer could not be opened; choose a polygon layer")
+def _read_geometries(source, target: QgsCoordinateReferenceSystem, context) -> list:
+    """The non-empty geometries of ``source`` in ``target``, as shapely geometries (with Z)."""
     request = QgsFeatureRequest()
     request.setNoAttributes()
     request.setDestinationCrs(target, context.transformContext())
@@ -347,10 +345,69 @@ def read_polygons(source, target: QgsCoordinateReferenceSystem, context):
         if geometry is None or geometry.isNull() or geometry.isEmpty():
             continue
         parts.append(shapely.from_wkb(bytes(geometry.asWkb())))
-    polygons = [p for p in parts if p.geom_type in ("Polygon", "MultiPolygon")]
-    if not polygons:
-        raise QgsProcessingException("the boundary layer has no polygon; draw or choose a polygon round the nodes")
-    return shapely.union_all(shapely.force_2d(np.asarray(polygons, dtype=object)))
+    return parts
+
+
+def read_polygons(source, target: QgsCoordinateReferenceSystem, context, name: str = "BOUNDARY"):
+    """The union of a polygon layer's features as one shapely geometry in ``target``; a clear
+    error for a layer of other geometries, with no polygon, or with invalid polygons."""
+    if source is None:
+        raise QgsProcessingException(f"the {name} layer could not be opened; choose a polygon layer")
+    parts = _read_geometries(source, target, context)
+    kinds = sorted({p.geom_type for p in parts if p.geom_type not in ("Polygon", "MultiPolygon")})
+    if kinds:
+        raise QgsProcessingException(f"the {name} layer must hold polygons, but it holds {', '.join(kinds)}; "
+                                     "choose a polygon layer")
+    if not parts:
+        raise QgsProcessingException(f"the {name} layer has no polygon; choose a layer with polygons")
+    parts = shapely.force_2d(np.asarray(parts, dtype=object))
+    invalid = ~shapely.is_valid(parts)
+    if invalid.any():
+        reason = shapely.is_valid_reason(parts[np.flatnonzero(invalid)[0]])
+        raise QgsProcessingException(f"the {name} layer has {int(invalid.sum())} invalid polygon(s) ({reason}); "
+                                     "run 'Fix geometries' on it first")
+    return shapely.union_all(parts)
+
+
+def read_shoreline(alg, parameters, target: QgsCoordinateReferenceSystem, context):
+    """The ``Shoreline`` of ``alg``'s optional WATER and LAND polygon layers, or None."""
+    from ..core.shoreline import Shoreline
+
+    layers = {}
+    for name in (alg.WATER, alg.LAND):
+        if parameters.get(name):
+            source = alg.parameterAsSource(parameters, name, context)
+            layers[name] = read_polygons(source, target, context, name) if source is not None else None
+    if not layers:
+        return None
+    try:
+        return Shoreline(water=layers.get(alg.WATER), land=layers.get(alg.LAND))
+    except ValueError as error:
+        raise QgsProcessingException(str(error)) from None
+
+
+def read_breaklines(alg, parameters, target: QgsCoordinateReferenceSystem, context) -> List[np.ndarray]:
+    """``alg``'s optional BREAKLINES as ``(k, 3)`` arrays in ``target`` (z NaN where the layer
+    has no Z); a clear error for a layer that is not of lines."""
+    if not parameters.get(alg.BREAKLINES):
+        return []
+    source = alg.parameterAsSource(parameters, alg.BREAKLINES, context)
+    if source is None:
+        raise QgsProcessingException("the BREAKLINES layer could not be opened; choose a line layer")
+    parts = _read_geometries(source, target, context)
+    lines = []
+    for geometry in parts:
+        if geometry.geom_type not in ("LineString", "MultiLineString"):
+            raise QgsProcessingException(f"the BREAKLINES layer must hold lines, but it holds {geometry.geom_type}; "
+                                         "choose a line layer")
+        for line in getattr(geometry, "geoms", [geometry]):
+            coords = shapely.get_coordinates(line, include_z=True)
+            if coords.shape[1] == 2 or not shapely.has_z(line):
+                coords = np.column_stack([coords[:, :2], np.full(coords.shape[0], math.nan)])
+            lines.append(coords)
+    if not lines:
+        raise QgsProcessingException("the BREAKLINES layer has no line; choose a layer with lines, or leave it empty")
+    return lines
 
 
 OPEN_BOUNDARY_FIELDS = ("kind", "name", "amplitude", "period", "phase", "level", "discharge", "series")
@@ -812,3 +869,55 @@ def dropped_count(mesh: Mesh, points: PointSet) -> int:
 
 def _finite_or_none(value: float):
     return float(value) if math.isfinite(value) else None
+
+
+def read_raster(layer, band: int, feedback):
+    """``(values (rows, cols) float64 with NaN for nodata, (x0, y0, dx, dy))`` of ``band`` of a
+    raster layer, read whole through GDAL; a clear error for what cannot be meshed."""
+    from osgeo import gdal
+
+    if layer is None or not layer.isValid():
+        raise QgsProcessingException("the INPUT raster could not be opened; choose a raster layer")
+    source = layer.source()
+    dataset = gdal.Open(source.split("|")[0]) if layer.providerType() == "gdal" else None
+    if dataset is None:
+        raise QgsProcessingException(f"the raster {layer.name()!r} is not a file GDAL can read (provider "
+                                     f"{layer.providerType()}); save it as a GeoTIFF first (Export > Save As)")
+    if not 1 <= band <= dataset.RasterCount:
+        raise QgsProcessingException(f"BAND {band} does not exist; the raster has {dataset.RasterCount} band(s)")
+    x0, dx, rx, y0, ry, dy = dataset.GetGeoTransform()
+    if rx or ry or dy >= 0:
+        raise QgsProcessingException("the raster is rotated or south-up; warp it north-up first ('Warp (reproject)')")
+    raster_band = dataset.GetRasterBand(band)
+    feedback.pushInfo(f"reading {dataset.RasterXSize} x {dataset.RasterYSize} cells of band {band}")
+    values = raster_band.ReadAsArray().astype(np.float64)
+    nodata = raster_band.GetNoDataValue()
+    if nodata is not None:
+        values[values == nodata] = np.nan
+    mask_flags = raster_band.GetMaskFlags()
+    if not mask_flags & gdal.GMF_ALL_VALID and not mask_flags & gdal.GMF_NODATA:
+        values[raster_band.GetMaskBand().ReadAsArray() == 0] = np.nan
+    values[~np.isfinite(values)] = np.nan
+    return values, (x0, y0, dx, -dy)
+
+
+def raster_target_crs(layer, requested: QgsCoordinateReferenceSystem, feedback) -> QgsCoordinateReferenceSystem:
+    """The CRS to mesh a raster in: ``requested`` where valid; the raster's own when projected
+    in metres; else the UTM zone of its extent."""
+    if requested is not None and requested.isValid():
+        if requested.isGeographic():
+            raise QgsProcessingException(f"TARGET_CRS {_describe(requested)} is in degrees; choose a projected CRS "
+                                         "in metres, or leave it empty to let AutoMesh pick the UTM zone")
+        return requested
+    crs = layer.crs()
+    if not crs.isValid():
+        raise QgsProcessingException("the raster has no CRS; set it in the layer's properties or give TARGET_CRS")
+    if _is_metres(crs):
+        return crs
+    extent = layer.extent()
+    corners = np.array([[extent.xMinimum(), extent.yMinimum()], [extent.xMaximum(), extent.yMaximum()]])
+    lonlat = core_crs.transform_xy(corners, crs_for_core(crs), WGS84)
+    authid = core_crs.utm_crs_for_extent(lonlat[0, 0], lonlat[0, 1], lonlat[1, 0], lonlat[1, 1])
+    target = QgsCoordinateReferenceSystem(authid)
+    feedback.pushInfo(f"raster CRS {_describe(crs)} is not projected in metres; meshing in {authid}")
+    return target

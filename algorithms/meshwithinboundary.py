@@ -20,18 +20,24 @@ from .layers import (
     dropped_count,
     fields_of,
     multi_step,
+    read_breaklines,
     read_polygons,
     read_scatter,
+    read_shoreline,
     triangle_output,
     write_dropped,
 )
 from .parameters import (
     QUALITY_HELP,
+    SHORELINE_HELP,
     QualityParameterNames,
+    ShorelineParameterNames,
     add_filter_parameters,
     add_numbering_parameter,
     add_quality_parameters,
     add_scatter_parameters,
+    add_shoreline_parameters,
+    check_breaklines_engine,
     check_quality_parameters,
     filter_choice,
     numbering_choice,
@@ -40,7 +46,7 @@ from .parameters import (
 from .styles import style_dropped_layer, style_mesh_triangles, style_on_load
 
 
-class MeshWithinBoundary(QualityParameterNames, AutoMeshAlgorithm):
+class MeshWithinBoundary(QualityParameterNames, ShorelineParameterNames, AutoMeshAlgorithm):
     INPUT = "INPUT"
     Z_FIELD = "Z_FIELD"
     TARGET_CRS = "TARGET_CRS"
@@ -67,6 +73,7 @@ class MeshWithinBoundary(QualityParameterNames, AutoMeshAlgorithm):
         "<li>FILTER: 0 = delete elements with three boundary nodes, 1 = keep elements whose centroid "
         "is inside the boundary (default).</li><li>MATERIAL: material number (>= 1).</li>"
         "<li>NUMBERING: 0 = nodes numbered for a small bandwidth (default), 1 = input order.</li>"
+        + SHORELINE_HELP.replace("the detected one", "the boundary polygon")
         + QUALITY_HELP.replace("the water domain", "the boundary polygon") + "</ul>"
         "<h3>Outputs</h3><ul><li>OUTPUT_MESH: triangles with element_id, n1, n2, n3 (AdH node ids), "
         "material, area, min_angle, aspect_ratio.</li><li>OUTPUT_DROPPED: the nodes in no element, "
@@ -78,6 +85,7 @@ class MeshWithinBoundary(QualityParameterNames, AutoMeshAlgorithm):
         self.addParameter(QgsProcessingParameterFeatureSource(
             self.BOUNDARY, self.tr("Boundary polygon layer"), [compat.SOURCE_POLYGON]))
         add_filter_parameters(self)
+        add_shoreline_parameters(self)
         add_quality_parameters(self)
         add_numbering_parameter(self)
         self.addParameter(QgsProcessingParameterFeatureSink(self.OUTPUT_MESH, self.tr("Mesh"), compat.SOURCE_POLYGON))
@@ -89,8 +97,11 @@ class MeshWithinBoundary(QualityParameterNames, AutoMeshAlgorithm):
         self.addOutput(QgsProcessingOutputString("OUTPUT_CRS", self.tr("CRS of the outputs")))
 
     def checkParameterValues(self, parameters, context):  # noqa: N802
-        ok, message = check_quality_parameters(self, parameters, context)
-        return (ok, message) if not ok else super().checkParameterValues(parameters, context)
+        for check in (check_quality_parameters, check_breaklines_engine):
+            ok, message = check(self, parameters, context)
+            if not ok:
+                return ok, message
+        return super().checkParameterValues(parameters, context)
 
     def run_algorithm(self, parameters, context, feedback):
         quality = quality_choice(self, parameters, context)
@@ -101,15 +112,18 @@ class MeshWithinBoundary(QualityParameterNames, AutoMeshAlgorithm):
         steps.setCurrentStep(0)
         points = read_scatter(self, parameters, context, steps)
         polygon = read_polygons(boundary_source, points.crs, context)
+        shoreline = read_shoreline(self, parameters, points.crs, context)
+        breaklines = read_breaklines(self, parameters, points.crs, context)
         steps.setCurrentStep(1)
         progress = core_progress(steps)
         mesh = mesh_within_boundary(points.xyz, polygon, filter=rule, material=material,
                                     progress=progress.step(0.0, 0.3) if quality else progress,
-                                    crs=crs_for_core(points.crs), numbering=numbering)
+                                    crs=crs_for_core(points.crs), numbering=numbering, shoreline=shoreline,
+                                    breaklines=None if quality else breaklines)
         if quality:
             feedback.pushInfo(f"soundings mesh: {mesh.summary()}")
-            mesh = quality_mesh(mesh, domain=polygon, options=quality, material=material, numbering=numbering,
-                                progress=progress.step(0.3, 1.0))
+            mesh = quality_mesh(mesh, domain=mesh.boundary, options=quality, material=material, numbering=numbering,
+                                progress=progress.step(0.3, 1.0), breaklines=breaklines)
         feedback.pushInfo(f"mesh: {mesh.summary()}")
         steps.setCurrentStep(2)
         mesh_id = triangle_output(self, parameters, self.OUTPUT_MESH, context, mesh, points.crs, steps)

@@ -251,3 +251,49 @@ def check_quality_parameters(alg, parameters, context):
     except ValueError as error:
         return False, str(error)
     return True, ""
+
+
+SHORELINE_HELP = """
+<li><b>Water</b> (WATER, optional polygons) and <b>land</b> (LAND, optional polygons): a shoreline
+you already have (a national shoreline, OpenStreetMap land or water polygons). The water domain is
+the detected one inside WATER and outside LAND: points on land are dropped (reason: on land), and
+elements whose centroid is on land are removed; with NODES=1 the shoreline is the mesh's
+boundary. Layers in another CRS are transformed; invalid polygons are refused (run 'Fix
+geometries').</li>
+<li><b>Breaklines</b> (BREAKLINES, optional lines, Z optional): lines the element edges follow
+(channel edges, levee and jetty crests). With NODES=0 they are constrained edges between the
+soundings and the line's vertices (needs PythonCDT: <code>python3 -m pip install pythoncdt</code>);
+with NODES=1 they are embedded in the quality mesh. A vertex takes its z from the line where the
+line has Z (in the DEPTH_CONVENTION of the points), else from the soundings.</li>
+"""
+
+
+class ShorelineParameterNames:
+    """The names of the shoreline and breakline parameters."""
+
+    WATER = "WATER"
+    LAND = "LAND"
+    BREAKLINES = "BREAKLINES"
+
+
+def add_shoreline_parameters(alg, breaklines: bool = True) -> None:
+    """Optional WATER and LAND polygon layers and (where asked) a BREAKLINES line layer."""
+    alg.addParameter(QgsProcessingParameterFeatureSource(
+        alg.WATER, alg.tr("Water polygons (the mesh stays inside them)"), [compat.SOURCE_POLYGON], optional=True))
+    alg.addParameter(QgsProcessingParameterFeatureSource(
+        alg.LAND, alg.tr("Land polygons (the mesh stays outside them)"), [compat.SOURCE_POLYGON], optional=True))
+    if breaklines:
+        alg.addParameter(QgsProcessingParameterFeatureSource(
+            alg.BREAKLINES, alg.tr("Breaklines (element edges follow them)"), [compat.SOURCE_LINE], optional=True))
+
+
+def check_breaklines_engine(alg, parameters, context):
+    """``(ok, message)``: breaklines with NODES=0 need PythonCDT."""
+    if not parameters.get(alg.BREAKLINES) or quality_choice(alg, parameters, context) is not None:
+        return True, ""
+    from ..core.engine import INSTALL_HINT, pythoncdt_version
+
+    if pythoncdt_version():
+        return True, ""
+    return False, (f"BREAKLINES with NODES=0 need PythonCDT, which is not installed: {INSTALL_HINT} "
+                   "(into QGIS's Python), or use NODES=1 (Gmsh)")

@@ -17,9 +17,10 @@ def algorithm_classes():
     from ..algorithms.generatemesh import GenerateMesh
     from ..algorithms.importadh import ImportAdh
     from ..algorithms.meshwithinboundary import MeshWithinBoundary
+    from ..algorithms.rastermesh import RasterMesh
     from ..algorithms.vesselroute import VesselRoute
 
-    return [GenerateMesh, DetectBoundary, MeshWithinBoundary, ExportAdh, ImportAdh, VesselRoute]
+    return [GenerateMesh, RasterMesh, DetectBoundary, MeshWithinBoundary, ExportAdh, ImportAdh, VesselRoute]
 
 
 class AutoMeshProvider(QgsProcessingProvider):

@@ -130,7 +130,7 @@ def coos_cases():
         yield label, xyz, None
 
 
-def picture(path: Path, label: str, xy, triangles, truth, domain) -> None:
+def picture(path: Path, label: str, xy, triangles, truth, domain, what: str = "adaptive mesh") -> None:
     import matplotlib
 
     matplotlib.use("Agg")
@@ -147,10 +147,10 @@ def picture(path: Path, label: str, xy, triangles, truth, domain) -> None:
                 splot.plot_polygon(geometry, ax=ax, add_points=False, facecolor=colour, edgecolor=colour,
                                    linewidth=0.6, alpha=0.8)
         splot.plot_polygon(truth, ax=ax, add_points=False, facecolor="none", edgecolor="black", linewidth=0.5)
-        ax.set_title(f"{label}: adaptive mesh (grey) over the true outline (black); web red, missed blue",
+        ax.set_title(f"{label}: {what} (grey) over the true outline (black); web red, missed blue",
                      fontsize=10)
     else:
-        ax.set_title(f"{label}: adaptive mesh", fontsize=10)
+        ax.set_title(f"{label}: {what}", fontsize=10)
     ax.set_aspect("equal")
     ax.set_axis_off()
     fig.tight_layout()

@@ -10,7 +10,9 @@ from .filtering import FILTERS, filter_elements
 from .mesh import Mesh, element_materials, mesh_from_corners, quality_summary, triangle_quality
 from .pipeline import find_boundary, generate_mesh, mesh_within_boundary
 from .progress import Cancelled, Progress
+from .raster import Grid, raster_mesh
 from .scatter import DROP_REASONS, ScatterSet, read_scatter_set
+from .shoreline import Shoreline
 from .topology import boundary_rings
 from .triangulate import Triangulation, triangulate
 
@@ -20,9 +22,11 @@ __all__ = [
     "Cancelled",
     "DROP_REASONS",
     "FILTERS",
+    "Grid",
     "Mesh",
     "Progress",
     "ScatterSet",
+    "Shoreline",
     "Triangulation",
     "boundary_rings",
     "detect_boundary",
@@ -33,6 +37,7 @@ __all__ = [
     "mesh_from_corners",
     "mesh_within_boundary",
     "quality_summary",
+    "raster_mesh",
     "read_scatter_set",
     "triangle_quality",
     "triangulate",

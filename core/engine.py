@@ -81,6 +81,32 @@ def _pythoncdt(points: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     return triangles, neighbours
 
 
+def constrained_delaunay(points: np.ndarray, edges: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(triangles (m, 3), neighbours (m, 3), points (n', 2))``: PythonCDT's constrained
+    Delaunay triangulation of ``points (n, 2)`` (distinct, centred) in which every edge of
+    ``edges (e, 2)`` (indices) is a chain of triangle edges. Where constrained edges cross, or
+    one runs through a point, CDT splits them: the points it adds follow the given ones."""
+    if not pythoncdt_version():
+        raise ValueError(f"breaklines in a soundings-as-nodes mesh (NODES=0) need PythonCDT, which is not "
+                         f"installed; install it with: {INSTALL_HINT} (or use NODES=1 with Gmsh)")
+    import pythoncdt as cdt
+
+    triangulation = cdt.Triangulation(cdt.VertexInsertionOrder.AUTO, cdt.IntersectingConstraintEdges.TRY_RESOLVE, 0.0)
+    try:
+        triangulation.insert_vertices(np.ascontiguousarray(points, dtype=np.float64))
+        triangulation.insert_edges(np.ascontiguousarray(edges, dtype=np.uint32))
+        triangulation.erase_super_triangle()
+    except RuntimeError as error:
+        raise ValueError(f"the constrained triangulation failed ({str(error).splitlines()[0]}); check the "
+                         "breaklines for vertices that (nearly) coincide") from None
+    table = triangulation.triangles_array(copy=False)
+    triangles = table["vertices"].astype(np.int64)
+    neighbours = table["neighbors"].view(np.int32)[:, [1, 2, 0]].astype(np.int64)
+    table = triangulation.vertices_array(copy=True)
+    vertices = np.column_stack([table["x"], table["y"]]).astype(np.float64)
+    return triangles, neighbours, vertices
+
+
 def _qhull(points: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     from scipy.spatial import Delaunay, QhullError
 

@@ -5,20 +5,24 @@ the caller. Each returns what the next step or the writers take: a :class:`Bound
 
 from __future__ import annotations
 
+from dataclasses import replace
 from typing import List, Optional, Sequence
 
 import numpy as np
 import shapely
+from scipy.spatial import cKDTree
 
+from . import engine as engines
 from . import scatter as sc
 from .boundary import BOUNDARY_METHODS, Boundary, detect_boundary
 from .boundary.adaptive import nearest_nodes
 from .filtering import FILTERS, filter_elements
 from .memory import reusing_freed_memory
-from .mesh import NUMBERINGS, Mesh
+from .mesh import NO_ROW, NUMBERINGS, Mesh
 from .progress import Progress, as_progress
+from .shoreline import Shoreline, breakline_segments, check_lines, densified, noded_lines
 from .topology import bandwidth_order, boundary_edges_of, boundary_rings, canonical_rings, spatial_order
-from .triangulate import Triangulation, centre_of, triangulate
+from .triangulate import Triangulation, centre_of, triangulate, triangulate_constrained
 
 
 def _check_choices(boundary_method: Optional[str], rule: str, material, numbering: str = "input") -> None:
@@ -35,12 +39,13 @@ def _check_choices(boundary_method: Optional[str], rule: str, material, numberin
 
 
 def _dropped(scatter: sc.ScatterSet, meshed: np.ndarray, triangles_local: np.ndarray,
-             extra_dropped: Sequence[tuple]) -> tuple:
+             extra_dropped: Sequence[tuple], inputs: int) -> tuple:
     """``(rows (d,), reasons)``: the scatter set's own drops, then ``extra_dropped`` (pairs of
-    local indices into ``meshed`` and a reason), then every meshed node in no triangle."""
+    local indices into ``meshed`` and a reason), then every meshed input node (row below
+    ``inputs``; the rest are breakline vertices) in no triangle."""
     dropped: List[np.ndarray] = [scatter.dropped]
     reasons: List[str] = list(scatter.dropped_reasons)
-    accounted = np.zeros(meshed.size, dtype=bool)
+    accounted = meshed >= inputs  # a breakline vertex in no element is no loss
     accounted[triangles_local.ravel()] = True
     for local, reason in extra_dropped:
         local = local[~accounted[local]]
@@ -56,12 +61,16 @@ def _dropped(scatter: sc.ScatterSet, meshed: np.ndarray, triangles_local: np.nda
 
 
 def _assemble(scatter: sc.ScatterSet, meshed: np.ndarray, triangulation: Triangulation, keep: np.ndarray,
-              boundary_polygon, material, z_is_depth: bool, numbering: str, rings_local=None) -> Mesh:
+              boundary_polygon, material, z_is_depth: bool, numbering: str, rings_local=None,
+              inputs: Optional[int] = None) -> Mesh:
     """The Mesh of the kept triangles over the ``meshed`` subset of the scatter set.
 
     ``rings_local``: the kept triangles' boundary rings on ``meshed``, where already known; else
     they are traced from the triangulation's neighbours (linear, unlike matching all edges).
+    ``inputs``: the number of input rows, where ``scatter.xyz`` also holds breakline vertices
+    after them (made nodes: no input row, never dropped).
     """
+    inputs = scatter.xyz.shape[0] if inputs is None else inputs
     triangles_local = triangulation.triangles[keep]
     if rings_local is None and triangles_local.shape[0]:
         edges = boundary_edges_of(triangulation.triangles, triangulation.neighbours, keep)
@@ -71,31 +80,131 @@ def _assemble(scatter: sc.ScatterSet, meshed: np.ndarray, triangulation: Triangu
             "no element is left after filtering: every element lay outside the boundary or had three "
             "boundary nodes (the paper's rule); use the centroid filter, or give more nodes")
     rows, reasons = _dropped(scatter, meshed, triangles_local,
-                             [(triangulation.left_out, sc.COINCIDENT), (triangulation.degenerate, sc.DEGENERATE)])
+                             [(triangulation.left_out, sc.COINCIDENT), (triangulation.degenerate, sc.DEGENERATE)],
+                             inputs)
     # The meshed nodes are in the canonical spatial order: number them on it (cheap, local sorts).
     node_order = meshed[bandwidth_order(triangles_local, meshed.size)] if numbering == "bandwidth" else None
     mesh = Mesh.from_input(
         scatter.xyz, meshed[triangles_local], material=material, boundary=boundary_polygon,
         rings=None if rings_local is None else [meshed[r] for r in rings_local],
         dropped_rows=rows, dropped_reasons=reasons, crs=scatter.crs, z_is_depth=z_is_depth, node_order=node_order)
-    assert mesh.nodes.shape[0] + rows.size == scatter.xyz.shape[0], "every node is meshed or dropped"
+    if inputs < scatter.xyz.shape[0]:
+        mesh.node_rows[mesh.node_rows >= inputs] = NO_ROW
+    assert int((mesh.node_rows != NO_ROW).sum()) + rows.size == inputs, "every node is meshed or dropped"
     return mesh
+
+
+def _set_aside_on_land(scatter: sc.ScatterSet, shoreline: Optional[Shoreline]) -> sc.ScatterSet:
+    """``scatter`` with its usable nodes on land (inside LAND, outside WATER) set aside; a node
+    on the shoreline itself (to within 1e-9 of the extent) is water."""
+    if shoreline is None or not shoreline.given:
+        return scatter
+    xy = scatter.usable_xy
+    tolerance = 1e-9 * max(float(np.ptp(xy, axis=0).max()) if xy.size else 1.0, 1.0)
+    dry = shoreline.on_land(xy, tolerance)
+    if dry.all():
+        raise ValueError("every node is on land (outside WATER or inside LAND); check that the shoreline layers "
+                         "and the points overlap and are in the right CRS")
+    return sc.ScatterSet(xyz=scatter.xyz, usable=scatter.usable[~dry],
+                         dropped=np.concatenate([scatter.dropped, scatter.usable[dry]]),
+                         dropped_reasons=scatter.dropped_reasons + (sc.ON_LAND,) * int(dry.sum()), crs=scatter.crs)
+
+
+def _require_constraints(engine: str) -> None:
+    """A ``ValueError`` saying how to get PythonCDT when the engine cannot constrain edges."""
+    if engines.resolve(engine) != "pythoncdt":
+        raise ValueError(f"breaklines in a soundings-as-nodes mesh (NODES=0) need PythonCDT; install it with: "
+                         f"{engines.INSTALL_HINT} (or use NODES=1 with Gmsh)")
+
+
+def _with_breaklines(scatter: sc.ScatterSet, meshed: np.ndarray, breaklines, engine: str) -> tuple:
+    """``(scatter, meshed, edges (e, 2) or None)``: the breaklines' vertices added to the scatter
+    set after its input rows (a vertex within 1e-6 of the extent of a node is that node), their
+    segments as constrained edges between local indices of ``meshed``. A vertex without z takes
+    it from the soundings' TIN."""
+    lines = noded_lines(check_lines(breaklines))
+    if not lines:
+        return scatter, meshed, None
+    _require_constraints(engine)
+    xy = scatter.xyz[meshed, :2]
+    tree = cKDTree(xy)
+    typical = float(np.median(tree.query(xy, k=2, workers=-1)[0][:, 1]))
+    vertices, edges = breakline_segments(densified(lines, tree, typical))
+    extent = float(np.ptp(np.vstack([xy, vertices[:, :2]]), axis=0).max())
+    distance, nearest = tree.query(vertices[:, :2], k=1)
+    snapped = distance <= 1e-6 * extent
+    new = np.flatnonzero(~snapped)
+    missing = new[~np.isfinite(vertices[new, 2])]
+    if missing.size:
+        vertices[missing, 2] = _tin_values(scatter.xyz[meshed], vertices[missing, :2])
+    local = np.where(snapped, nearest, -1)
+    local[new] = meshed.size + np.arange(new.size)
+    inputs = scatter.xyz.shape[0]
+    xyz = np.vstack([scatter.xyz, vertices[new]])
+    meshed = np.concatenate([meshed, inputs + np.arange(new.size)])
+    edges = local[edges]
+    edges = edges[edges[:, 0] != edges[:, 1]]
+    return replace(scatter, xyz=xyz), meshed, edges
+
+
+def _tin_values(xyz: np.ndarray, points: np.ndarray) -> np.ndarray:
+    """``(q,)``: z of ``xyz (n, 3)`` interpolated linearly on their Delaunay TIN at ``points (q, 2)``."""
+    from .remesh.depths import linear_depths
+
+    tin = triangulate(xyz[:, :2])
+    return linear_depths(xyz, tin.triangles, points)[0]
+
+
+def _triangulation(scatter: sc.ScatterSet, meshed: np.ndarray, edges: Optional[np.ndarray], engine: str,
+                   with_nearest: bool) -> tuple:
+    """``(scatter, meshed, triangulation, nearest or None)``: the Delaunay triangulation of the
+    meshed nodes (constrained by ``edges`` where given; the points the engine adds where edges
+    cross are appended to the scatter set and ``meshed``, z from the TIN), and the carving's
+    nearest-node query where asked for."""
+    xy = scatter.xyz[meshed, :2]
+    if edges is None:
+        if with_nearest:
+            triangulation, nearest = _triangulate_with_nearest(xy, engine)
+            return scatter, meshed, triangulation, nearest
+        return scatter, meshed, triangulate(xy, engine, ordered=True), None
+    triangulation, added = triangulate_constrained(xy, edges)
+    if added.shape[0]:
+        z = _tin_values(scatter.xyz[meshed], added)
+        rows = scatter.xyz.shape[0] + np.arange(added.shape[0])
+        scatter = replace(scatter, xyz=np.vstack([scatter.xyz, np.column_stack([added, z])]))
+        meshed = np.concatenate([meshed, rows])
+    nearest = None
+    if with_nearest:
+        mxy = scatter.xyz[meshed, :2]
+        nearest = nearest_nodes(mxy - centre_of(mxy), workers=-1)
+    return scatter, meshed, triangulation, nearest
+
+
+def _on_shore_side(xy: np.ndarray, triangles: np.ndarray, shoreline: Optional[Shoreline]) -> np.ndarray:
+    """``(m,) bool``: triangles whose centroid is water by the shoreline (all, without one)."""
+    if shoreline is None or not shoreline.given:
+        return np.ones(triangles.shape[0], dtype=bool)
+    return ~shoreline.on_land(xy[triangles].mean(axis=1))
 
 
 @reusing_freed_memory
 def find_boundary(xyz, method: str = "adaptive", *, tightness: float = 1.0,
-                  progress: Optional[Progress] = None, engine: str = "auto") -> Boundary:
+                  progress: Optional[Progress] = None, engine: str = "auto",
+                  shoreline: Optional[Shoreline] = None) -> Boundary:
     """Steps 1 to 3 on ``xyz (n, 3)``: the boundary, its rings as input rows and its polygon with
-    the nodes' z at its vertices. Nodes without a depth and repeated positions are left out."""
+    the nodes' z at its vertices. Nodes without a depth and repeated positions are left out.
+    ``shoreline``: nodes on land are left out too, and the polygon is the detected one inside
+    WATER and outside LAND (its rings stay the detected ones)."""
     _check_choices(method, FILTERS[0], 1)
-    scatter = sc.read_scatter_set(xyz)
+    scatter = _set_aside_on_land(sc.read_scatter_set(xyz), shoreline)
     meshed = _in_spatial_order(scatter)
     triangulation = nearest = None
     if method != "chetn":
         triangulation, nearest = _triangulate_with_nearest(scatter.xyz[meshed, :2], engine)
     found = _detect(scatter.xyz[meshed], method, tightness, as_progress(progress), triangulation, nearest)
     rings = canonical_rings(scatter.xyz[:, :2], [meshed[r] for r in found.rings])
-    return Boundary(rings=tuple(rings), polygon=found.polygon)
+    polygon = shoreline.clip(found.polygon) if shoreline is not None and shoreline.given else found.polygon
+    return Boundary(rings=tuple(rings), polygon=polygon)
 
 
 def _in_spatial_order(scatter: sc.ScatterSet) -> np.ndarray:
@@ -130,7 +239,8 @@ def _detect(xyz: np.ndarray, method: str, tightness: float, progress: Progress,
 def generate_mesh(xyz, *, boundary_method: str = "adaptive", filter: str = "centroid",
                   material=1, progress: Optional[Progress] = None,
                   crs: Optional[str] = None, tightness: float = 1.0, z_is_depth: bool = True,
-                  engine: str = "auto", numbering: str = "bandwidth") -> Mesh:
+                  engine: str = "auto", numbering: str = "bandwidth", shoreline: Optional[Shoreline] = None,
+                  breaklines: Optional[Sequence[np.ndarray]] = None) -> Mesh:
     """The whole AutoMesh method on ``xyz (n, 3)``: scatter set, boundary, Delaunay, filter.
 
     ``filter`` is ``"centroid"`` (keep elements whose centroid is inside the boundary) or
@@ -140,39 +250,88 @@ def generate_mesh(xyz, *, boundary_method: str = "adaptive", filter: str = "cent
     ``crs`` (authority id or WKT) and ``z_is_depth`` are carried to the Mesh. ``engine``: the
     Delaunay engine (``"auto"``: PythonCDT where installed, else scipy's Qhull). ``numbering``:
     ``"bandwidth"`` (reverse Cuthill-McKee, what AdH's solver needs) or ``"input"`` (input order).
+    ``shoreline``: WATER and LAND polygons; nodes on land are dropped ("on land") and elements
+    whose centroid is on land removed. ``breaklines``: ``(k, 3)`` lines (z NaN where none) that
+    element edges follow (constrained edges, PythonCDT), their vertices made nodes.
     """
     _check_choices(boundary_method, filter, material, numbering)
     progress = as_progress(progress)
     scatter = sc.read_scatter_set(xyz, crs=crs)
+    inputs = scatter.xyz.shape[0]
     progress.report(0.02, f"scatter set: {scatter.usable.size} usable nodes, {scatter.dropped.size} set aside")
     meshed = _in_spatial_order(scatter)
-    xy = scatter.xyz[meshed, :2]
+    with_shoreline = shoreline is not None and shoreline.given
+    if breaklines:
+        _require_constraints(engine)  # before the long steps
     if boundary_method == "chetn":
         found = _detect(scatter.xyz[meshed], boundary_method, tightness, progress.step(0.02, 0.7))
         progress.report(0.7, f"boundary: {found.nodes.size} boundary nodes")
-        triangulation = triangulate(xy, engine, ordered=True)
-        progress.report(0.9, triangulation.describe())
+        triangulation = None if with_shoreline or breaklines else triangulate(scatter.xyz[meshed, :2], engine,
+                                                                              ordered=True)
     else:
         # Methods that carve the triangulation get it first, so Delaunay runs once.
-        triangulation, nearest = _triangulate_with_nearest(xy, engine)
+        scatter, meshed, triangulation, nearest = _triangulation(scatter, meshed, None, engine, True)
         progress.report(0.5, triangulation.describe())
         found = _detect(scatter.xyz[meshed], boundary_method, tightness, progress.step(0.5, 0.9), triangulation,
                         nearest)
         progress.report(0.9, f"boundary: {found.nodes.size} boundary nodes in {len(found.rings)} rings")
+    boundary_rows = meshed[found.nodes]
+    polygon = found.polygon
+    if with_shoreline or breaklines:
+        # The boundary comes from all the soundings (those on land too: the detected domain then
+        # reaches past the shoreline, which cuts it exactly); the mesh is then made again on the
+        # soundings in the water, constrained by the lines, and the centroid rule keeps its water
+        # (a line over land adds no web).
+        if with_shoreline:
+            polygon = shoreline.clip(found.polygon)
+            scatter = _set_aside_on_land(scatter, shoreline)
+            meshed = _in_spatial_order(scatter)
+        lines = _lines_within(breaklines, polygon) if breaklines else None
+        scatter, meshed, edges = _with_breaklines(scatter, meshed, lines, engine) if lines else (scatter, meshed, None)
+        scatter, meshed, triangulation, _ = _triangulation(scatter, meshed, edges, engine, False)
+        found = Boundary(rings=(), polygon=polygon)  # its carving and rings were of the other triangles
+    if triangulation is not None and (boundary_method == "chetn" or with_shoreline or breaklines):
+        progress.report(0.9, triangulation.describe())
+    xy = scatter.xyz[meshed, :2]
+    boundary_mask = np.isin(meshed, boundary_rows)
     rings = None
     if found.kept is not None:
         # The carved triangles are exactly those whose centroid is inside; the paper's rule then
         # also deletes those of them whose three nodes are boundary nodes.
         keep = found.kept.copy()
         if filter == "boundary-nodes":
-            keep &= ~found.node_mask(xy.shape[0])[triangulation.triangles].all(axis=1)
+            keep &= ~boundary_mask[triangulation.triangles].all(axis=1)
         else:
             rings = found.rings  # the rings of exactly these triangles
     else:
-        keep = filter_elements(xy, triangulation.triangles, rule=filter,
-                               boundary_polygon=found.polygon, boundary_mask=found.node_mask(xy.shape[0]))
+        keep = filter_elements(xy, triangulation.triangles, rule=filter, boundary_polygon=polygon,
+                               boundary_mask=boundary_mask)
+        if with_shoreline and filter == "boundary-nodes":
+            keep &= _on_shore_side(xy, triangulation.triangles, shoreline)
     progress.report(1.0, f"filter ({filter}): kept {int(keep.sum())} of {keep.size} triangles")
-    return _assemble(scatter, meshed, triangulation, keep, found.polygon, material, z_is_depth, numbering, rings)
+    return _assemble(scatter, meshed, triangulation, keep, polygon, material, z_is_depth, numbering, rings, inputs)
+
+
+def _lines_within(breaklines: Sequence[np.ndarray], polygon) -> List[np.ndarray]:
+    """The parts of ``breaklines`` (``(k, 2 or 3)``) inside ``polygon``, z interpolated along
+    the line where both ends of its segment have one (NaN otherwise: GEOS would invent it)."""
+    out = []
+    flat = shapely.force_2d(polygon)
+    shapely.prepare(flat)
+    for line in check_lines(breaklines):
+        geometry = shapely.LineString(line[:, :2])
+        inside = shapely.intersection(geometry, flat)
+        along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(line[:, :2], axis=0).T))])
+        for part in shapely.get_parts(shapely.line_merge(inside) if inside.geom_type == "MultiLineString" else inside):
+            if part.geom_type != "LineString" or part.length <= 0:
+                continue
+            xy = shapely.get_coordinates(part)
+            where = shapely.line_locate_point(geometry, shapely.points(xy))
+            segment = np.clip(np.searchsorted(along, where, side="right") - 1, 0, line.shape[0] - 2)
+            t = (where - along[segment]) / np.maximum(along[segment + 1] - along[segment], 1e-300)
+            z = line[segment, 2] + t * (line[segment + 1, 2] - line[segment, 2])
+            out.append(np.column_stack([xy, z]))
+    return out
 
 
 def _rings_on_polygon(xy: np.ndarray, polygon, tolerance: float) -> np.ndarray:
@@ -184,11 +343,14 @@ def _rings_on_polygon(xy: np.ndarray, polygon, tolerance: float) -> np.ndarray:
 @reusing_freed_memory
 def mesh_within_boundary(xyz, boundary_polygon, *, filter: str = "centroid", material=1,
                          progress: Optional[Progress] = None, crs: Optional[str] = None,
-                         z_is_depth: bool = True, engine: str = "auto", numbering: str = "bandwidth") -> Mesh:
+                         z_is_depth: bool = True, engine: str = "auto", numbering: str = "bandwidth",
+                         shoreline: Optional[Shoreline] = None,
+                         breaklines: Optional[Sequence[np.ndarray]] = None) -> Mesh:
     """Steps 4 to 6 inside a given boundary: ``xyz (n, 3)`` and a shapely (Multi)Polygon.
 
     Nodes outside the polygon are dropped; nodes on its rings (to within 1e-9 of the extent)
-    are the boundary nodes for the ``"boundary-nodes"`` filter.
+    are the boundary nodes for the ``"boundary-nodes"`` filter. ``shoreline`` and
+    ``breaklines`` as in :func:`generate_mesh`.
     """
     _check_choices(None, filter, material, numbering)
     progress = as_progress(progress)
@@ -200,6 +362,12 @@ def mesh_within_boundary(xyz, boundary_polygon, *, filter: str = "centroid", mat
     if shapely.area(boundary_polygon) <= 0:
         raise ValueError("the boundary polygon has no area; give a polygon round the nodes")
     scatter = sc.read_scatter_set(xyz, crs=crs)
+    inputs = scatter.xyz.shape[0]
+    scatter = _set_aside_on_land(scatter, shoreline)
+    if shoreline is not None and shoreline.given:
+        boundary_polygon = shoreline.clip(boundary_polygon)
+        if shapely.is_empty(boundary_polygon):
+            raise ValueError("the boundary polygon is all land (outside WATER or inside LAND); check the layers")
     usable = scatter.usable
     xy = scatter.usable_xy
     extent = float(np.ptp(xy, axis=0).max())
@@ -217,14 +385,16 @@ def mesh_within_boundary(xyz, boundary_polygon, *, filter: str = "centroid", mat
         )
     sc.check_not_collinear(scatter.xyz[meshed, :2])
     progress.report(0.1, f"{meshed.size} nodes inside the boundary, {int((~inside).sum())} outside")
+    outside = usable[~inside]
+    scatter, meshed, edges = _with_breaklines(scatter, meshed, breaklines, engine) if breaklines else \
+        (scatter, meshed, None)
+    scatter, meshed, triangulation, _ = _triangulation(scatter, meshed, edges, engine, False)
     mxy = scatter.xyz[meshed, :2]
-    triangulation = triangulate(mxy, engine, ordered=True)
     progress.report(0.7, triangulation.describe())
     on_ring = _rings_on_polygon(mxy, boundary_polygon, tolerance)
     keep = filter_elements(mxy, triangulation.triangles, rule=filter,
                            boundary_polygon=boundary_polygon, boundary_mask=on_ring)
     progress.report(1.0, f"filter ({filter}): kept {int(keep.sum())} of {keep.size} triangles")
-    outside = usable[~inside]
     # Outside nodes are reported through the scatter set's own list, so add them there.
     with_outside = sc.ScatterSet(
         xyz=scatter.xyz, usable=meshed,
@@ -232,4 +402,5 @@ def mesh_within_boundary(xyz, boundary_polygon, *, filter: str = "centroid", mat
         dropped_reasons=scatter.dropped_reasons + (sc.OUTSIDE_BOUNDARY,) * outside.size,
         crs=crs,
     )
-    return _assemble(with_outside, meshed, triangulation, keep, boundary_polygon, material, z_is_depth, numbering)
+    return _assemble(with_outside, meshed, triangulation, keep, boundary_polygon, material, z_is_depth, numbering,
+                     inputs=inputs)

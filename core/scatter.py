@@ -21,6 +21,7 @@ COINCIDENT = "coincides with another node to within rounding (left out by the tr
 DEGENERATE = "only in zero-area elements (nodes on one line)"
 NO_ELEMENT = "in no element after filtering (every element it belonged to was outside the boundary)"
 OUTSIDE_BOUNDARY = "outside the boundary polygon"
+ON_LAND = "on land (inside LAND or outside WATER)"
 DROP_REASONS = (
     DUPLICATE,
     NO_DEPTH,
@@ -29,6 +30,7 @@ DROP_REASONS = (
     DEGENERATE,
     NO_ELEMENT,
     OUTSIDE_BOUNDARY,
+    ON_LAND,
 )
 
 # Coordinates beyond this are not positions on Earth in any linear unit: usually a wrong CRS or

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Tuple
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -90,8 +91,15 @@ def triangulate(xy: np.ndarray, engine: str = "auto", *, ordered: bool = False) 
         kept = np.flatnonzero(~coincident(cKDTree(local)))
         triangles, neighbours = engines.delaunay(local[kept], name)
         triangles = kept[triangles]
-    areas = signed_areas(local, triangles)
     triangles = order[triangles]
+    return _without_flat(xy, triangles, neighbours, name)
+
+
+def _without_flat(xy: np.ndarray, triangles: np.ndarray, neighbours: np.ndarray, name: str) -> Triangulation:
+    """The Triangulation of ``triangles`` over ``xy (n, 2)`` without zero-area triangles."""
+    local = xy - centre_of(xy)
+    extent = float(np.ptp(local, axis=0).max())
+    areas = signed_areas(local, triangles)
     # Zero area relative to the local scale: an engine can return flat triangles on collinear nodes.
     flat = areas <= 1e-14 * extent * extent
     used = np.zeros(xy.shape[0], dtype=bool)
@@ -107,3 +115,16 @@ def triangulate(xy: np.ndarray, engine: str = "auto", *, ordered: bool = False) 
     still_used[good.ravel()] = True
     return Triangulation(triangles=good, left_out=np.flatnonzero(~used), degenerate=np.flatnonzero(used & ~still_used),
                          neighbours=good_neighbours, engine=name)
+
+
+def triangulate_constrained(xy: np.ndarray, edges: np.ndarray) -> Tuple[Triangulation, np.ndarray]:
+    """``(triangulation, added (a, 2))``: the constrained Delaunay triangulation (PythonCDT) of
+    ``xy (n, 2)`` (distinct points) in which each edge of ``edges (e, 2)`` is a chain of
+    triangle edges. ``added``: points the engine made where constrained edges cross or run
+    through a point; the triangles index ``xy`` followed by them."""
+    centre = centre_of(xy)
+    triangles, neighbours, vertices = engines.constrained_delaunay(xy - centre, np.asarray(edges, dtype=np.int64))
+    everything = vertices + centre
+    everything[:xy.shape[0]] = xy
+    triangulation = _without_flat(everything, triangles, neighbours, "pythoncdt")
+    return triangulation, everything[xy.shape[0]:]

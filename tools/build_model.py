@@ -40,7 +40,8 @@ def build(out: Path = OUT) -> Path:
     model.setHelpContent({
         "ALG_DESC": "The CHETN-VI-47 pipeline as three steps: Detect scatter set boundary, Mesh nodes within "
                     "a boundary (the soundings as nodes, or with NODES=1 a quality mesh at ELEMENT_SIZE), Export "
-                    "AdH mesh. Open it in the graphical modeller to insert your own steps "
+                    "AdH mesh. Optional WATER and LAND polygons keep the mesh in the water; optional BREAKLINES "
+                    "are followed by element edges. Open it in the graphical modeller to insert your own steps "
                     "(for example editing or simplifying the boundary) between them. It gives the same mesh as "
                     "Generate mesh from scatter set.",
         "ALG_CREATOR": "AutoMesh for QGIS",
@@ -63,6 +64,12 @@ def build(out: Path = OUT) -> Path:
                                      type=compat.NUMBER_DOUBLE, defaultValue=0.0, minValue=0.0),
         QgsProcessingParameterEnum("SIZE_MODE", "Element size of the quality mesh follows",
                                    [label for _, label in SIZE_MODE_OPTIONS], defaultValue=0),
+        QgsProcessingParameterFeatureSource("WATER", "Water polygons (the mesh stays inside them)",
+                                            [compat.SOURCE_POLYGON], optional=True),
+        QgsProcessingParameterFeatureSource("LAND", "Land polygons (the mesh stays outside them)",
+                                            [compat.SOURCE_POLYGON], optional=True),
+        QgsProcessingParameterFeatureSource("BREAKLINES", "Breaklines (element edges follow them)",
+                                            [compat.SOURCE_LINE], optional=True),
         QgsProcessingParameterEnum("DEPTH_CONVENTION", "Depth convention of z", [label for _, label in DEPTH_OPTIONS],
                                    defaultValue=0),
         QgsProcessingParameterNumber("WATER_SURFACE", "Initial water surface elevation for the hotstart",
@@ -97,9 +104,10 @@ def build(out: Path = OUT) -> Path:
         model.addChildAlgorithm(step)
 
     child("detect_boundary", "automesh:detectboundary",
-          from_model("INPUT", "Z_FIELD", "TARGET_CRS", "BOUNDARY_METHOD", "TIGHTNESS"), {"OUTPUT": "Boundary"}, 450, 120)
+          from_model("INPUT", "Z_FIELD", "TARGET_CRS", "BOUNDARY_METHOD", "TIGHTNESS", "WATER", "LAND"),
+          {"OUTPUT": "Boundary"}, 450, 120)
     mesh_sources = from_model("INPUT", "Z_FIELD", "TARGET_CRS", "FILTER", "MATERIAL", "NODES", "ELEMENT_SIZE",
-                              "SIZE_MODE")
+                              "SIZE_MODE", "WATER", "LAND", "BREAKLINES")
     mesh_sources["BOUNDARY"] = [QgsProcessingModelChildParameterSource.fromChildOutput("detect_boundary", "OUTPUT")]
     child("mesh_within_boundary", "automesh:meshwithinboundary", mesh_sources,
           {"OUTPUT_MESH": "Mesh", "OUTPUT_DROPPED": "Dropped nodes"}, 450, 300)

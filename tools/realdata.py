@@ -131,3 +131,27 @@ def coos_bay_sets():
     if survey is not None:
         data = read_coos_bay_singlebeam(survey)
         yield "Coos Bay 2018 single-beam survey", np.column_stack([project(data[:, :2], "EPSG:32610"), data[:, 2]])
+
+
+LAND_DEPTH = -5.0  # the depth given to cells outside a mesh when it is rasterised: 5 m above the shoreline
+
+
+def rasterised(xyz: np.ndarray, triangles: np.ndarray, columns: int):
+    """A bathymetry raster made from a real mesh: ``(values (rows, columns) depth positive down,
+    (x0, y0, cell))``, the bed linear on the mesh's triangles at each cell centre (matplotlib's
+    triangle finder) and LAND_DEPTH outside the mesh (square cells, ``columns`` across its extent)."""
+    from matplotlib.tri import LinearTriInterpolator, Triangulation
+
+    west, south = xyz[:, :2].min(axis=0)
+    east, north = xyz[:, :2].max(axis=0)
+    cell = (east - west) / columns
+    rows = int(np.ceil((north - south) / cell))
+    x0, y0 = west, south + rows * cell
+    local = xyz[:, :2] - [west, south]
+    interpolate = LinearTriInterpolator(Triangulation(local[:, 0], local[:, 1], triangles), xyz[:, 2])
+    cx = (np.arange(columns) + 0.5) * cell
+    values = np.empty((rows, columns))
+    for r in range(rows):  # a row at a time: millions of cells in little memory
+        row = interpolate(cx, np.full(columns, (rows - r - 0.5) * cell))
+        values[r] = np.ma.filled(row, LAND_DEPTH)
+    return values, (float(x0), float(y0), float(cell))

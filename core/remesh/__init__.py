@@ -10,8 +10,8 @@ soundings (:mod:`.depths`).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
-from typing import List, Optional, Tuple
+from dataclasses import dataclass, replace
+from typing import Callable, List, Optional, Sequence, Tuple
 
 import numpy as np
 import shapely
@@ -20,7 +20,7 @@ from ..mesh import NO_ROW, Mesh, element_materials, quality_summary, triangle_qu
 from ..progress import Progress, as_progress
 from ..topology import boundary_rings, orient_counter_clockwise
 from .depths import DEPTH_METHODS, node_depths
-from .domain import drop_small_parts, open_domain, resample_domain
+from .domain import drop_small_parts, embedded_lines, open_domain, resample_domain
 from .gmsh_mesher import INSTALL_HINT, gmsh_version, mesh_domain, require_gmsh
 from .sizing import SIZE_MODES, size_field
 
@@ -28,8 +28,8 @@ MIN_SIZE_FRACTION = 0.2  # MIN_SIZE 0: a fifth of the element size
 MAX_SIZE_FACTOR = 10.0  # MAX_SIZE 0: ten times the element size
 NODE_AREA = 0.5 * math.sqrt(3.0)  # water per node of a mesh of equilateral triangles of edge 1
 
-__all__ = ["DEPTH_METHODS", "INSTALL_HINT", "SIZE_MODES", "QualityOptions", "chosen_sizes", "data_spacing", "gmsh_version",
-           "quality_mesh", "require_gmsh"]
+__all__ = ["DEPTH_METHODS", "INSTALL_HINT", "SIZE_MODES", "Bed", "QualityOptions", "bed_mesh", "chosen_sizes",
+           "data_spacing", "gmsh_version", "quality_mesh", "require_gmsh", "soundings_bed"]
 
 
 @dataclass(frozen=True)
@@ -91,11 +91,13 @@ def _two_digits(value: float) -> float:
     return round(value / scale) * scale
 
 
-def chosen_sizes(spacing: np.ndarray, area: float, options: QualityOptions) -> Tuple[float, float, float]:
+def chosen_sizes(spacing: np.ndarray, area: float, options: QualityOptions,
+                 count: Optional[int] = None) -> Tuple[float, float, float]:
     """``(element_size, min_size, max_size)`` in metres: ``options``' own, or where 0, chosen
     from the soundings' local ``spacing (n,)`` and the water's ``area`` (m2; see
-    :class:`QualityOptions`)."""
-    base = options.element_size or _two_digits(math.sqrt(area / (NODE_AREA * max(spacing.size, 1))))
+    :class:`QualityOptions`); ``count``: the number of data points (default ``n``)."""
+    count = spacing.size if count is None else count
+    base = options.element_size or _two_digits(math.sqrt(area / (NODE_AREA * max(count, 1))))
     if options.size_mode == "data":  # the data's own range of spacings
         low, high = np.percentile(spacing, [1.0, 99.0])  # never below a fifth of the element size:
         low = max(low, MIN_SIZE_FRACTION * base)  # clusters of soundings are not features of the water
@@ -109,24 +111,68 @@ def chosen_sizes(spacing: np.ndarray, area: float, options: QualityOptions) -> T
     return base, min_size, max_size
 
 
+@dataclass(frozen=True)
+class Bed:
+    """What a quality mesh reads its sizes and depths from. ``samples (n, 3)``: x, y and depth
+    (positive down) of points of the data, the background of the size function; ``spacing
+    (n,)``: their local spacing; ``count``: how many data points there are (the default element
+    size gives about as many nodes); ``depths(points (q, 2), element_size (q,))`` -> ``(depth
+    (q,), note)``: the depth at the new nodes and a log line on how it was found."""
+
+    samples: np.ndarray
+    spacing: np.ndarray
+    count: int
+    depths: Callable[[np.ndarray, np.ndarray], Tuple[np.ndarray, str]]
+
+
+def soundings_bed(soundings: Mesh, depth_method: str = "auto") -> Bed:
+    """The :class:`Bed` of a nodes-as-soundings mesh: its nodes, their spacing on its TIN, and
+    depths linear on the TIN or the mean of the soundings round a node (:mod:`.depths`)."""
+    xyz = soundings.nodes
+    depth = xyz[:, 2] if soundings.z_is_depth else -xyz[:, 2]
+    samples = np.column_stack([xyz[:, :2], depth])
+    spacing = data_spacing(xyz[:, :2], soundings.triangles)
+
+    def depths(points: np.ndarray, element_size: np.ndarray) -> Tuple[np.ndarray, str]:
+        value, averaged, fed = node_depths(samples, soundings.triangles, points, element_size, spacing, depth_method)
+        return value, (f"depths: {int((~averaged).sum())} nodes interpolated linearly on the soundings' TIN, "
+                       f"{int(averaged.sum())} the mean of the soundings round them; {fed.size} of "
+                       f"{xyz.shape[0]} soundings fed the depths")
+
+    return Bed(samples=samples, spacing=spacing, count=xyz.shape[0], depths=depths)
+
+
 def quality_mesh(soundings: Mesh, domain=None, options: Optional[QualityOptions] = None, *,
-                 material=1, numbering: str = "bandwidth", progress: Optional[Progress] = None) -> Mesh:
+                 material=1, numbering: str = "bandwidth", progress: Optional[Progress] = None,
+                 breaklines: Optional[Sequence[np.ndarray]] = None) -> Mesh:
     """A quality mesh of ``domain`` (shapely (Multi)Polygon; default: the soundings mesh's
     boundary) sized by ``options``, its depths from ``soundings`` (the nodes-as-soundings
     :class:`Mesh`, whose TIN interpolates them). The soundings' own dropped points are carried
-    over; its nodes made the depths and are not dropped."""
-    progress = as_progress(progress)
+    over; its nodes made the depths and are not dropped. ``breaklines``: ``(k, 3)`` lines (z in
+    the soundings' convention, NaN where none) that element edges follow."""
     options = options or QualityOptions()
     options.check()
     require_gmsh()
-    domain = shapely.force_2d(soundings.boundary if domain is None else domain)
-    xyz = soundings.nodes
-    depth = xyz[:, 2] if soundings.z_is_depth else -xyz[:, 2]
-    spacing = data_spacing(xyz[:, :2], soundings.triangles)
-    base, min_size, max_size = chosen_sizes(spacing, float(shapely.area(domain)), options)
+    bed = soundings_bed(soundings, options.depth_method)
+    mesh = bed_mesh(bed, soundings.boundary if domain is None else domain, options, crs=soundings.crs,
+                    z_is_depth=soundings.z_is_depth, material=material, numbering=numbering, progress=progress,
+                    breaklines=breaklines)
+    return replace(mesh, dropped_rows=soundings.dropped_rows, dropped_xyz=soundings.dropped_xyz,
+                   dropped_reasons=soundings.dropped_reasons)
+
+
+def bed_mesh(bed: Bed, domain, options: QualityOptions, *, crs: Optional[str] = None, z_is_depth: bool = True,
+             material=1, numbering: str = "bandwidth", progress: Optional[Progress] = None,
+             breaklines: Optional[Sequence[np.ndarray]] = None) -> Mesh:
+    """The quality mesh of ``domain`` sized by ``options`` on ``bed`` (see :func:`quality_mesh`)."""
+    progress = as_progress(progress)
+    options.check()
+    require_gmsh()
+    domain = shapely.force_2d(domain)
+    base, min_size, max_size = chosen_sizes(bed.spacing, float(shapely.area(domain)), options, bed.count)
     notes: List[str] = []
     if not options.element_size:
-        notes.append(f"element size {base:g} m: as many nodes as soundings")
+        notes.append(f"element size {base:g} m: as many nodes as data points")
     progress.report(0.05, f"quality mesh: {options.size_mode} size {base:g} m, between {min_size:g} and "
                           f"{max_size:g} m, grading {options.grading:g}")
     opened, opening_notes = open_domain(domain, min_size)
@@ -134,30 +180,48 @@ def quality_mesh(soundings: Mesh, domain=None, options: Optional[QualityOptions]
     size, field_note = size_field(opened, mode=options.size_mode, element_size=base, min_size=min_size,
                                   max_size=max_size, grading=options.grading,
                                   channel_elements=int(options.channel_elements), shore_size=options.shore_size,
-                                  soundings=np.column_stack([xyz[:, :2], depth]), spacing=spacing)
+                                  soundings=bed.samples, spacing=bed.spacing)
     notes.extend([field_note] if field_note else [])
     progress.report(0.12, f"size function on {size.points.shape[0]} background nodes")
     kept, part_notes = drop_small_parts(opened, size)
     resampled, ring_notes = resample_domain(kept, size)
     notes.extend(part_notes + ring_notes)
+    lines = []
+    if breaklines:
+        resampled, lines, line_note = embedded_lines(breaklines, resampled, size)
+        notes.append(line_note)
     for note in notes:
         progress.report(0.15, note)
     nodes_xy, triangles = mesh_domain(resampled, size, min_size=min_size, max_size=max_size,
-                                      progress=progress.step(0.15, 0.9))
+                                      progress=progress.step(0.15, 0.9), lines=lines)
     triangles = orient_counter_clockwise(nodes_xy - nodes_xy.mean(axis=0), triangles)
     progress.report(0.9, f"Gmsh {gmsh_version()[0]}: {triangles.shape[0]} elements")
-    node_depth, averaged, fed = node_depths(np.column_stack([xyz[:, :2], depth]), soundings.triangles, nodes_xy,
-                                            size.at(nodes_xy), spacing, options.depth_method)
-    z = node_depth if soundings.z_is_depth else -node_depth
+    node_depth, depth_note = bed.depths(nodes_xy, size.at(nodes_xy))
+    z = node_depth if z_is_depth else -node_depth
+    if lines:
+        z = _line_z(nodes_xy, z, lines)
     nodes = np.column_stack([nodes_xy, z])
-    progress.report(0.97, f"depths: {int((~averaged).sum())} nodes interpolated linearly on the soundings' TIN, "
-                          f"{int(averaged.sum())} the mean of the soundings round them; {fed.size} of "
-                          f"{xyz.shape[0]} soundings fed the depths")
+    progress.report(0.97, depth_note)
     rings = boundary_rings(nodes_xy, triangles)
     mesh = Mesh(nodes=nodes, triangles=triangles, materials=element_materials(triangles.shape[0], material),
-                rings=tuple(rings), node_rows=np.full(nodes.shape[0], NO_ROW, dtype=np.int64),
-                dropped_rows=soundings.dropped_rows, dropped_xyz=soundings.dropped_xyz,
-                dropped_reasons=soundings.dropped_reasons, crs=soundings.crs, z_is_depth=soundings.z_is_depth)
+                rings=tuple(rings), node_rows=np.full(nodes.shape[0], NO_ROW, dtype=np.int64), crs=crs,
+                z_is_depth=z_is_depth)
     mesh = mesh.numbered(numbering)
     progress.report(1.0, f"quality: {quality_summary(triangle_quality(mesh.nodes, mesh.triangles))}")
     return mesh
+
+
+def _line_z(nodes_xy: np.ndarray, z: np.ndarray, lines: Sequence[np.ndarray]) -> np.ndarray:
+    """``z (N,)`` with the nodes that are breakline vertices given the line's z, where it has one."""
+    from scipy.spatial import cKDTree
+
+    vertices = np.concatenate(lines)
+    vertices = vertices[np.isfinite(vertices[:, 2])]
+    if vertices.shape[0] == 0:
+        return z
+    extent = float(np.ptp(nodes_xy, axis=0).max()) or 1.0
+    distance, nearest = cKDTree(vertices[:, :2]).query(nodes_xy, k=1, distance_upper_bound=1e-9 * extent)
+    on_line = np.isfinite(distance)
+    z = z.copy()
+    z[on_line] = vertices[nearest[on_line], 2]
+    return z

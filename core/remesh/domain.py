@@ -160,9 +160,116 @@ def resample_domain(domain, size: SizeField) -> Tuple[object, List[str]]:
     return (parts[0] if len(parts) == 1 else shapely.MultiPolygon(parts)), notes
 
 
+def _split_at(line: np.ndarray, points: np.ndarray) -> List[np.ndarray]:
+    """``line (k, 3)`` cut at ``points (c, 2)`` (on it): the pieces, each ending exactly on its
+    cut points (z interpolated along the segment cut, NaN where an end has none)."""
+    if points.shape[0] == 0:
+        return [line]
+    geometry = shapely.LineString(line[:, :2])
+    along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(line[:, :2], axis=0).T))])
+    where = shapely.line_locate_point(geometry, shapely.points(points))
+    order = np.argsort(where)
+    pieces, current, vertex = [], [line[0]], 1
+    for cut, point in zip(where[order], points[order]):
+        while vertex < line.shape[0] and along[vertex] < cut:
+            current.append(line[vertex])
+            vertex += 1
+        a, b = line[vertex - 1], line[min(vertex, line.shape[0] - 1)]
+        t = 0.0 if along[min(vertex, line.shape[0] - 1)] == along[vertex - 1] else \
+            (cut - along[vertex - 1]) / (along[min(vertex, line.shape[0] - 1)] - along[vertex - 1])
+        end = np.array([point[0], point[1], a[2] + t * (b[2] - a[2])])
+        current.append(end)
+        pieces.append(np.array(current))
+        current = [end]
+    current.extend(line[vertex:])
+    pieces.append(np.array(current))
+    return [p for p in pieces if p.shape[0] >= 2 and float(np.hypot(*np.diff(p[:, :2], axis=0).T).sum()) > 0]
+
+
+def _snap_ring_vertices(domain, points: np.ndarray) -> Tuple[object, np.ndarray]:
+    """``(polygon, snapped (c,) bool)``: ``domain`` with, for each of ``points (c, 2)`` (on its
+    boundary), the nearest ring vertex moved onto it (one point per vertex), so that a line
+    ending there meets the boundary at a node; a move that would spoil the polygon is undone."""
+    parts = list(getattr(domain, "geoms", [domain]))
+    rings = [[np.asarray(r.coords)[:-1, :2].copy() for r in (p.exterior, *p.interiors)] for p in parts]
+    flat = [(pi, ri) for pi, part in enumerate(rings) for ri in range(len(part))]
+    stacked = np.concatenate([rings[pi][ri] for pi, ri in flat])
+    owner = np.concatenate([np.full(rings[pi][ri].shape[0], k) for k, (pi, ri) in enumerate(flat)])
+    offsets = np.concatenate([[0], np.cumsum([rings[pi][ri].shape[0] for pi, ri in flat])])
+    from scipy.spatial import cKDTree
+
+    snapped = np.zeros(points.shape[0], dtype=bool)
+    if points.shape[0] == 0:
+        return domain, snapped
+    _, nearest = cKDTree(stacked).query(points, k=1)
+    taken = set()
+    for k, vertex in enumerate(nearest.tolist()):
+        if vertex in taken:
+            continue
+        pi, ri = flat[owner[vertex]]
+        index = vertex - offsets[owner[vertex]]
+        before = rings[pi][ri][index].copy()
+        rings[pi][ri][index] = points[k]
+        candidate = shapely.Polygon(rings[pi][0], rings[pi][1:])
+        if candidate.is_valid:
+            taken.add(vertex)
+            snapped[k] = True
+        else:
+            rings[pi][ri][index] = before
+    polygons = [shapely.Polygon(part[0], part[1:]) for part in rings]
+    return (polygons[0] if len(polygons) == 1 else shapely.MultiPolygon(polygons)), snapped
+
+
+def embedded_lines(breaklines, domain, size: SizeField) -> Tuple[object, List[np.ndarray], str]:
+    """``(domain, lines, note)``: the breaklines (``(k, 3)``, z NaN where none) as chains of
+    element edges for the mesher: noded where they cross, cut where they cross the domain's
+    boundary (the nearest boundary vertex of ``domain`` moved onto each crossing, so the line
+    ends on a boundary node), the pieces in the water resampled at the local element size
+    (their own vertices kept); the note says how much of them is embedded."""
+    from ..shoreline import check_lines, noded_lines, resample_polyline
+
+    lines = noded_lines(check_lines(breaklines))
+    boundary = shapely.boundary(domain)
+    crossings = []
+    for line in lines:
+        hit = shapely.intersection(shapely.LineString(line[:, :2]), boundary)
+        crossings.append(shapely.get_coordinates(hit)[:, :2] if not hit.is_empty else np.zeros((0, 2)))
+    everything = np.concatenate(crossings) if crossings else np.zeros((0, 2))
+    everything = np.unique(everything, axis=0) if everything.size else everything
+    domain, snapped = _snap_ring_vertices(domain, everything)
+    shapely.prepare(domain)
+    boundary = shapely.boundary(domain)
+    shapely.prepare(boundary)
+    finest = float(size.values.min()) / SAMPLES_PER_ELEMENT
+    pieces: List[np.ndarray] = []
+    for line, cut in zip(lines, crossings):
+        for piece in _split_at(line, cut):
+            middle = shapely.LineString(piece[:, :2]).interpolate(0.5, normalized=True)
+            if not shapely.contains(domain, middle):
+                continue
+            vertices = resample_polyline(piece, size.at, finest)
+            points = shapely.points(vertices[:, :2])
+            # A vertex within half an element of the boundary (not on it) would make slivers.
+            near = shapely.distance(boundary, points) < 0.5 * size.at(vertices[:, :2])
+            near[[0, -1]] &= ~shapely.dwithin(boundary, points[[0, -1]], 1e-9 * max(size.values.max(), 1.0))
+            keep = ~near
+            keep[[0, -1]] = True
+            vertices = vertices[keep]
+            chords = shapely.linestrings(np.stack([vertices[:-1, :2], vertices[1:, :2]], axis=1))
+            inside = shapely.covered_by(chords, domain)
+            flags = np.concatenate([[False], inside, [False]]).astype(np.int8)
+            starts, stops = np.flatnonzero(np.diff(flags) == 1), np.flatnonzero(np.diff(flags) == -1)
+            pieces.extend(vertices[first:last + 1] for first, last in zip(starts, stops))
+    total = sum(float(shapely.length(shapely.LineString(line[:, :2]).intersection(domain))) for line in lines)
+    embedded = sum(float(shapely.length(shapely.LineString(piece[:, :2]))) for piece in pieces)
+    note = (f"breaklines: {embedded:.0f} m of the {total:.0f} m in the water embedded as element edges in "
+            f"{len(pieces)} pieces; {int(snapped.sum())} of {snapped.size} shore crossings on a boundary node")
+    return domain, pieces, note
+
+
 def fit(domain, resampled) -> float:
     """The largest distance (m) between the boundaries of ``domain`` and ``resampled``."""
     return float(shapely.hausdorff_distance(shapely.boundary(domain), shapely.boundary(resampled)))
 
 
-__all__ = ["drop_small_parts", "fit", "open_domain", "resample_domain", "resample_polygon", "ring_arrays"]
+__all__ = ["drop_small_parts", "embedded_lines", "fit", "open_domain", "resample_domain", "resample_polygon", "ring_arrays"]

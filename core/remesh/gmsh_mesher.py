@@ -14,7 +14,7 @@ import subprocess
 import sys
 import tempfile
 import time
-from typing import List, Optional, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 import shapely
@@ -109,11 +109,31 @@ def _rings(domain, centre: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarr
     return np.concatenate(chunks), np.asarray(sizes), np.asarray(parts)
 
 
+def _line_arrays(domain, lines: Sequence[np.ndarray], centre: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(points (p, 2), line_sizes (l,), line_part (l,))`` of the lines to embed, shifted by
+    ``centre``, each with the index of the polygon of ``domain`` that holds it."""
+    if not lines:
+        return np.zeros((0, 2)), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
+    parts = list(getattr(domain, "geoms", [domain]))
+    owner = []
+    for line in lines:
+        middle = shapely.Point(line[line.shape[0] // 2, :2])
+        inside = [k for k, part in enumerate(parts) if part.intersects(middle)]
+        owner.append(inside[0] if inside else -1)
+    keep = [k for k, o in enumerate(owner) if o >= 0]
+    points = np.concatenate([lines[k][:, :2] - centre for k in keep]) if keep else np.zeros((0, 2))
+    return points, np.array([lines[k].shape[0] for k in keep], dtype=np.int64), np.array([owner[k] for k in keep],
+                                                                                        dtype=np.int64)
+
+
 def mesh_domain(domain, size: SizeField, *, min_size: float, max_size: float,
-                progress: Optional[Progress] = None, threads: int = 1) -> Tuple[np.ndarray, np.ndarray]:
+                progress: Optional[Progress] = None, threads: int = 1,
+                lines: Sequence[np.ndarray] = ()) -> Tuple[np.ndarray, np.ndarray]:
     """``(nodes (N, 2), triangles (M, 3))``: Gmsh's quality mesh of ``domain`` (a shapely
     (Multi)Polygon whose ring vertices are spaced at the element size: they become the
-    boundary nodes, one element edge per ring segment), sized by ``size``."""
+    boundary nodes, one element edge per ring segment), sized by ``size``. ``lines``: ``(k, 2+)``
+    polylines inside the domain, their vertices spaced at the element size, embedded: each
+    segment becomes one element edge."""
     progress = as_progress(progress)
     require_gmsh()
     expected = estimated_elements(size, domain)
@@ -123,9 +143,11 @@ def mesh_domain(domain, size: SizeField, *, min_size: float, max_size: float,
     west, south, east, north = shapely.bounds(domain)
     centre = np.array([0.5 * (west + east), 0.5 * (south + north)])
     points, ring_sizes, ring_part = _rings(domain, centre)
+    line_points, line_sizes, line_part = _line_arrays(domain, lines, centre)
     with tempfile.TemporaryDirectory(prefix="automesh-gmsh-") as folder:
         source, target = os.path.join(folder, "in.npz"), os.path.join(folder, "out.npz")
         np.savez(source, points=points, ring_sizes=ring_sizes, ring_part=ring_part,
+                 line_points=line_points, line_sizes=line_sizes, line_part=line_part,
                  field_points=size.points - centre, field_triangles=size.triangles, field_values=size.values,
                  min_size=min_size, max_size=max_size, algorithm=FRONTAL_DELAUNAY, threads=threads)
         process = _run([source, target], cwd=folder)
@@ -158,9 +180,15 @@ def _wait(process: subprocess.Popen, progress: Progress, expected: float) -> Non
     except Cancelled:
         process.kill()
         process.wait()
+        for reader in readers:
+            reader.join()
+        process.stdout.close()
+        process.stderr.close()
         raise
     for reader in readers:
         reader.join()
+    process.stdout.close()
+    process.stderr.close()
     if process.returncode != 0:
         said = [line.strip() for line in errors if line.strip()]
         detail = said[-1] if said else f"exit status {process.returncode}"

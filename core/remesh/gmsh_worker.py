@@ -13,7 +13,8 @@ IN.npz: ``points (p, 2)`` every ring's vertices, ring after ring (not closed); `
 ``ring_part (r,)`` the polygon each ring belongs to, its shell first; ``field_points (b, 2)``,
 ``field_triangles (t, 3)``, ``field_values (b,)``: the element size on a background
 triangulation; ``min_size``, ``max_size``, ``algorithm`` (Gmsh's 2D algorithm number),
-``threads``.
+``threads``; ``line_points (q, 2)``, ``line_sizes (l,)``, ``line_part (l,)``: polylines to
+embed in the surface of that polygon (optional).
 OUT.npz: ``nodes (N, 2)``, ``triangles (M, 3)`` 0-based. Progress lines go to stdout
 ("STAGE name"), errors to stderr with exit status 1.
 """
@@ -50,6 +51,30 @@ def _size_view(gmsh, points, triangles, values) -> int:
     return view
 
 
+def _point(geo, point_tags: dict, x, y) -> int:
+    key = (float(x), float(y))
+    if key not in point_tags:
+        point_tags[key] = geo.addPoint(key[0], key[1], 0.0)
+    return point_tags[key]
+
+
+def _add_lines(geo, data, point_tags: dict) -> dict:
+    """The polylines to embed as geometry lines, per polygon part; a vertex shared with another
+    line (where they cross) or with a ring (where a line meets the shore) is one point."""
+    if "line_sizes" not in data.files:
+        return {}
+    points = data["line_points"]
+    embedded = {}
+    offset = 0
+    for size, part in zip(data["line_sizes"].astype(int), data["line_part"].astype(int)):
+        line = points[offset:offset + size]
+        offset += size
+        tags = [_point(geo, point_tags, x, y) for x, y in line]
+        segments = [geo.addLine(a, b) for a, b in zip(tags[:-1], tags[1:]) if a != b]
+        embedded.setdefault(int(part), []).extend(segments)
+    return embedded
+
+
 def _mesh(source: str, target: str) -> None:
     import gmsh
     import numpy as np
@@ -68,16 +93,20 @@ def _mesh(source: str, target: str) -> None:
         loops_of_part = {}
         lines = []
         offset = 0
+        point_tags = {}  # one geometry point per position: embedded lines end on ring points
         for size, part in zip(ring_sizes, ring_part):
             ring = points[offset:offset + size]
             offset += size
-            tags = [geo.addPoint(float(x), float(y), 0.0) for x, y in ring]
+            tags = [_point(geo, point_tags, x, y) for x, y in ring]
             ring_lines = [geo.addLine(tags[i], tags[(i + 1) % size]) for i in range(size)]
             lines.extend(ring_lines)
             loops_of_part.setdefault(int(part), []).append(geo.addCurveLoop(ring_lines))
-        for part in sorted(loops_of_part):
-            geo.addPlaneSurface(loops_of_part[part])
+        surface_of_part = {part: geo.addPlaneSurface(loops_of_part[part]) for part in sorted(loops_of_part)}
+        embedded = _add_lines(geo, data, point_tags)
         geo.synchronize()
+        for part, tags in embedded.items():
+            gmsh.model.mesh.embed(1, tags, 2, surface_of_part[part])
+        lines.extend(tag for tags in embedded.values() for tag in tags)
         # One element per ring segment: the rings were resampled at the element size already,
         # and their vertices become the mesh's boundary nodes exactly.
         for line in lines:

@@ -9,7 +9,7 @@ from ..conftest import ROOT, run_qgis_process
 
 pytestmark = pytest.mark.slow
 SAMPLE_URI = f"delimitedtext://file://{ROOT}/samples/harbour.csv?type=csv&delimiter=,&xField=lon&yField=lat&crs=EPSG:4326"
-ALGORITHMS = ["generatemesh", "detectboundary", "meshwithinboundary", "exportadh", "importadh"]
+ALGORITHMS = ["generatemesh", "rastermesh", "detectboundary", "meshwithinboundary", "exportadh", "importadh"]
 
 
 def test_list_shows_the_provider_and_algorithms():
@@ -186,3 +186,51 @@ def test_a_quality_mesh_through_qgis_process_and_the_model(tmp_path):
              f"export_adh:AdH mesh file={tmp_path / 'step.2dm'}")
     step_rows, _ = mesh_rows(tmp_path / "sm.gpkg")
     assert abs(len(step_rows) - len(rows)) <= 0.02 * len(rows), "the model's quality mesh is the same size"
+
+
+def test_a_raster_through_qgis_process(tmp_path):
+    from ..algorithms.test_user_data import bay, write_tiff
+
+    tiff = write_tiff(tmp_path / "bay.tif", bay())
+    answer = run_json("automesh:rastermesh", "--", f"INPUT={tiff}", f"OUTPUT_MESH={tmp_path / 'r.gpkg'}",
+                      f"OUTPUT_ADH={tmp_path / 'r.2dm'}")
+    rows, _ = mesh_rows(tmp_path / "r.gpkg")
+    assert len(rows) == answer["results"]["ELEMENT_COUNT"] > 0
+    bad = run_qgis_process("run", "automesh:rastermesh", "--", f"INPUT={tiff}", "SHORELINE_LEVEL=900",
+                           f"OUTPUT_MESH={tmp_path / 'bad.gpkg'}")
+    assert bad.returncode != 0 and "SHORELINE_LEVEL 900" in bad.stdout + bad.stderr
+    assert "Traceback" not in bad.stdout + bad.stderr
+
+
+def test_land_and_breaklines_through_qgis_process_and_the_model(tmp_path):
+    from automesh.core.engine import pythoncdt_version
+
+    if pythoncdt_version() is None:
+        pytest.skip("PythonCDT is not installed (tools/setup.sh does)")
+    lonlat = np.loadtxt(ROOT / "samples" / "harbour.csv", delimiter=",", skiprows=1, usecols=(1, 2))
+    (west, south), (east, north) = lonlat.min(axis=0), lonlat.max(axis=0)
+    middle = 0.5 * (west + east), 0.5 * (south + north)
+    size = 0.08 * (east - west), 0.08 * (north - south)
+    land = tmp_path / "land.geojson"
+    land.write_text(json.dumps({"type": "FeatureCollection", "features": [{"type": "Feature", "properties": {},
+        "geometry": {"type": "Polygon", "coordinates": [[
+            [middle[0] - size[0], middle[1] - size[1]], [middle[0] + size[0], middle[1] - size[1]],
+            [middle[0] + size[0], middle[1] + size[1]], [middle[0] - size[0], middle[1] + size[1]],
+            [middle[0] - size[0], middle[1] - size[1]]]]}}]}))
+    lines = tmp_path / "lines.geojson"
+    lines.write_text(json.dumps({"type": "FeatureCollection", "features": [{"type": "Feature", "properties": {},
+        "geometry": {"type": "LineString", "coordinates": [[west + 0.2 * (east - west), south + 0.3 * (north - south)],
+                                                           [east - 0.2 * (east - west), south + 0.35 * (north - south)]]}}]}))
+    answer = run_json("automesh:generatemesh", "--", f"INPUT={SAMPLE_URI}", "Z_FIELD=depth", f"LAND={land}",
+                      f"BREAKLINES={lines}", f"OUTPUT_MESH={tmp_path / 'm.gpkg'}", f"OUTPUT_DROPPED={tmp_path / 'd.gpkg'}")
+    plain = run_json("automesh:generatemesh", "--", f"INPUT={SAMPLE_URI}", "Z_FIELD=depth",
+                     f"OUTPUT_MESH={tmp_path / 'p.gpkg'}")
+    assert answer["results"]["DROPPED_COUNT"] > plain["results"]["DROPPED_COUNT"]  # the soundings on land
+    model = ROOT / "models" / "automesh_step_by_step.model3"
+    step = run_json(str(model), "--", f"INPUT={SAMPLE_URI}", "Z_FIELD=depth", f"LAND={land}", f"BREAKLINES={lines}",
+                    f"detect_boundary:Boundary={tmp_path / 'sb.gpkg'}", f"mesh_within_boundary:Mesh={tmp_path / 'sm.gpkg'}",
+                    f"mesh_within_boundary:Dropped nodes={tmp_path / 'sd.gpkg'}",
+                    f"export_adh:AdH mesh file={tmp_path / 'step.2dm'}")
+    step_rows, _ = mesh_rows(tmp_path / "sm.gpkg")
+    rows, _ = mesh_rows(tmp_path / "m.gpkg")
+    assert abs(len(step_rows) - len(rows)) <= 0.02 * len(rows), step

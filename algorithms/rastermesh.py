@@ -1,0 +1,162 @@
+"""automesh:rastermesh: a mesh of the water of a bathymetry raster, its wet mask the boundary."""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+from qgis.core import (
+    QgsProcessingParameterBand,
+    QgsProcessingParameterCrs,
+    QgsProcessingParameterFeatureSource,
+    QgsProcessingParameterNumber,
+    QgsProcessingParameterRasterLayer,
+)
+
+from ..core.raster import Grid, raster_mesh
+from . import compat
+from .adh_output import export_adh_files
+from .base import AutoMeshAlgorithm
+from .layers import (
+    PointSet,
+    core_progress,
+    crs_for_core,
+    multi_step,
+    raster_target_crs,
+    read_breaklines,
+    read_raster,
+)
+from .mesh_outputs import add_mesh_outputs, write_mesh_outputs
+from .parameters import (
+    QUALITY_HELP,
+    QualityParameterNames,
+    ShorelineParameterNames,
+    add_adh_parameters,
+    add_numbering_parameter,
+    add_quality_parameters,
+    adh_choice,
+    check_quality_parameters,
+    numbering_choice,
+    quality_choice,
+)
+
+HELP = """
+<p>Meshes the water of a bathymetry or topobathy raster (GEBCO, NOAA coastal relief or CUDEM
+tiles, a lidar DEM): the water is every cell whose bed lies below the shoreline level, and its
+boundary is that wet mask itself, polygonised exactly at the cell size (every island and separate
+water body as the raster shows it). The same outputs and AdH files as <i>Generate mesh from
+scatter set</i>.</p>
+<h3>Parameters</h3>
+<ul>
+<li><b>Bathymetry raster</b> (INPUT) and <b>band</b> (BAND). Nodata cells are neither water nor
+mesh.</li>
+<li><b>Depth convention</b> (DEPTH_CONVENTION): 0 = the values are depths, positive down; 1 = bed
+elevations, positive up.</li>
+<li><b>Shoreline level</b> (SHORELINE_LEVEL): water where the bed elevation is below it (0 by
+default; it must lie within the raster's range).</li>
+<li><b>Minimum area</b> (MIN_AREA, cells): water bodies smaller than this are left out (reported
+as dropped cells) and islands smaller than this are meshed over: pixel noise. Cells that meet only
+at a corner are joined through a cell beside them, so every ring is simple.</li>
+<li><b>Stride</b> (STRIDE, NODES=0): the centre of every STRIDE-th wet cell in each direction is a
+node (1 = every cell); the rings keep the cell size's shape, with vertices STRIDE cells apart.</li>
+<li><b>Target CRS</b> (TARGET_CRS): empty = the raster's CRS when projected in metres, else its
+UTM zone.</li>
+""" + QUALITY_HELP.replace("soundings", "wet cells").replace("depths from the wet cells", "depths sampled "
+                           "from the raster") + """
+<li><b>Breaklines</b> (BREAKLINES, optional lines, NODES=1): lines the element edges follow.</li>
+<li>MATERIAL, NUMBERING, WATER_SURFACE: as in <i>Generate mesh from scatter set</i>.</li>
+</ul>
+<h3>Outputs</h3>
+<ul><li>OUTPUT_BOUNDARY (the wet polygon), OUTPUT_MESH, OUTPUT_DROPPED (cells of the water bodies
+left out; node_id is the cell's 1-based number, row by row), OUTPUT_NODES, OUTPUT_ADH: as in
+<i>Generate mesh from scatter set</i>.</li></ul>
+"""
+
+
+class RasterMesh(QualityParameterNames, ShorelineParameterNames, AutoMeshAlgorithm):
+    INPUT = "INPUT"
+    BAND = "BAND"
+    DEPTH_CONVENTION = "DEPTH_CONVENTION"
+    WATER_SURFACE = "WATER_SURFACE"
+    SHORELINE_LEVEL = "SHORELINE_LEVEL"
+    MIN_AREA = "MIN_AREA"
+    STRIDE = "STRIDE"
+    TARGET_CRS = "TARGET_CRS"
+    MATERIAL = "MATERIAL"
+    NUMBERING = "NUMBERING"
+    OUTPUT_BOUNDARY = "OUTPUT_BOUNDARY"
+    OUTPUT_MESH = "OUTPUT_MESH"
+    OUTPUT_DROPPED = "OUTPUT_DROPPED"
+    OUTPUT_NODES = "OUTPUT_NODES"
+    OUTPUT_ADH = "OUTPUT_ADH"
+
+    NAME = "rastermesh"
+    DISPLAY_NAME = "Generate mesh from bathymetry raster"
+    HELP = HELP
+
+    def initAlgorithm(self, config=None):  # noqa: N802
+        self.addParameter(QgsProcessingParameterRasterLayer(self.INPUT, self.tr("Bathymetry raster")))
+        self.addParameter(QgsProcessingParameterBand(self.BAND, self.tr("Band"), defaultValue=1,
+                                                     parentLayerParameterName=self.INPUT, optional=True))
+        add_adh_parameters(self, advanced=False)
+        self.addParameter(QgsProcessingParameterNumber(
+            self.SHORELINE_LEVEL, self.tr("Shoreline level (water where the bed elevation is below it)"),
+            type=compat.NUMBER_DOUBLE, defaultValue=0.0))
+        self.addParameter(QgsProcessingParameterNumber(
+            self.MIN_AREA, self.tr("Minimum island or water body area (cells)"), type=compat.NUMBER_INTEGER,
+            defaultValue=4, minValue=1))
+        self.addParameter(QgsProcessingParameterNumber(
+            self.STRIDE, self.tr("Stride: every n-th wet cell is a node (NODES=0)"), type=compat.NUMBER_INTEGER,
+            defaultValue=1, minValue=1))
+        self.addParameter(QgsProcessingParameterCrs(
+            self.TARGET_CRS, self.tr("Target CRS, projected in metres (empty: raster CRS or UTM zone)"), optional=True))
+        self.addParameter(QgsProcessingParameterNumber(
+            self.MATERIAL, self.tr("Material"), type=compat.NUMBER_INTEGER, defaultValue=1, minValue=1))
+        add_quality_parameters(self)
+        self.addParameter(QgsProcessingParameterFeatureSource(
+            self.BREAKLINES, self.tr("Breaklines (NODES=1: element edges follow them)"), [compat.SOURCE_LINE],
+            optional=True))
+        add_numbering_parameter(self)
+        add_mesh_outputs(self, dropped="Dropped cells", nodes="Mesh nodes (AdH id)")
+
+    def checkParameterValues(self, parameters, context):  # noqa: N802
+        ok, message = check_quality_parameters(self, parameters, context)
+        if ok and parameters.get(self.BREAKLINES) and quality_choice(self, parameters, context) is None:
+            return False, "BREAKLINES with a raster are followed by the quality mesh: set NODES=1 (needs Gmsh)"
+        return (ok, message) if not ok else super().checkParameterValues(parameters, context)
+
+    def run_algorithm(self, parameters, context, feedback):
+        started = time.perf_counter()
+        quality = quality_choice(self, parameters, context)
+        z_is_depth, surface = adh_choice(self, parameters, context)
+        numbering = numbering_choice(self, parameters, context)
+        layer = self.parameterAsRasterLayer(parameters, self.INPUT, context)
+        band = self.parameterAsInt(parameters, self.BAND, context) or 1
+        adh_path = self.parameterAsFileOutput(parameters, self.OUTPUT_ADH, context)
+        steps = multi_step(4, feedback)
+        steps.setCurrentStep(0)
+        values, (x0, y0, dx, dy) = read_raster(layer, band, steps)
+        target = raster_target_crs(layer, self.parameterAsCrs(parameters, self.TARGET_CRS, context), steps)
+        breaklines = read_breaklines(self, parameters, target, context)
+        grid = Grid(values=values, x0=x0, y0=y0, dx=dx, dy=dy, crs=crs_for_core(layer.crs()))
+        feedback.pushInfo(f"reading: {time.perf_counter() - started:.1f} s")
+
+        steps.setCurrentStep(1)
+        mesh = raster_mesh(
+            grid, shoreline_level=self.parameterAsDouble(parameters, self.SHORELINE_LEVEL, context),
+            z_is_depth=z_is_depth, min_area_cells=self.parameterAsInt(parameters, self.MIN_AREA, context),
+            stride=self.parameterAsInt(parameters, self.STRIDE, context), quality=quality,
+            target_crs=crs_for_core(target), material=self.parameterAsInt(parameters, self.MATERIAL, context),
+            numbering=numbering, progress=core_progress(steps), breaklines=breaklines)
+        feedback.pushInfo(f"mesh: {mesh.summary()} ({time.perf_counter() - started:.1f} s)")
+
+        steps.setCurrentStep(2)
+        cells = PointSet(xyz=np.zeros((0, 3)), fids=range(values.size), crs=target)  # fid: the cell's index
+        results = write_mesh_outputs(self, parameters, context, mesh, cells, target, steps, "dropped cells")
+        steps.setCurrentStep(3)
+        if adh_path:
+            files = export_adh_files(adh_path, mesh, water_surface=surface, context=context, feedback=feedback)
+            results[self.OUTPUT_ADH] = files["mesh"]
+        feedback.setProgress(100)
+        feedback.pushInfo(f"done in {time.perf_counter() - started:.1f} s")
+        return results

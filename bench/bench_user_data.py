@@ -1,0 +1,239 @@
+"""What the user already has: bathymetry rasters, shorelines (WATER, LAND) and breaklines, on
+the real meshes of ../shared/data/real.
+
+    .venv/bin/python bench/bench_user_data.py [--pictures docs/images] [--columns 1500] [--speed 4000]
+
+Tables:
+  raster      each real mesh rasterised (its bed linear on its triangles, land 5 m above the
+              shoreline outside it); ``rastermesh`` NODES=0 against the polygon of the wet cells
+              (GDAL's Polygonize, an independent tracing): iou, web, islands at least two cells
+              wide left open, elements, seconds; NODES=1 at 8 cells: elements, quality, seconds
+  shoreline   the human mesh's outline as WATER, and its complement as LAND, on its own nodes
+              (NODES=0, adaptive): iou and web against the human mesh, beside no shoreline
+  breaklines  lines across each real mesh (its long axis and diagonals): share of their length
+              that is a chain of element edges, and elements they cross, NODES=0 and NODES=1
+  speed       (--speed N) an N x N raster of the largest case, NODES=1: seconds and peak memory
+"""
+
+from __future__ import annotations
+
+import argparse
+import resource
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import shapely
+
+HERE = Path(__file__).resolve().parent
+ROOT = HERE.parent
+sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(ROOT / "tools"))
+
+import realdata  # noqa: E402
+from bench_fidelity import domain_of, picture, score  # noqa: E402
+from machine import machine_line  # noqa: E402
+
+from automesh.core import generate_mesh  # noqa: E402
+from automesh.core.raster import Grid, raster_mesh  # noqa: E402
+from automesh.core.remesh import QualityOptions, quality_mesh  # noqa: E402
+from automesh.core.shoreline import Shoreline  # noqa: E402
+
+
+def wet_cells_polygon(values: np.ndarray, x0: float, y0: float, cell: float):
+    """The wet cells (depth > 0) as polygons, traced by GDAL's Polygonize (4-connected)."""
+    from osgeo import gdal, ogr
+
+    rows, cols = values.shape
+    raster = gdal.GetDriverByName("MEM").Create("", cols, rows, 1, gdal.GDT_Byte)
+    raster.SetGeoTransform((x0, cell, 0.0, y0, 0.0, -cell))
+    band = raster.GetRasterBand(1)
+    band.WriteArray((values > 0).astype(np.uint8))
+    vector = ogr.GetDriverByName("Memory").CreateDataSource("")
+    layer = vector.CreateLayer("wet")
+    layer.CreateField(ogr.FieldDefn("wet", ogr.OFTInteger))
+    gdal.Polygonize(band, band, layer, 0)
+    polygons = [shapely.from_wkb(bytes(f.GetGeometryRef().ExportToWkb())) for f in layer if f.GetField(0) == 1]
+    return shapely.union_all(polygons)
+
+
+def wide_islands(truth, cell: float) -> list:
+    """The holes of ``truth`` at least two cells wide (a disk of one cell fits in them)."""
+    holes = [shapely.Polygon(r.coords) for p in getattr(truth, "geoms", [truth]) for r in p.interiors]
+    return [h for h in holes if not h.buffer(-0.999 * cell).is_empty]
+
+
+def peak_mb() -> float:
+    own = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+    child = resource.getrusage(resource.RUSAGE_CHILDREN).ru_maxrss
+    return max(own, child) / 1024.0
+
+
+def raster_table(columns: int, pictures) -> None:
+    print(f"\n### Rasters made from the real meshes ({columns} cells across)\n")
+    print("| case | cells | wet | NODES=0: iou | web | wide islands open | elements | s | NODES=1 (8 cells): "
+          "elements | min angle | s |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    for label, xyz, triangles in realdata.human_meshes():
+        values, (x0, y0, cell) = realdata.rasterised(xyz, triangles, columns)
+        truth = wet_cells_polygon(values, x0, y0, cell)
+        grid = Grid(values=values, x0=x0, y0=y0, dx=cell, dy=cell, crs=None)
+        started = time.perf_counter()
+        mesh = raster_mesh(grid)
+        seconds = time.perf_counter() - started
+        metrics, domain = score(mesh.nodes[:, :2], mesh.triangles, truth)
+        islands = wide_islands(truth, cell)
+        opened = sum(shapely.area(shapely.intersection(h, domain)) < 0.5 * h.area for h in islands)
+        started = time.perf_counter()
+        quality = raster_mesh(grid, quality=QualityOptions(element_size=8 * cell))
+        q_seconds = time.perf_counter() - started
+        print(f"| {label} | {values.size:,} | {int((values > 0).sum()):,} | {metrics['iou']:.5f} | {metrics['web']:.5f} "
+              f"| {opened}/{len(islands)} | {mesh.triangles.shape[0]:,} | {seconds:.1f} | "
+              f"{quality.triangles.shape[0]:,} | {quality.quality['min_angle'].min():.1f} | {q_seconds:.1f} |")
+        if pictures:
+            picture(pictures / f"raster_{label.split()[0].lower()}.png", f"{label}, raster of {cell:.0f} m cells",
+                    mesh.nodes[:, :2], mesh.triangles, truth, domain, what="rastermesh NODES=0")
+
+
+def shoreline_table() -> None:
+    print("\n### The human mesh's outline given as WATER (or its complement as LAND), NODES=0\n")
+    print("| case | none: iou | web | WATER: iou | web | dropped | LAND: iou | web | dropped |")
+    print("|---|---|---|---|---|---|---|---|---|")
+    for label, xyz, triangles in realdata.human_meshes():
+        truth = domain_of(xyz[:, :2], triangles)
+        land = shapely.difference(shapely.box(*shapely.bounds(truth)).buffer(1000.0), truth)
+        row = [label]
+        for shoreline in (None, Shoreline(water=truth), Shoreline(land=land)):
+            mesh = generate_mesh(xyz, shoreline=shoreline)
+            metrics, _ = score(mesh.nodes[:, :2], mesh.triangles, truth)
+            row += [f"{metrics['iou']:.5f}", f"{metrics['web']:.5f}"]
+            if shoreline is not None:
+                row.append(str(mesh.dropped_rows.size))
+        print("| " + " | ".join(row) + " |")
+
+
+def crossing_lines(xyz: np.ndarray) -> list:
+    """Three lines across the data: the long axis of its extent and the two diagonals (shrunk to
+    the middle 80%)."""
+    west, south = xyz[:, :2].min(axis=0)
+    east, north = xyz[:, :2].max(axis=0)
+    middle = np.array([0.5 * (west + east), 0.5 * (south + north)])
+    half = 0.4 * np.array([east - west, north - south])
+    ends = [([-half[0], 0.0], [half[0], 0.0]), ([-half[0], -half[1]], [half[0], half[1]]),
+            ([-half[0], half[1]], [half[0], -half[1]])]
+    return [np.array([middle + a, middle + b]) for a, b in ends]
+
+
+def breakline_report(mesh, lines, tolerance: float) -> tuple:
+    """``(share of the lines' length inside the mesh that lies on element edges, elements the
+    lines cross)``."""
+    triangles = shapely.polygons(mesh.nodes[mesh.triangles][:, :, :2])
+    domain = domain_of(mesh.nodes[:, :2], mesh.triangles)
+    tree = shapely.STRtree(triangles)
+    t = mesh.triangles
+    edges = np.unique(np.sort(np.vstack([t[:, [0, 1]], t[:, [1, 2]], t[:, [2, 0]]]), axis=1), axis=0)
+    segments = shapely.linestrings(mesh.nodes[edges][:, :, :2])
+    edge_tree = shapely.STRtree(segments)
+    inside_length = on_edges = 0.0
+    crossed = 0
+    for line in lines:
+        geometry = shapely.intersection(shapely.LineString(line[:, :2]), domain)
+        inside_length += geometry.length
+        shrunk = shapely.buffer(triangles[tree.query(geometry, predicate="intersects")], -tolerance)
+        crossed += int(shapely.intersects(shrunk, geometry).sum())
+        hits = edge_tree.query(geometry, predicate="dwithin", distance=tolerance)
+        ends = mesh.nodes[edges[hits]][:, :, :2]
+        near = (shapely.distance(geometry, shapely.points(ends[:, 0])) < tolerance) & \
+            (shapely.distance(geometry, shapely.points(ends[:, 1])) < tolerance)
+        on_edges += float(shapely.length(segments[hits[near]]).sum())
+    return on_edges / max(inside_length, 1e-12), crossed
+
+
+def breakline_picture(path: Path, label: str, meshes, lines) -> None:
+    """The two meshes side by side round the middle of the first line, the lines in red."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    middle = lines[1].mean(axis=0)
+    half = 0.05 * float(np.hypot(*(lines[1][1] - lines[1][0])))
+    fig, axes = plt.subplots(1, 2, figsize=(14, 7))
+    for ax, (title, mesh) in zip(axes, meshes):
+        xy = mesh.nodes[:, :2]
+        near = np.abs(xy[mesh.triangles].mean(axis=1) - middle).max(axis=1) < 1.5 * half
+        ax.triplot(xy[:, 0], xy[:, 1], mesh.triangles[near], linewidth=0.3, color="0.3")
+        for line in lines:
+            ax.plot(line[:, 0], line[:, 1], color="#e31a1c", linewidth=1.2)
+        ax.set_xlim(middle[0] - half, middle[0] + half)
+        ax.set_ylim(middle[1] - half, middle[1] + half)
+        ax.set_aspect("equal")
+        ax.set_axis_off()
+        ax.set_title(f"{label}: {title}", fontsize=10)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=90)
+    plt.close(fig)
+
+
+def breakline_table(pictures=None) -> None:
+    print("\n### Breaklines across the real meshes (long axis and diagonals)\n")
+    print("| case | NODES=0: on element edges | elements crossed | NODES=1: on element edges | elements crossed |")
+    print("|---|---|---|---|---|")
+    for label, xyz, _ in realdata.human_meshes():
+        lines = crossing_lines(xyz)
+        tolerance = 1e-6 * float(np.ptp(xyz[:, :2], axis=0).max())
+        soundings = generate_mesh(xyz, breaklines=lines)
+        share0, crossed0 = breakline_report(soundings, lines, tolerance)
+        plain = generate_mesh(xyz)
+        edges = np.hypot(*(plain.nodes[plain.triangles[:, 0], :2] - plain.nodes[plain.triangles[:, 1], :2]).T)
+        quality = quality_mesh(plain, options=QualityOptions(element_size=float(np.median(edges)) * 2),
+                               breaklines=lines)
+        share1, crossed1 = breakline_report(quality, lines, tolerance)
+        print(f"| {label} | {share0:.4f} | {crossed0} | {share1:.4f} | {crossed1} |")
+        if pictures and label.startswith("Shinnecock"):
+            breakline_picture(pictures / "breaklines_shinnecock.png", label,
+                              [("NODES=0, the soundings and the lines' vertices", soundings),
+                               ("NODES=1, the lines embedded", quality)], lines)
+
+
+def speed_table(size: int) -> None:
+    print(f"\n### A {size} x {size} raster ({size * size / 1e6:.0f}M cells), NODES=1\n")
+    label, xyz, triangles = max(realdata.human_meshes(), key=lambda case: shapely.area(
+        shapely.box(*case[1][:, :2].min(axis=0), *case[1][:, :2].max(axis=0))))
+    values, (x0, y0, cell) = realdata.rasterised(xyz, triangles, size)
+    values = values[:size]
+    grid = Grid(values=values, x0=x0, y0=y0, dx=cell, dy=cell, crs=None)
+    print(f"{label}, {values.shape[0]} x {values.shape[1]} cells of {cell:.1f} m, {int((values > 0).sum()):,} wet\n")
+    print("| element size | elements | min angle | s | peak MB |")
+    print("|---|---|---|---|---|")
+    for cells in (16, 8):
+        started = time.perf_counter()
+        mesh = raster_mesh(grid, quality=QualityOptions(element_size=cells * cell))
+        seconds = time.perf_counter() - started
+        print(f"| {cells} cells ({cells * cell:.0f} m) | {mesh.triangles.shape[0]:,} | "
+              f"{mesh.quality['min_angle'].min():.1f} | {seconds:.1f} | {peak_mb():.0f} |")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--pictures", type=Path, help="folder for the raster pictures")
+    parser.add_argument("--columns", type=int, default=1500, help="raster cells across each real mesh")
+    parser.add_argument("--speed", type=int, default=0, help="also mesh an N x N raster with NODES=1")
+    parser.add_argument("--tables", default="raster,shoreline,breaklines")
+    args = parser.parse_args()
+    print(machine_line())
+    tables = set(args.tables.split(","))
+    if "raster" in tables:
+        raster_table(args.columns, args.pictures)
+    if "shoreline" in tables:
+        shoreline_table()
+    if "breaklines" in tables:
+        breakline_table(args.pictures)
+    if args.speed:
+        speed_table(args.speed)
+
+
+if __name__ == "__main__":
+    main()

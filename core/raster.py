@@ -1,0 +1,379 @@
+"""Meshes from a bathymetry raster: the wet mask is the boundary.
+
+A cell is water where its bed is below the shoreline level. Its mask is polygonised exactly at
+the cell size (every island and separate water body as the raster has it), after water bodies and
+islands smaller than a few cells (pixel noise) are removed and reported, and after cells that
+touch only at a corner are joined (so every ring is simple). Then either the wet cell centres
+(every ``stride``-th) and the ring vertices are the nodes, triangulated inside the rings
+(constrained Delaunay), or the quality mesh of :mod:`.remesh` fills the polygon, its depths
+sampled from the raster (bilinear, on wet cells only).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, replace
+from typing import List, Optional, Sequence, Tuple
+
+import numpy as np
+import shapely
+from scipy import ndimage
+
+from .crs import is_geographic, transform_xy
+from .mesh import NO_ROW, Mesh
+from .progress import Progress, as_progress
+
+SMALL_WATER = "in a water body smaller than MIN_AREA cells"
+MAX_PINCH_ROUNDS = 50
+MAX_BACKGROUND_SAMPLES = 1_000_000  # raster cells the quality mesh's size function is built on, at most
+NEAR_RING = 0.35  # with STRIDE > 1, centres nearer the rings than this many node spacings are left out
+
+
+@dataclass(frozen=True)
+class Grid:
+    """A north-up raster band. ``values (rows, cols) float64``: NaN where there is no data; cell
+    ``(r, c)`` spans x from ``x0 + c * dx`` to ``x0 + (c + 1) * dx`` and y from ``y0 - r * dy``
+    down to ``y0 - (r + 1) * dy`` (``dx``, ``dy`` > 0). ``crs``: authority id or WKT."""
+
+    values: np.ndarray
+    x0: float
+    y0: float
+    dx: float
+    dy: float
+    crs: Optional[str] = None
+
+    def __post_init__(self) -> None:
+        if self.values.ndim != 2 or min(self.values.shape) < 2:
+            raise ValueError(f"the raster must have at least 2 x 2 cells, not {self.values.shape}")
+        if not (self.dx > 0 and self.dy > 0 and math.isfinite(self.dx) and math.isfinite(self.dy)):
+            raise ValueError("the raster's cells must have a positive size and rows running north to south "
+                             "(a rotated or south-up raster: warp it first, e.g. with 'Warp (reproject)')")
+
+    def centres(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """``(k, 2)``: the centres of the cells ``(rows[i], cols[i])``."""
+        return np.column_stack([self.x0 + (cols + 0.5) * self.dx, self.y0 - (rows + 0.5) * self.dy])
+
+    def sample(self, xy: np.ndarray, valid: np.ndarray) -> np.ndarray:
+        """``(q,)``: the values at ``xy (q, 2)`` (the grid's CRS), bilinear between the four
+        nearest cell centres, on the ``valid (rows, cols)`` cells only (their weights scaled to
+        one); the nearest valid cell's value where none of the four is valid."""
+        rows, cols = self.values.shape
+        fc = (xy[:, 0] - self.x0) / self.dx - 0.5
+        fr = (self.y0 - xy[:, 1]) / self.dy - 0.5
+        c0, r0 = np.floor(fc).astype(np.int64), np.floor(fr).astype(np.int64)
+        tc, tr = fc - c0, fr - r0
+        total = np.zeros(xy.shape[0])
+        weight = np.zeros(xy.shape[0])
+        for dr, dc, w in ((0, 0, (1 - tr) * (1 - tc)), (0, 1, (1 - tr) * tc), (1, 0, tr * (1 - tc)), (1, 1, tr * tc)):
+            r, c = r0 + dr, c0 + dc
+            inside = (r >= 0) & (r < rows) & (c >= 0) & (c < cols)
+            rr, cc = np.clip(r, 0, rows - 1), np.clip(c, 0, cols - 1)
+            ok = inside & valid[rr, cc]
+            total += np.where(ok, w * np.where(ok, self.values[rr, cc], 0.0), 0.0)
+            weight += np.where(ok, w, 0.0)
+        out = np.full(xy.shape[0], np.nan)
+        good = weight > 1e-12
+        out[good] = total[good] / weight[good]
+        if (~good).any():
+            from scipy.spatial import cKDTree
+
+            vr, vc = np.nonzero(valid)
+            tree = cKDTree(np.column_stack([vr, vc]))
+            _, nearest = tree.query(np.column_stack([fr[~good], fc[~good]]), k=1)
+            out[~good] = self.values[vr[nearest], vc[nearest]]
+        return out
+
+
+@dataclass(frozen=True)
+class WetMask:
+    """The water of a raster. ``wet (rows, cols) bool``: the cells meshed; ``values``: the
+    raster's values with the filled cells (noise islands, corner joins) given the nearest wet
+    value where they had none; ``dropped (d,)`` flat indices of wet cells of water bodies too
+    small to mesh; ``notes``: what was removed or joined, for the log."""
+
+    wet: np.ndarray
+    values: np.ndarray
+    dropped: np.ndarray
+    notes: Tuple[str, ...]
+
+
+def wet_mask(grid: Grid, shoreline_level: float = 0.0, z_is_depth: bool = True, min_area_cells: int = 4) -> WetMask:
+    """The cells below ``shoreline_level`` (bed elevation: ``-value`` when the values are
+    depths), without water bodies smaller than ``min_area_cells`` (dropped) and with islands
+    that small filled; cells that meet only at a corner are joined through one of the dry cells
+    beside them, so that the water is one polygon wherever it connects."""
+    values = grid.values
+    finite = np.isfinite(values)
+    if not finite.any():
+        raise ValueError("the raster has no data (every cell is nodata); check the band and its nodata value")
+    elevation = np.where(finite, -values if z_is_depth else values, np.nan)
+    low, high = float(np.nanmin(elevation)), float(np.nanmax(elevation))
+    if not (low < shoreline_level <= high):
+        side = "at or below the lowest bed" if shoreline_level <= low else "above the highest bed"
+        what = "every cell is land" if shoreline_level <= low else "no cell is land"
+        raise ValueError(f"SHORELINE_LEVEL {shoreline_level:g} is {side} elevation in the raster ({low:g} to "
+                         f"{high:g}; {what}); give a level inside that range (0 for a raster whose 0 is the "
+                         "shoreline), or check DEPTH_CONVENTION")
+    wet = finite & (elevation < shoreline_level)
+    notes: List[str] = []
+    labels, count = ndimage.label(wet)
+    sizes = np.bincount(labels.ravel(), minlength=count + 1)
+    small = sizes < min_area_cells
+    small[0] = False
+    dropped = np.flatnonzero(small[labels].ravel())
+    if dropped.size:
+        notes.append(f"{int(small.sum())} water bodies smaller than {min_area_cells} cells left out "
+                     f"({dropped.size} cells)")
+        wet = wet & ~small[labels]
+    dry_labels, dry_count = ndimage.label(~wet, structure=np.ones((3, 3), dtype=bool))
+    dry_sizes = np.bincount(dry_labels.ravel(), minlength=dry_count + 1)
+    edge = np.unique(np.concatenate([dry_labels[0], dry_labels[-1], dry_labels[:, 0], dry_labels[:, -1]]))
+    fill = dry_sizes < min_area_cells
+    fill[0] = False
+    fill[edge] = False
+    filled = fill[dry_labels]
+    if filled.any():
+        notes.append(f"{int(fill.sum())} islands smaller than {min_area_cells} cells meshed over "
+                     f"({int(filled.sum())} cells)")
+        wet = wet | filled
+    joined = np.zeros_like(wet)
+    for _ in range(MAX_PINCH_ROUNDS):
+        a, b, c, d = wet[:-1, :-1], wet[:-1, 1:], wet[1:, :-1], wet[1:, 1:]
+        pinch_down = a & d & ~b & ~c  # wet top-left and bottom-right only
+        pinch_up = b & c & ~a & ~d
+        if not (pinch_down.any() or pinch_up.any()):
+            break
+        for blocks, shift in ((pinch_down, 1), (pinch_up, 0)):  # a dry cell of the top row joins them
+            r, q = np.nonzero(blocks)
+            wet[r, q + shift] = True
+            joined[r, q + shift] = True
+    if joined.any():
+        notes.append(f"{int(joined.sum())} cells added where water cells met only at a corner")
+    values = values.copy()
+    no_value = wet & ~finite
+    if no_value.any():
+        _, (nr, nc) = ndimage.distance_transform_edt(~(wet & finite), return_indices=True)
+        values[no_value] = values[nr[no_value], nc[no_value]]
+    return WetMask(wet=wet, values=values, dropped=dropped, notes=tuple(notes))
+
+
+def mask_polygon(grid: Grid, wet: np.ndarray):
+    """The wet cells as one shapely (Multi)Polygon in the grid's CRS, vertices at the cell
+    corners where the boundary turns (every island a hole, every water body a part)."""
+    rows, cols = wet.shape
+    padded = np.zeros((rows + 2, cols + 2), dtype=bool)
+    padded[1:-1, 1:-1] = wet
+    segments = []
+    # Horizontal cell edges: between padded rows i and i + 1 lies the grid line y0 - i * dy.
+    change = padded[:-1, 1:-1] != padded[1:, 1:-1]
+    side = padded[1:, 1:-1]  # which side is wet: runs break where it flips (never, once pinches are joined)
+    segments.append(_runs(change, side, lambda line, first, last: ((grid.x0 + first * grid.dx, grid.y0 - line * grid.dy),
+                                                                   (grid.x0 + last * grid.dx, grid.y0 - line * grid.dy))))
+    change = padded[1:-1, :-1] != padded[1:-1, 1:]
+    side = padded[1:-1, 1:]
+    segments.append(_runs(change.T, side.T, lambda line, first, last: ((grid.x0 + line * grid.dx, grid.y0 - first * grid.dy),
+                                                                       (grid.x0 + line * grid.dx, grid.y0 - last * grid.dy))))
+    lines = shapely.linestrings(np.concatenate(segments))
+    faces = shapely.get_parts(shapely.polygonize(lines.tolist()))
+    inner = shapely.point_on_surface(faces)
+    coords = shapely.get_coordinates(inner)
+    c = np.clip(np.floor((coords[:, 0] - grid.x0) / grid.dx).astype(np.int64), 0, cols - 1)
+    r = np.clip(np.floor((grid.y0 - coords[:, 1]) / grid.dy).astype(np.int64), 0, rows - 1)
+    water = faces[wet[r, c]]
+    if water.size == 0:
+        raise ValueError("no water is left in the raster after small water bodies were removed; lower MIN_AREA")
+    polygon = shapely.union_all(water) if water.size > 1 else water[0]
+    return shapely.normalize(polygon)
+
+
+def _runs(change: np.ndarray, side: np.ndarray, ends) -> np.ndarray:
+    """``(s, 2, 2)``: maximal runs of ``change`` along each row with the same ``side``, as
+    segments ``ends(row, first, last)`` (cell-edge indices)."""
+    out = []
+    flags = change.astype(np.int8) * np.where(side, 1, 2).astype(np.int8)
+    padded = np.zeros((flags.shape[0], flags.shape[1] + 2), dtype=np.int8)
+    padded[:, 1:-1] = flags
+    for kind in (1, 2):
+        on = (padded == kind).astype(np.int8)
+        step = np.diff(on, axis=1)
+        line, first = np.nonzero(step == 1)
+        line2, last = np.nonzero(step == -1)
+        order, order2 = np.lexsort((first, line)), np.lexsort((last, line2))
+        line, first, last = line[order], first[order], last[order2]
+        a, b = ends(line, first, last)
+        out.append(np.stack([np.column_stack(a), np.column_stack(b)], axis=1))
+    return np.concatenate(out)
+
+
+def _to_target(grid: Grid, target: Optional[str]):
+    """``(forward, backward)``: coordinate functions from the grid's CRS to ``target`` and back,
+    or ``(None, None)`` where they are the same."""
+    if not target or not grid.crs or target == grid.crs:
+        return None, None
+    return (lambda xy: transform_xy(xy, grid.crs, target)), (lambda xy: transform_xy(xy, target, grid.crs))
+
+
+def _same(xy: np.ndarray) -> np.ndarray:
+    return xy
+
+
+def _cell_size_in_target(grid: Grid, forward) -> float:
+    """The side (target units) of a square with the area of a cell at the middle of the grid."""
+    rows, cols = grid.values.shape
+    corner = np.array([[grid.x0 + cols // 2 * grid.dx, grid.y0 - rows // 2 * grid.dy]])
+    square = np.vstack([corner, corner + [grid.dx, 0], corner + [grid.dx, -grid.dy], corner + [0, -grid.dy]])
+    return math.sqrt(abs(float(shapely.area(shapely.Polygon(forward(square))))))
+
+
+def _ring_nodes(polygon, spacing: float) -> Tuple[np.ndarray, np.ndarray]:
+    """``(points (p, 2), edges (p, 2))``: every ring of ``polygon`` with vertices added along its
+    straight runs every ``spacing`` at most, and its segments as index pairs."""
+    points, edges, offset = [], [], 0
+    for part in getattr(polygon, "geoms", [polygon]):
+        for ring in (part.exterior, *part.interiors):
+            coords = np.asarray(ring.coords)[:, :2]
+            pieces = []
+            for a, b in zip(coords[:-1], coords[1:]):
+                count = max(int(math.ceil(float(np.hypot(*(b - a))) / spacing - 1e-9)), 1)
+                t = np.arange(count)[:, None] / count
+                pieces.append(a + t * (b - a))
+            ring_points = np.concatenate(pieces)
+            k = ring_points.shape[0]
+            points.append(ring_points)
+            edges.append(offset + np.column_stack([np.arange(k), (np.arange(k) + 1) % k]))
+            offset += k
+    return np.concatenate(points), np.concatenate(edges)
+
+
+def raster_mesh(grid: Grid, *, shoreline_level: float = 0.0, z_is_depth: bool = True, min_area_cells: int = 4,
+                stride: int = 1, quality=None, target_crs: Optional[str] = None, material=1,
+                numbering: str = "bandwidth", engine: str = "auto", progress: Optional[Progress] = None,
+                breaklines: Optional[Sequence[np.ndarray]] = None) -> Mesh:
+    """The mesh of the water of ``grid``, in ``target_crs`` (default: the grid's; a geographic
+    grid needs one in metres). ``quality`` None: the wet cell centres (every ``stride``-th row
+    and column) and the ring vertices are the nodes; a ``QualityOptions``: the quality mesh of
+    the wet polygon (Gmsh), depths bilinear from the raster. ``dropped_rows`` are flat cell
+    indices (``row * cols + col``) of the wet cells left out. ``breaklines`` (quality mesh
+    only, in ``target_crs``): lines the element edges follow."""
+    progress = as_progress(progress)
+    if int(stride) != stride or stride < 1:
+        raise ValueError(f"STRIDE must be a whole number of at least 1, not {stride!r}")
+    if min_area_cells < 1:
+        raise ValueError(f"MIN_AREA must be at least 1 cell, not {min_area_cells!r}")
+    target = target_crs or grid.crs
+    if target and is_geographic(target):
+        raise ValueError("a raster in degrees is meshed in a projected CRS in metres: give TARGET_CRS, or leave it "
+                         "empty to let AutoMesh pick the UTM zone")
+    mask = wet_mask(grid, shoreline_level, z_is_depth, min_area_cells)
+    progress.report(0.05, f"wet mask: {int(mask.wet.sum())} of {mask.wet.size} cells below {shoreline_level:g}")
+    for note in mask.notes:
+        progress.report(0.05, note)
+    forward, backward = _to_target(grid, target)
+    polygon = mask_polygon(grid, mask.wet)
+    if forward is None:
+        forward = backward = _same
+    else:  # cell edges are short: a few points along each keep the shape through the projection
+        polygon = shapely.make_valid(shapely.transform(shapely.segmentize(polygon, 4 * max(grid.dx, grid.dy)), forward))
+    parts = list(getattr(polygon, "geoms", [polygon]))
+    progress.report(0.15, f"water polygon: {len(parts)} parts, {sum(len(p.interiors) for p in parts)} islands")
+    cell = _cell_size_in_target(grid, forward)
+    rows, cols = grid.values.shape
+    dropped_rows = mask.dropped.astype(np.int64)
+    dr, dc = np.divmod(dropped_rows, cols)
+    dropped_xyz = np.column_stack([forward(grid.centres(dr, dc)), grid.values[dr, dc]]) if dropped_rows.size else \
+        np.zeros((0, 3))
+    if quality is None:
+        if breaklines:
+            raise ValueError("BREAKLINES with a raster are followed by the quality mesh (NODES=1) only")
+        mesh = _cell_mesh(grid, mask, polygon, stride, cell, (forward, backward), engine, material,
+                          progress.step(0.15, 0.95))
+    else:
+        from .remesh import bed_mesh
+
+        bed = _raster_bed(grid, mask, (forward, backward), cell, stride, z_is_depth, quality.element_size)
+        # The quality mesh's rings are resampled at the element size: the stair steps of the
+        # cells below half a cell are noise to it (and cost every buffer of the size function).
+        domain = shapely.simplify(polygon, 0.5 * cell, preserve_topology=True)
+        mesh = bed_mesh(bed, domain, quality, crs=target, z_is_depth=z_is_depth, material=material,
+                        numbering=numbering, progress=progress.step(0.15, 0.95), breaklines=breaklines)
+
+    mesh = replace(mesh, crs=target, z_is_depth=z_is_depth, dropped_rows=dropped_rows, dropped_xyz=dropped_xyz,
+                   dropped_reasons=(SMALL_WATER,) * dropped_rows.size, boundary=polygon)
+    return mesh.numbered(numbering) if quality is None else mesh
+
+
+def _cell_mesh(grid: Grid, mask: WetMask, polygon, stride: int, cell: float, transforms, engine: str, material,
+               progress: Progress) -> Mesh:
+    """The wet cell centres (every ``stride``-th) and the rings' vertices as nodes, triangulated
+    inside the rings."""
+    from .engine import pythoncdt_version, resolve
+    from .triangulate import centre_of, triangulate
+
+    forward, back = transforms
+    spacing = stride * cell
+    ring_xy, ring_edges = _ring_nodes(polygon, spacing)
+    r, c = np.nonzero(mask.wet)
+    keep = (r % stride == stride // 2) & (c % stride == stride // 2) if stride > 1 else np.ones(r.size, dtype=bool)
+    r, c = r[keep], c[keep]
+    centres = forward(grid.centres(r, c))
+    if stride > 1:  # a centre much nearer the rings than the node spacing would make slivers
+        near = shapely.dwithin(shapely.boundary(polygon), shapely.points(centres), NEAR_RING * spacing)
+        centres, r, c = centres[~near], r[~near], c[~near]
+    ring_z = grid.sample(back(ring_xy), mask.wet)
+    xy = np.vstack([ring_xy, centres])
+    z = np.concatenate([ring_z, mask.values[r, c]])
+    progress.report(0.1, f"{centres.shape[0]} cell centres and {ring_xy.shape[0]} ring vertices")
+    if resolve(engine) == "pythoncdt":
+        import pythoncdt as cdt
+
+        centre = centre_of(xy)
+        triangulation = cdt.Triangulation(cdt.VertexInsertionOrder.AUTO, cdt.IntersectingConstraintEdges.TRY_RESOLVE, 0.0)
+        triangulation.insert_vertices(np.ascontiguousarray(xy - centre))
+        triangulation.insert_edges(np.ascontiguousarray(ring_edges, dtype=np.uint32))
+        triangulation.erase_outer_triangles_and_holes()
+        triangles = triangulation.triangles_array(copy=False)["vertices"].astype(np.int64)
+        vertices = triangulation.vertices_array(copy=True)
+        if len(vertices) > xy.shape[0]:  # rings never cross; a split would only come from rounding
+            extra = np.column_stack([vertices["x"], vertices["y"]])[xy.shape[0]:] + centre
+            xy = np.vstack([xy, extra])
+            z = np.concatenate([z, grid.sample(back(extra), mask.wet)])
+        how = f"PythonCDT {pythoncdt_version()}, constrained by the rings"
+    else:
+        triangles = triangulate(xy, engine).triangles
+        centroid = xy[triangles].mean(axis=1)
+        shapely.prepare(polygon)
+        triangles = triangles[shapely.contains_xy(polygon, centroid[:, 0], centroid[:, 1])]
+        how = "scipy Qhull, elements whose centroid is in the water (pip install pythoncdt follows the rings exactly)"
+    progress.report(0.9, f"triangulation ({how}): {triangles.shape[0]} elements")
+    from .topology import orient_counter_clockwise
+
+    triangles = orient_counter_clockwise(xy - centre_of(xy), triangles)
+    mesh = Mesh.from_input(np.column_stack([xy, z]), triangles, material=material)
+    return replace(mesh, node_rows=np.full(mesh.nodes.shape[0], NO_ROW, dtype=np.int64))
+
+
+def _raster_bed(grid: Grid, mask: WetMask, transforms, cell: float, stride: int, z_is_depth: bool,
+                element_size: float = 0.0):
+    """The :class:`..remesh.Bed` of the raster: wet cell centres as the size function's samples,
+    about two per element (at most MAX_BACKGROUND_SAMPLES of them), depths bilinear."""
+    from .remesh import Bed
+
+    wet_count = int(mask.wet.sum())
+    per_element = max(int(0.5 * (element_size or stride * cell) / cell), 1)
+    step = max(per_element, int(math.ceil(math.sqrt(wet_count / MAX_BACKGROUND_SAMPLES))))
+    r, c = np.nonzero(mask.wet)
+    keep = (r % step == step // 2) & (c % step == step // 2) if step > 1 else np.ones(r.size, dtype=bool)
+    r, c = r[keep], c[keep]
+    if r.size < 3:
+        r, c = np.nonzero(mask.wet)
+    forward, backward = transforms
+    sign = 1.0 if z_is_depth else -1.0  # the Bed speaks depth, positive down
+    filled = Grid(values=mask.values, x0=grid.x0, y0=grid.y0, dx=grid.dx, dy=grid.dy, crs=grid.crs)
+    samples = np.column_stack([forward(grid.centres(r, c)), sign * mask.values[r, c]])
+
+    def depths(points: np.ndarray, element_size: np.ndarray):
+        value = sign * filled.sample(backward(points), mask.wet)
+        return value, f"depths: {points.shape[0]} nodes sampled bilinearly from the raster's wet cells"
+
+    return Bed(samples=samples, spacing=np.full(r.size, step * cell), count=max(wet_count // (stride * stride), 3),
+               depths=depths)

@@ -1,0 +1,188 @@
+"""The user's own data through processing.run: rastermesh, WATER and LAND, BREAKLINES."""
+
+import numpy as np
+import pytest
+from qgis.core import (
+    QgsFeature,
+    QgsGeometry,
+    QgsMeshLayer,
+    QgsProcessingContext,
+    QgsProcessingException,
+    QgsProcessingFeedback,
+    QgsProject,
+    QgsRasterLayer,
+    QgsVectorLayer,
+)
+
+from automesh.core import adh
+from automesh.core.engine import pythoncdt_version
+from automesh.core.remesh import gmsh_version
+
+from ..adh_rules import check_bc
+from ..conftest import memory_points
+
+needs_gmsh = pytest.mark.skipif(gmsh_version()[0] is None, reason=f"Gmsh cannot run here ({gmsh_version()[1]})")
+needs_cdt = pytest.mark.skipif(pythoncdt_version() is None, reason="PythonCDT is not installed (tools/setup.sh does)")
+X0, Y0 = 583000.0, 4508000.0
+
+
+def run(algorithm, parameters, feedback=None):
+    import processing
+
+    context = QgsProcessingContext()
+    context.setProject(QgsProject.instance())
+    return processing.run(algorithm, parameters, context=context, feedback=feedback or QgsProcessingFeedback()), context
+
+
+def layer_of(result, key, context):
+    value = result[key]
+    return value if isinstance(value, (QgsVectorLayer, QgsRasterLayer)) else context.getMapLayer(value)
+
+
+def write_tiff(path, values, x0=X0, y0=Y0, cell=10.0, epsg=32618, nodata=-9999.0):
+    from osgeo import gdal, osr
+
+    rows, cols = values.shape
+    dataset = gdal.GetDriverByName("GTiff").Create(str(path), cols, rows, 1, gdal.GDT_Float32)
+    dataset.SetGeoTransform((x0, cell, 0.0, y0, 0.0, -cell))
+    srs = osr.SpatialReference()
+    srs.ImportFromEPSG(epsg)
+    dataset.SetProjection(srs.ExportToWkt())
+    band = dataset.GetRasterBand(1)
+    band.WriteArray(np.where(np.isfinite(values), values, nodata).astype(np.float32))
+    band.SetNoDataValue(nodata)
+    dataset = None
+    return str(path)
+
+
+def bay(rows=80, cols=100):
+    """Depths: a bay open to the east, an island, land on the west and north."""
+    r, c = np.mgrid[0:rows, 0:cols]
+    depth = 1.0 + 0.1 * c
+    depth[:, :10] = -3.0
+    depth[:12, :] = -2.0
+    depth[40:48, 40:50] = -1.5
+    depth[70:, 90:] = np.nan
+    return depth
+
+
+def polygon_layer(wkts, crs="EPSG:32618", kind="Polygon"):
+    layer = QgsVectorLayer(f"{kind}?crs={crs}", "shapes", "memory")
+    features = []
+    for wkt in wkts:
+        feature = QgsFeature()
+        feature.setGeometry(QgsGeometry.fromWkt(wkt))
+        features.append(feature)
+    layer.dataProvider().addFeatures(features)
+    return layer
+
+
+def test_rastermesh_meshes_the_wet_cells_with_valid_outputs_and_adh_files(automesh_provider, tmp_path):
+    tiff = write_tiff(tmp_path / "bay.tif", bay())
+    target = tmp_path / "bay.2dm"
+    result, context = run("automesh:rastermesh", {
+        "INPUT": tiff, "OUTPUT_BOUNDARY": "memory:", "OUTPUT_MESH": "memory:", "OUTPUT_DROPPED": "memory:",
+        "OUTPUT_NODES": "memory:", "OUTPUT_ADH": str(target)})
+    written = adh.read(target)
+    assert written.triangles.shape[0] == result["ELEMENT_COUNT"] and written.nodes.shape[0] == result["NODE_COUNT"]
+    check_bc(target.with_suffix(".bc").read_text(), written.materials, written.triangles)
+    assert result["OUTPUT_CRS"] == "EPSG:32618"
+    boundary = layer_of(result, "OUTPUT_BOUNDARY", context)
+    assert boundary.crs().authid() == "EPSG:32618"
+    feature = next(boundary.getFeatures())
+    assert feature["holes"] == 1  # the island
+    wet = (bay() > 0).sum()
+    assert abs(feature.geometry().area() - wet * 100.0) < 1e-3
+    assert QgsMeshLayer(str(target), "bay", "mdal").isValid()
+    hot = target.with_suffix(".hot").read_text().splitlines()
+    assert f"ND {written.nodes.shape[0]}" in hot  # an initial depth for every node
+
+
+def test_rastermesh_in_degrees_is_meshed_in_utm(automesh_provider, tmp_path):
+    tiff = write_tiff(tmp_path / "geo.tif", bay(), x0=-75.0, y0=40.7, cell=1e-4, epsg=4326)
+    result, context = run("automesh:rastermesh", {"INPUT": tiff, "OUTPUT_MESH": "memory:"})
+    assert result["OUTPUT_CRS"] == "EPSG:32618"
+    mesh = layer_of(result, "OUTPUT_MESH", context)
+    assert mesh.crs().authid() == "EPSG:32618" and 300000 < mesh.extent().xMinimum() < 700000
+
+
+@pytest.mark.parametrize("values, level, message", [
+    (np.full((20, 20), np.nan), 0.0, "no data"),
+    (-np.abs(bay()) - 1.0, 0.0, "every cell is land"),
+    (bay(), 500.0, "SHORELINE_LEVEL 500"),
+])
+def test_rastermesh_refuses_bad_rasters_with_a_message(automesh_provider, tmp_path, values, level, message):
+    tiff = write_tiff(tmp_path / "bad.tif", values)
+    with pytest.raises(QgsProcessingException, match=message):
+        run("automesh:rastermesh", {"INPUT": tiff, "SHORELINE_LEVEL": level, "OUTPUT_MESH": "memory:"})
+
+
+@needs_gmsh
+def test_rastermesh_quality_mesh_through_processing(automesh_provider, tmp_path):
+    tiff = write_tiff(tmp_path / "bay.tif", bay())
+    result, context = run("automesh:rastermesh", {"INPUT": tiff, "NODES": 1, "ELEMENT_SIZE": 40.0,
+                                                  "OUTPUT_MESH": "memory:"})
+    mesh = layer_of(result, "OUTPUT_MESH", context)
+    angles = np.array([f["min_angle"] for f in mesh.getFeatures()])
+    assert (angles >= 25).mean() >= 0.99 and angles.min() > 10
+
+
+def soundings_grid():
+    x, y = np.meshgrid(np.arange(0, 1001, 25.0), np.arange(0, 1001, 25.0))
+    rng = np.random.default_rng(2)
+    xy = np.column_stack([x.ravel(), y.ravel()]) + rng.normal(0, 2.0, (x.size, 2)) + [X0, Y0]
+    return np.column_stack([xy, 4.0 + 0.001 * (xy[:, 0] - X0)])
+
+
+def test_land_polygons_drop_the_soundings_on_land_through_generatemesh(automesh_provider):
+    land = polygon_layer([f"Polygon(({X0 + 300} {Y0 + 300}, {X0 + 600} {Y0 + 300}, {X0 + 600} {Y0 + 700}, "
+                          f"{X0 + 300} {Y0 + 700}, {X0 + 300} {Y0 + 300}))"])
+    result, context = run("automesh:generatemesh", {"INPUT": memory_points(soundings_grid()), "LAND": land,
+                                                    "OUTPUT_MESH": "memory:", "OUTPUT_DROPPED": "memory:"})
+    dropped = layer_of(result, "OUTPUT_DROPPED", context)
+    reasons = [f["reason"] for f in dropped.getFeatures()]
+    assert len(reasons) > 100 and set(reasons) == {"on land (inside LAND or outside WATER)"}
+    assert result["NODE_COUNT"] + result["DROPPED_COUNT"] == soundings_grid().shape[0]
+
+
+def test_land_as_lines_and_invalid_land_are_refused(automesh_provider):
+    points = memory_points(soundings_grid())
+    lines = polygon_layer([f"LineString({X0} {Y0}, {X0 + 500} {Y0 + 500})"], kind="LineString")
+    with pytest.raises(QgsProcessingException, match="LAND layer must hold polygons"):
+        run("automesh:generatemesh", {"INPUT": points, "LAND": lines, "OUTPUT_MESH": "memory:"})
+    bow_tie = polygon_layer([f"Polygon(({X0} {Y0}, {X0 + 500} {Y0 + 500}, {X0 + 500} {Y0}, {X0} {Y0 + 500}, "
+                             f"{X0} {Y0}))"])
+    context = QgsProcessingContext()
+    context.setInvalidGeometryCheck(context.invalidGeometryCheck().__class__(0))  # "do not filter"
+    with pytest.raises(QgsProcessingException, match="Fix geometries"):
+        import processing
+
+        processing.run("automesh:generatemesh", {"INPUT": points, "WATER": bow_tie, "OUTPUT_MESH": "memory:"},
+                       context=context, feedback=QgsProcessingFeedback())
+
+
+@needs_cdt
+def test_breaklines_through_generatemesh_and_the_step_algorithm(automesh_provider):
+    points = memory_points(soundings_grid())
+    line = polygon_layer([f"LineStringZ({X0 + 100} {Y0 + 130} 2.5, {X0 + 870} {Y0 + 820} 2.5)"], kind="LineStringZ")
+    result, context = run("automesh:generatemesh", {"INPUT": points, "BREAKLINES": line, "OUTPUT_MESH": "memory:",
+                                                    "OUTPUT_NODES": "memory:"})
+    nodes = layer_of(result, "OUTPUT_NODES", context)
+    on_line = [f for f in nodes.getFeatures() if f["input_row"] is None or str(f["input_row"]) == "NULL"]
+    assert len(on_line) >= 30 and all(abs(f["z"] - 2.5) < 1e-9 for f in on_line)
+    boundary = polygon_layer([f"Polygon(({X0 - 10} {Y0 - 10}, {X0 + 1010} {Y0 - 10}, {X0 + 1010} {Y0 + 1010}, "
+                              f"{X0 - 10} {Y0 + 1010}, {X0 - 10} {Y0 - 10}))"])
+    steps, _ = run("automesh:meshwithinboundary", {"INPUT": points, "BOUNDARY": boundary, "BREAKLINES": line,
+                                                   "OUTPUT_MESH": "memory:"})
+    assert steps["NODE_COUNT"] > soundings_grid().shape[0]
+
+
+def test_breaklines_with_the_raster_cell_mesh_are_refused(automesh_provider, tmp_path):
+    from qgis.core import QgsApplication
+
+    algorithm = QgsApplication.processingRegistry().algorithmById("automesh:rastermesh")
+    line = polygon_layer([f"LineString({X0} {Y0}, {X0 + 500} {Y0 - 500})"], kind="LineString")
+    ok, message = algorithm.checkParameterValues({"INPUT": write_tiff(tmp_path / "b.tif", bay()), "NODES": 0,
+                                                  "BREAKLINES": line, "OUTPUT_MESH": "memory:"},
+                                                 QgsProcessingContext())
+    assert not ok and "NODES=1" in message
