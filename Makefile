@@ -49,6 +49,7 @@ uninstall:
 bench: setup
 	$(PY) bench/bench_speed.py --method adaptive
 	$(PY) bench/bench_fidelity.py
+	$(PY) bench/bench_user_data.py
 
 screenshots: setup
 	$(PY) tools/desktop.py out/desktop > /dev/null

@@ -141,7 +141,8 @@ def breakline_report(mesh, lines, tolerance: float) -> tuple:
         geometry = shapely.intersection(shapely.LineString(line[:, :2]), domain)
         inside_length += geometry.length
         shrunk = shapely.buffer(triangles[tree.query(geometry, predicate="intersects")], -tolerance)
-        crossed += int(shapely.intersects(shrunk, geometry).sum())
+        with np.errstate(invalid="ignore"):  # a sliver shrunk to nothing
+            crossed += int(shapely.intersects(shrunk, geometry).sum())
         hits = edge_tree.query(geometry, predicate="dwithin", distance=tolerance)
         ends = mesh.nodes[edges[hits]][:, :, :2]
         near = (shapely.distance(geometry, shapely.points(ends[:, 0])) < tolerance) & \
