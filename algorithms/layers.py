@@ -871,6 +871,9 @@ def _finite_or_none(value: float):
     return float(value) if math.isfinite(value) else None
 
 
+MAX_RASTER_CELLS = 250_000_000  # about 2 GB as float64, 10 GB by the end of a cell mesh
+
+
 def read_raster(layer, band: int, feedback):
     """``(values (rows, cols) float64 with NaN for nodata, (x0, y0, dx, dy))`` of ``band`` of a
     raster layer, read whole through GDAL; a clear error for what cannot be meshed."""
@@ -885,6 +888,12 @@ def read_raster(layer, band: int, feedback):
                                      f"{layer.providerType()}); save it as a GeoTIFF first (Export > Save As)")
     if not 1 <= band <= dataset.RasterCount:
         raise QgsProcessingException(f"BAND {band} does not exist; the raster has {dataset.RasterCount} band(s)")
+    cells = dataset.RasterXSize * dataset.RasterYSize
+    if cells > MAX_RASTER_CELLS:
+        raise QgsProcessingException(
+            f"the raster has {cells / 1e6:.0f} million cells (more than {MAX_RASTER_CELLS / 1e6:.0f} million, "
+            f"{8 * cells / 2 ** 30:.0f} GB as numbers); clip it to the water you want ('Clip raster by extent') "
+            "or resample it to larger cells ('Warp (reproject)' with a target resolution)")
     x0, dx, rx, y0, ry, dy = dataset.GetGeoTransform()
     if rx or ry or dy >= 0:
         raise QgsProcessingException("the raster is rotated or south-up; warp it north-up first ('Warp (reproject)')")

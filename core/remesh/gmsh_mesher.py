@@ -3,6 +3,9 @@ a process of its own (:mod:`.gmsh_worker` says why), so that a run can be cancel
 
 Gmsh (GPL-2-or-later with linking exceptions) is optional: ``pip install gmsh`` (its wheels
 bring their own libraries), or ``python3-gmsh`` on Debian and Ubuntu. :func:`gmsh_version` says whether it can run.
+
+A big mesh is cut into vertical strips (:mod:`.strips`), one Gmsh process per core: Gmsh's
+Frontal-Delaunay meshes one surface on one core, about 16,000 elements a second here.
 """
 
 from __future__ import annotations
@@ -22,6 +25,7 @@ import shapely
 from ..progress import Cancelled, Progress, as_progress
 from ..topology import signed_areas
 from .sizing import SizeField
+from .strips import joined, strips
 
 WORKER = os.path.join(os.path.dirname(os.path.abspath(__file__)), "gmsh_worker.py")
 INSTALL_HINT = ("install Gmsh into the Python QGIS runs: `python3 -m pip install gmsh` (on Windows in the OSGeo4W "
@@ -29,6 +33,8 @@ INSTALL_HINT = ("install Gmsh into the Python QGIS runs: `python3 -m pip install
 FRONTAL_DELAUNAY = 6  # Gmsh's 2D algorithm: the best-shaped triangles of its 2D meshers
 ELEMENTS_PER_SECOND = 16_000.0  # Gmsh's Frontal-Delaunay on this project's VM (1M in 63 s), for the progress estimate
 MAX_ELEMENTS = 20_000_000  # beyond this a run takes hours and tens of GB: refuse with advice
+PARALLEL_FROM = 200_000  # elements from which the domain is cut into strips meshed on several cores
+MAX_WORKERS = 4
 
 
 def worker_python() -> str:
@@ -142,55 +148,78 @@ def mesh_domain(domain, size: SizeField, *, min_size: float, max_size: float,
                          f"(more than {MAX_ELEMENTS / 1e6:.0f} million); give a larger ELEMENT_SIZE or MIN_SIZE")
     west, south, east, north = shapely.bounds(domain)
     centre = np.array([0.5 * (west + east), 0.5 * (south + north)])
-    points, ring_sizes, ring_part = _rings(domain, centre)
-    line_points, line_sizes, line_part = _line_arrays(domain, lines, centre)
+    workers = _worker_count(expected) if not lines else 1
+    split = strips(domain, size, workers) if workers > 1 else None
+    pieces, cuts = split if split else (None, [])
     with tempfile.TemporaryDirectory(prefix="automesh-gmsh-") as folder:
-        source, target = os.path.join(folder, "in.npz"), os.path.join(folder, "out.npz")
-        np.savez(source, points=points, ring_sizes=ring_sizes, ring_part=ring_part,
-                 line_points=line_points, line_sizes=line_sizes, line_part=line_part,
-                 field_points=size.points - centre, field_triangles=size.triangles, field_values=size.values,
-                 min_size=min_size, max_size=max_size, algorithm=FRONTAL_DELAUNAY, threads=threads)
-        process = _run([source, target], cwd=folder)
-        _wait(process, progress, expected)
-        data = np.load(target)
-        nodes, triangles = data["nodes"] + centre, data["triangles"].astype(np.int64)
-    return nodes, triangles
+        jobs = []
+        for k, piece in enumerate(pieces or [[domain]]):
+            polygon = piece[0] if len(piece) == 1 else shapely.MultiPolygon(piece)
+            source, target = os.path.join(folder, f"in{k}.npz"), os.path.join(folder, f"out{k}.npz")
+            points, ring_sizes, ring_part = _rings(polygon, centre)
+            line_points, line_sizes, line_part = _line_arrays(polygon, lines, centre)
+            np.savez(source, points=points, ring_sizes=ring_sizes, ring_part=ring_part,
+                     line_points=line_points, line_sizes=line_sizes, line_part=line_part,
+                     field_points=size.points - centre, field_triangles=size.triangles, field_values=size.values,
+                     min_size=min_size, max_size=max_size, algorithm=FRONTAL_DELAUNAY, threads=threads)
+            jobs.append((source, target))
+        processes = [_run([source, target], cwd=folder) for source, target in jobs]
+        _wait(processes, progress, expected / len(processes))
+        meshes = []
+        for _, target in jobs:
+            data = np.load(target)
+            meshes.append((data["nodes"] + centre, data["triangles"].astype(np.int64)))
+    if len(meshes) == 1:
+        return meshes[0]
+    return joined(meshes, cuts)
 
 
-def _wait(process: subprocess.Popen, progress: Progress, expected: float) -> None:
-    """Follow the worker to its end, reporting an estimated fraction (from the expected element
-    count) and stopping it when the run is cancelled."""
+def _worker_count(expected: float) -> int:
+    """Gmsh processes to mesh with: one per core (at most MAX_WORKERS) for a mesh big enough
+    that the split pays (PARALLEL_FROM elements), else one."""
+    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
+    return max(1, min(cores, MAX_WORKERS)) if expected >= PARALLEL_FROM else 1
+
+
+def _wait(processes: List[subprocess.Popen], progress: Progress, expected: float) -> None:
+    """Follow the workers to their end, reporting an estimated fraction (from the expected
+    element count of each) and stopping them all when the run is cancelled."""
     import threading
 
-    lines: List[str] = []
-    errors: List[str] = []
-    readers = [threading.Thread(target=lambda: lines.extend(process.stdout), daemon=True),
-               threading.Thread(target=lambda: errors.extend(process.stderr), daemon=True)]
+    errors: List[List[str]] = [[] for _ in processes]
+    readers = []
+    for process, said in zip(processes, errors):
+        readers.append(threading.Thread(target=lambda p=process: list(p.stdout), daemon=True))
+        readers.append(threading.Thread(target=lambda p=process, e=said: e.extend(p.stderr), daemon=True))
     for reader in readers:
         reader.start()
     started = time.perf_counter()
     seconds = max(expected / ELEMENTS_PER_SECOND, 1.0)
+
+    def close() -> None:
+        for reader in readers:
+            reader.join()
+        for process in processes:
+            process.stdout.close()
+            process.stderr.close()
+
     try:
-        while process.poll() is None:
+        while any(process.poll() is None for process in processes):
             try:
-                process.wait(timeout=0.25)
+                processes[0].wait(timeout=0.25) if processes[0].poll() is None else time.sleep(0.25)
             except subprocess.TimeoutExpired:
                 pass
             progress.report(min(0.95, (time.perf_counter() - started) / seconds))
     except Cancelled:
-        process.kill()
-        process.wait()
-        for reader in readers:
-            reader.join()
-        process.stdout.close()
-        process.stderr.close()
+        for process in processes:
+            process.kill()
+            process.wait()
+        close()
         raise
-    for reader in readers:
-        reader.join()
-    process.stdout.close()
-    process.stderr.close()
-    if process.returncode != 0:
-        said = [line.strip() for line in errors if line.strip()]
-        detail = said[-1] if said else f"exit status {process.returncode}"
-        raise ValueError(f"Gmsh could not mesh the water domain ({detail}); check the boundary for rings that "
-                         "touch or cross, or give a smaller MIN_SIZE")
+    close()
+    for process, said in zip(processes, errors):
+        if process.returncode != 0:
+            lines = [line.strip() for line in said if line.strip()]
+            detail = lines[-1] if lines else f"exit status {process.returncode}"
+            raise ValueError(f"Gmsh could not mesh the water domain ({detail}); check the boundary for rings that "
+                             "touch or cross, or give a smaller MIN_SIZE")

@@ -216,3 +216,22 @@ def test_quality_meets_the_human_mesh_on_every_element():
     mesh = quality_mesh(generate_mesh(xyz), options=QualityOptions(size_mode="data"))
     angles = triangle_quality(mesh.nodes[:, :2], mesh.triangles)["min_angle"]
     assert np.percentile(angles, 1) >= 25.0
+
+
+@needs_gmsh
+@pytest.mark.parametrize("workers", [2, 3])
+def test_strips_meshed_on_several_cores_join_into_one_conforming_mesh(soundings, constant, monkeypatch, workers):
+    from automesh.core.topology import boundary_edges
+
+    monkeypatch.setattr(gmsh_mesher, "_worker_count", lambda expected: workers)
+    whole, _ = constant
+    split = quality_mesh(soundings[1], options=QualityOptions(element_size=60.0))
+    assert np.unique(split.nodes[:, :2], axis=0).shape[0] == split.nodes.shape[0]
+    assert len(split.rings) == len(whole.rings)  # no seam left open
+    assert boundary_edges(split.triangles).shape[0] == pytest.approx(boundary_edges(whole.triangles).shape[0], rel=0.02)
+    areas = signed_areas(split.nodes[:, :2] - split.nodes[:, :2].mean(axis=0), split.triangles)
+    assert (areas > 0).all()
+    assert areas.sum() == pytest.approx(signed_areas(whole.nodes[:, :2] - whole.nodes[:, :2].mean(axis=0),
+                                                     whole.triangles).sum(), rel=1e-4)  # shore vertices moved onto cuts
+    assert split.triangles.shape[0] == pytest.approx(whole.triangles.shape[0], rel=0.03)
+    assert (split.quality["min_angle"] >= 25).mean() >= 0.99
