@@ -62,13 +62,14 @@ def _dropped(scatter: sc.ScatterSet, meshed: np.ndarray, triangles_local: np.nda
 
 def _assemble(scatter: sc.ScatterSet, meshed: np.ndarray, triangulation: Triangulation, keep: np.ndarray,
               boundary_polygon, material, z_is_depth: bool, numbering: str, rings_local=None,
-              inputs: Optional[int] = None) -> Mesh:
+              inputs: Optional[int] = None, isolated_rows: Optional[np.ndarray] = None) -> Mesh:
     """The Mesh of the kept triangles over the ``meshed`` subset of the scatter set.
 
     ``rings_local``: the kept triangles' boundary rings on ``meshed``, where already known; else
     they are traced from the triangulation's neighbours (linear, unlike matching all edges).
     ``inputs``: the number of input rows, where ``scatter.xyz`` also holds breakline vertices
-    after them (made nodes: no input row, never dropped).
+    after them (made nodes: no input row, never dropped). ``isolated_rows``: rows the boundary
+    left in no element as isolated (reported with that reason).
     """
     inputs = scatter.xyz.shape[0] if inputs is None else inputs
     triangles_local = triangulation.triangles[keep]
@@ -80,7 +81,9 @@ def _assemble(scatter: sc.ScatterSet, meshed: np.ndarray, triangulation: Triangu
             "no element is left after filtering: every element lay outside the boundary or had three "
             "boundary nodes (the paper's rule); use the centroid filter, or give more nodes")
     rows, reasons = _dropped(scatter, meshed, triangles_local,
-                             [(triangulation.left_out, sc.COINCIDENT), (triangulation.degenerate, sc.DEGENERATE)],
+                             [(triangulation.left_out, sc.COINCIDENT), (triangulation.degenerate, sc.DEGENERATE),
+                              (np.flatnonzero(np.isin(meshed, isolated_rows)) if isolated_rows is not None
+                               else np.zeros(0, np.int64), sc.ISOLATED)],
                              inputs)
     # The meshed nodes are in the canonical spatial order: number them on it (cheap, local sorts).
     node_order = meshed[bandwidth_order(triangles_local, meshed.size)] if numbering == "bandwidth" else None
@@ -276,6 +279,7 @@ def generate_mesh(xyz, *, boundary_method: str = "adaptive", filter: str = "cent
                         nearest)
         progress.report(0.9, f"boundary: {found.nodes.size} boundary nodes in {len(found.rings)} rings")
     boundary_rows = meshed[found.nodes]
+    isolated_rows = meshed[found.isolated] if found.isolated is not None else None
     polygon = found.polygon
     if with_shoreline or breaklines:
         # The boundary comes from all the soundings (those on land too: the detected domain then
@@ -309,7 +313,8 @@ def generate_mesh(xyz, *, boundary_method: str = "adaptive", filter: str = "cent
         if with_shoreline and filter == "boundary-nodes":
             keep &= _on_shore_side(xy, triangulation.triangles, shoreline)
     progress.report(1.0, f"filter ({filter}): kept {int(keep.sum())} of {keep.size} triangles")
-    return _assemble(scatter, meshed, triangulation, keep, polygon, material, z_is_depth, numbering, rings, inputs)
+    return _assemble(scatter, meshed, triangulation, keep, polygon, material, z_is_depth, numbering, rings, inputs,
+                     isolated_rows)
 
 
 def _lines_within(breaklines: Sequence[np.ndarray], polygon) -> List[np.ndarray]:

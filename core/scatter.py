@@ -22,6 +22,7 @@ DEGENERATE = "only in zero-area elements (nodes on one line)"
 NO_ELEMENT = "in no element after filtering (every element it belonged to was outside the boundary)"
 OUTSIDE_BOUNDARY = "outside the boundary polygon"
 ON_LAND = "on land (inside LAND or outside WATER)"
+ISOLATED = "isolated: its only elements would cross land (each is over 3 times the spacing round it)"
 DROP_REASONS = (
     DUPLICATE,
     NO_DEPTH,
@@ -31,6 +32,7 @@ DROP_REASONS = (
     NO_ELEMENT,
     OUTSIDE_BOUNDARY,
     ON_LAND,
+    ISOLATED,
 )
 
 # Coordinates beyond this are not positions on Earth in any linear unit: usually a wrong CRS or

@@ -140,3 +140,119 @@ def uniform_random():
 
 CASES = {"synthetic harbour": harbour, "synthetic survey lines": survey_lines, "synthetic pinched": pinched,
          "synthetic uniform random": uniform_random}
+
+
+def oblique_survey(angle_deg: float = 30.0, track: float = 40.0, along: float = 5.0, seed: int = 13):
+    """Survey lines ``track`` m apart, a sounding every ``along`` m, across a bay whose east shore
+    meets them at ``angle_deg`` on the whole (90 = square on) and wanders in capes and coves, each
+    line ending on the shore and no node along the shore between the line ends (a survey without
+    a digitised shoreline)."""
+    rng = np.random.default_rng(seed)
+    theta = np.radians(angle_deg)
+    # The shore: a line through (1500, 0) at angle theta to the east-west survey lines.
+    far = 10000.0
+    direction = np.array([np.cos(theta), np.sin(theta)])
+    left = np.array([-direction[1], direction[0]])  # the west side of a shore running north-east
+    origin = np.array([1500.0, 0.0])
+    t = np.linspace(-far, far, 20001)
+    # The shore wanders: capes and coves of 3 tracks' depth every 25 tracks, so land lies between
+    # neighbouring line ends.
+    shore = origin + t[:, None] * direction + (3.0 * track * np.sin(2 * np.pi * t / (25.0 * track)))[:, None] * left
+    land_free = shapely.Polygon(np.vstack([shore, shore[-1] + far * left, shore[0] + far * left]))
+    water = shapely.intersection(shapely.box(-1500, -1000, 3000, 1000), land_free)
+    shapely.prepare(water)
+    points = []
+    for y in np.arange(-980.0, 980.0, track):
+        x = np.arange(-1500.0, 3000.0, along)
+        line = shapely.LineString(np.column_stack([x, y + 2.0 * np.sin(x / 200.0)]))
+        piece = shapely.intersection(line, water)
+        for part in getattr(piece, "geoms", [piece]):
+            if part.is_empty or part.length < 2 * along:
+                continue
+            dense = np.asarray(shapely.segmentize(part, along).coords)
+            inner = dense[1:-1] + rng.normal(0, 0.2, dense[1:-1].shape)
+            inner = inner[shapely.contains_xy(water, inner[:, 0], inner[:, 1])]
+            points += [dense[:1], inner, dense[-1:]]
+    xy = np.unique(np.vstack(points).round(3), axis=0)
+    covered = shapely.intersection(water, shapely.box(-1500, xy[:, 1].min(), 3000, xy[:, 1].max()))
+    return np.column_stack([xy, np.full(xy.shape[0], 4.0)]), covered
+
+
+def _winding(length: float, amplitude: float, wavelength: float, step: float = 5.0):
+    x = np.arange(0.0, length + step, step)
+    return shapely.LineString(np.column_stack([x, amplitude * np.sin(2 * np.pi * x / wavelength)]))
+
+
+def narrow_river(elements: float = 1.0, spacing: float = 20.0):
+    """A river ``elements`` node spacings wide winding 3 km through land into a bay, nodes on both
+    banks (and down the middle when two or more wide): the channel must stay, its banks unwebbed."""
+    rng = np.random.default_rng(17)
+    width = elements * spacing
+    river = shapely.buffer(_winding(3000.0, 300.0, 1500.0), 0.5 * width, cap_style="flat")
+    bay = shapely.box(2950, -1200, 4200, 1200)
+    water = shapely.union(river, bay)
+    parts = [shore_nodes(water, lambda px, py: spacing)]
+    if elements >= 2:
+        centre = _winding(3000.0, 300.0, 1500.0)
+        middle = np.asarray(shapely.segmentize(centre, spacing).coords)[1:-1]
+        parts.append(middle)
+    parts.append(interior_nodes(rng, bay, spacing, keep_off=0.45))
+    xy = np.unique(np.vstack(parts).round(3), axis=0)
+    return np.column_stack([xy, np.full(xy.shape[0], 3.0)]), water
+
+
+def fjords(spacing: float = 50.0):
+    """A coast with five long narrow inlets (2 to 4 spacings wide, 15 to 30 long) and a cove,
+    open sea beyond: the inlet heads must not web the land between them."""
+    rng = np.random.default_rng(19)
+    sea = shapely.box(0, -3000, 6000, 0)
+    inlets = []
+    for k, (width, length) in enumerate([(2, 30), (3, 20), (4, 25), (2.5, 15), (3, 28)]):
+        x = 600 + k * 1100
+        path = shapely.LineString([(x, -10), (x + 150, length * spacing * 0.5), (x - 100, length * spacing)])
+        inlets.append(shapely.buffer(path, 0.5 * width * spacing, cap_style="flat", join_style="mitre"))
+    cove = shapely.buffer(shapely.Point(3000, 0), 400).intersection(shapely.box(2600, -10, 3400, 400))
+    water = shapely.union_all([sea, cove, *inlets])
+    parts = [shore_nodes(water, lambda px, py: spacing), interior_nodes(rng, water, spacing, keep_off=0.45)]
+    xy = np.unique(np.vstack(parts).round(3), axis=0)
+    return np.column_stack([xy, np.full(xy.shape[0], 10.0)]), water
+
+
+def archipelago(spacing: float = 40.0):
+    """Open water with islands from half an element to five elements wide (circles, shore nodes
+    at the spacing round each): those wider than two elements must open."""
+    rng = np.random.default_rng(23)
+    sea = shapely.box(0, 0, 4000, 3000)
+    islands = []
+    for row, width in enumerate([0.5, 1.0, 2.0, 3.0, 5.0]):
+        for col in range(4):
+            centre = (500 + col * 1000 + 150 * (row % 2), 300 + row * 580)
+            islands.append(shapely.buffer(shapely.Point(centre), 0.5 * width * spacing, quad_segs=16))
+    water = shapely.difference(sea, shapely.union_all(islands))
+    parts = [shore_nodes(water, lambda px, py: spacing), interior_nodes(rng, water, spacing, keep_off=0.45)]
+    xy = np.unique(np.vstack(parts).round(3), axis=0)
+    return np.column_stack([xy, np.full(xy.shape[0], 8.0)]), water
+
+
+def barrier_island(spacing: float = 60.0):
+    """A barrier island one spacing wide between the sea and a lagoon, shore nodes on both its
+    sides, an inlet through it at one end: the island must stay land (no bridge)."""
+    rng = np.random.default_rng(29)
+    sea = shapely.box(0, 0, 5000, 1500)
+    lagoon = shapely.box(0, 1500 + spacing, 5000, 2500)
+    inlet = shapely.box(4200, 1400, 4400, 1700)
+    water = shapely.union_all([sea, lagoon, inlet])
+    parts = [shore_nodes(water, lambda px, py: spacing), interior_nodes(rng, water, spacing, keep_off=0.45)]
+    xy = np.unique(np.vstack(parts).round(3), axis=0)
+    return np.column_stack([xy, np.full(xy.shape[0], 5.0)]), water
+
+
+ROBUSTNESS_CASES = {
+    **{f"survey {angle} deg, tracks {track} m": (lambda angle=angle, track=track: oblique_survey(angle, track))
+       for angle in (15, 30, 60) for track in (20, 40, 60)},
+    "river 1 element wide": lambda: narrow_river(1.0),
+    "river 2 elements wide": lambda: narrow_river(2.0),
+    "fjord coast": fjords,
+    "archipelago": archipelago,
+    "barrier island": barrier_island,
+}

@@ -24,11 +24,13 @@ BOUNDARY_METHODS = ("chetn", "adaptive")
 class Boundary:
     """``rings``: tuple of ``(k,) int64`` node-index arrays; ``polygon``: the shapely
     Polygon or MultiPolygon they bound (coordinates as given, not shifted). ``kept``: for a
-    method that carves a triangulation, ``(m,) bool`` over its triangles (the water), else None."""
+    method that carves a triangulation, ``(m,) bool`` over its triangles (the water), else None.
+    ``isolated``: nodes such a method left in no triangle, since each of theirs crossed land."""
 
     rings: tuple
     polygon: object
     kept: Optional[np.ndarray] = None
+    isolated: Optional[np.ndarray] = None
 
     @property
     def nodes(self) -> np.ndarray:
@@ -75,7 +77,9 @@ def detect_boundary(xy: np.ndarray, method: str = "chetn", progress: Optional[Pr
 
         triangulation = triangulate(xy)
     triangles, neighbours = triangulation.triangles, triangulation.neighbours
-    kept = carve(xy, triangles, tightness=tightness, progress=progress, neighbours=neighbours, nearest=nearest)
+    details: dict = {}
+    kept = carve(xy, triangles, tightness=tightness, progress=progress, neighbours=neighbours, nearest=nearest,
+                 details=details)
     rings = boundary_rings(xy, triangles[kept], boundary_edges_of(triangles, neighbours, kept))
     boundary = boundary_from_rings(polygon_xyz, rings)
-    return Boundary(rings=boundary.rings, polygon=boundary.polygon, kept=kept)
+    return Boundary(rings=boundary.rings, polygon=boundary.polygon, kept=kept, isolated=details["isolated"])

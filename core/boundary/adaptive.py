@@ -18,7 +18,9 @@ with their meaning and how they were chosen, at the top of the module.
    track: the nearest Delaunay neighbour off the line (sine above TRACK_OFF_LINE_SINE), edges
    shorter than TRACK_NEAR_DUPLICATE of the along-track spacing (GPS noise) ignored, and at most
    TRACK_MAX_ANISOTROPY times the sounding spacing (tracks further apart are separate tracks,
-   not a survey of the water between them).
+   not a survey of the water between them). Never more than SPACING_CAP times the median
+   spacing of its nearest nodes: at the head of a narrow inlet or cove a node has no small
+   well-shaped triangle, and its element would be one across the land.
 2. Too big (:func:`too_big`). A triangle whose circumradius (the empty disk Delaunay
    guarantees) exceeds TOO_BIG_RADIUS times the spacing of its coarsest corner, or whose longest
    edge exceeds TOO_BIG_EDGE times it. The coarsest corner, so that an abrupt change of spacing
@@ -34,7 +36,9 @@ with their meaning and how they were chosen, at the top of the module.
    neighbouring triangles that are too big or in a levee strip. A big triangle deep in the water
    with normal water all round stays.
 5. Repair. A lone removed triangle with water all round is kept again. A node left in no
-   triangle gets back its best-shaped one (no node in the water is dropped). A node where two
+   triangle gets back its best-shaped one, but never one larger (as an element: the side of
+   the equilateral triangle of its area) than REPAIR_MAX times the spacing round its nodes: a
+   node that only such a wedge over land would mesh is left isolated, and reported. A node where two
    parts of the mesh touch at one point (a bow-tie, which solvers reject) is mended by the change
    of least area: keeping a gap (a run of removed triangles between two kept fans round the
    node), or dropping a dangling fan of one or two. A pocket of removed triangles that such a
@@ -71,6 +75,7 @@ TRACK_OFF_LINE_SINE = 0.8  # sine of 53 deg: an edge this far off the line reach
 TRACK_NEAR_DUPLICATE = 0.25  # of the along-track spacing: shorter edges are GPS noise, in any direction
 TRACK_MIN_ANISOTROPY = 3.0  # next track / sounding spacing above which the track spacing sets the scale
 TRACK_MAX_ANISOTROPY = 30.0  # beyond this many sounding spacings tracks are separate, not one survey
+SPACING_CAP = 2.5  # a node's spacing is at most this times the median spacing of its nearest nodes
 
 # 2. Too big (both scaled by ``tightness``).
 TOO_BIG_RADIUS = 0.8  # circumradius / coarsest corner spacing above which a triangle is too big
@@ -81,6 +86,9 @@ LEVEE_THINNESS = 0.45  # height over the longest edge / median corner element si
 LEVEE_OFF_ROW_SINE = 0.5  # sine of 30 deg: an edge this far off a node's line reaches the other bank
 LEVEE_BANK_DISTANCE = 0.6  # other bank / element size below which a node's other bank is close
 LEVEE_STRIP_TRIANGLES = 8  # thin triangles side by side that make a strip (fewer are scatter quirks)
+
+# 5. Repairs.
+REPAIR_MAX = 3.0  # element size / the spacing round its nodes above which a repair never keeps a triangle
 
 # 4. Island seeds (the edge ratio scaled by ``tightness``).
 ISLAND_EDGE = 2.5  # longest edge / coarsest corner spacing of a triangle that can seed an island
@@ -201,8 +209,11 @@ def _runs(flags: np.ndarray, closed: bool) -> Tuple[List[List[int]], List[List[i
 
 
 def _repair(triangles: np.ndarray, neighbours: np.ndarray, keep: np.ndarray, score: np.ndarray,
-            area: np.ndarray, corners: _Corners, rank: np.ndarray, progress: Progress) -> np.ndarray:
-    """Give every node a triangle, then remove every bow-tie.
+            area: np.ndarray, corners: _Corners, rank: np.ndarray, progress: Progress,
+            too_large: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """``(keep, isolated)``: give every node a triangle, then remove every bow-tie; ``isolated``
+    are the nodes left without one, because each of their triangles is ``too_large`` (a repair
+    would put a wedge over the land: better reported than meshed).
 
     At a bow-tie the fix that changes the least area wins: keep a gap of removed triangles, or
     drop a dangling fan of one or two triangles (when no node is left without a triangle). A
@@ -216,9 +227,14 @@ def _repair(triangles: np.ndarray, neighbours: np.ndarray, keep: np.ndarray, sco
     present = np.bincount(triangles.ravel(), minlength=n) > 0
     fixed = np.zeros(keep.size, dtype=bool)  # set by the repair: never changed again
     orphans = np.flatnonzero(present & (count == 0))
+    isolated = []
     for v in orphans[np.argsort(rank[orphans])]:
         if count[v] == 0:
             incident = star.incident(int(v))
+            incident = incident[~too_large[incident]]
+            if incident.size == 0:
+                isolated.append(int(v))
+                continue
             best = incident[np.argmin(score[incident])]
             keep[best] = fixed[best] = True
             count[triangles[best]] += 1
@@ -237,7 +253,7 @@ def _repair(triangles: np.ndarray, neighbours: np.ndarray, keep: np.ndarray, sco
         options = []
         for gap in gaps:
             chosen = ring[gap]
-            if not fixed[chosen].any():
+            if not fixed[chosen].any() and not too_large[chosen].any():
                 options.append((float(area[chosen].sum()), 0, int(chosen.min()), "fill", chosen))
         for fan in fans:
             chosen = ring[fan]
@@ -267,7 +283,8 @@ def _repair(triangles: np.ndarray, neighbours: np.ndarray, keep: np.ndarray, sco
         keep[chosen] = True
         queue.push(v)
         queue.push_all(triangles[chosen].ravel())
-    return keep
+    isolated = np.asarray(isolated, dtype=np.int64)
+    return keep, isolated[np.bincount(triangles[keep].ravel(), minlength=n)[isolated] == 0]
 
 
 class _NodeQueue:
@@ -424,11 +441,13 @@ def _off_line_edges(xy: np.ndarray, corners: _Corners, cos_axis: np.ndarray, sin
 
 def node_spacings(xy: np.ndarray, triangles: np.ndarray, longest: np.ndarray, radius: np.ndarray,
                   corners: Optional[_Corners] = None,
-                  nearest: Optional[Tuple[np.ndarray, np.ndarray]] = None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+                  nearest: Optional[Tuple[np.ndarray, np.ndarray]] = None,
+                  out: Optional[dict] = None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(element, across, spacing)``, each ``(n,)``: a node's element size, its distance to the
     nearest node off its own line, and the spacing its triangles are judged by. ``nearest``: the
     :func:`nearest_nodes` of ``xy`` when ``xy`` is in the canonical spatial order (else they
-    are found here, on that order)."""
+    are found here, on that order). ``out``: a dict to receive ``around (n,)``, the median
+    spacing of each node's nearest nodes."""
     n = xy.shape[0]
     corners = corners if corners is not None else _Corners(triangles, n)
     well = np.where(radius <= WELL_SHAPED_RADIUS * longest, longest, np.inf)
@@ -460,7 +479,29 @@ def node_spacings(xy: np.ndarray, triangles: np.ndarray, longest: np.ndarray, ra
     density[order] = base_scale(distance, element[order])
     on_track = (flatness < TRACK_FLATNESS) & (next_track > TRACK_MIN_ANISOTROPY * density)
     spacing = np.where(on_track, np.minimum(next_track, TRACK_MAX_ANISOTROPY * along), density)
+    # A node at the head of a narrow inlet or cove has no small well-shaped triangle: its element
+    # is one spanning the land. Its nearest nodes (along the shore, on both sides) know better:
+    # a spacing is never more than SPACING_CAP times theirs.
+    around = np.empty(n)
+    around[order] = _median_of_others(spacing, order, near)
+    spacing = np.minimum(spacing, SPACING_CAP * around)
+    if out is not None:
+        out["around"] = around
     return element, across, spacing
+
+
+def _median_of_others(values: np.ndarray, order: np.ndarray, near: np.ndarray) -> np.ndarray:
+    """``(n,)`` in the order of ``near (n, k)`` (rows: nodes ``order``, columns: their nearest
+    nodes, themselves first, as positions in ``order``): the median of ``values`` over each
+    node's other nearest nodes (the upper one of an even count), in blocks of nodes."""
+    k = near.shape[1] - 1
+    if k < 1:
+        return values[order].copy()
+    out = np.empty(near.shape[0])
+    for lo in range(0, near.shape[0], CHUNK):
+        block = values[order[near[lo:lo + CHUNK, 1:]]]
+        out[lo:lo + CHUNK] = np.partition(block, k // 2, axis=1)[:, k // 2]
+    return out
 
 
 def too_big(radius: np.ndarray, longest: np.ndarray, coarsest: np.ndarray, tightness: float) -> np.ndarray:
@@ -495,12 +536,16 @@ def levee_strips(triangles: np.ndarray, height: np.ndarray, element: np.ndarray,
 
 def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
           progress: Optional[Progress] = None, neighbours: Optional[np.ndarray] = None,
-          nearest: Optional[Tuple[np.ndarray, np.ndarray]] = None) -> np.ndarray:
+          nearest: Optional[Tuple[np.ndarray, np.ndarray]] = None, details: Optional[dict] = None) -> np.ndarray:
     """``(m,) bool``: which of the Delaunay ``triangles (m, 3)`` over ``xy (n, 2)`` are water.
     ``nearest``: the :func:`nearest_nodes` of ``xy``, given when ``xy`` is in the canonical
-    spatial order (the pipeline's), else found here.
+    spatial order (the pipeline's), else found here. ``details``: a dict to receive, for the
+    benchmarks, ``spacing (n,)``, ``carved (m,) bool`` (before the repairs) and ``repaired
+    (m,) bool`` (the triangles the repairs kept again), and ``isolated (i,)``: the nodes left in
+    no triangle because each of theirs would be a wedge over land.
 
-    Every node of ``triangles`` is in a kept triangle, and no node is a bow-tie.
+    Every node of ``triangles`` is in a kept triangle (but the isolated ones), and no node is a
+    bow-tie.
     """
     if not (0.2 <= float(tightness) <= 5.0):
         raise ValueError(f"tightness must be between 0.2 and 5 (1 is the default), not {tightness!r}")
@@ -510,7 +555,8 @@ def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
         neighbours = triangle_neighbours(triangles)
     corners = _Corners(triangles, n)
     longest, radius, height = triangle_shape(xy, triangles)
-    element, across, spacing = node_spacings(xy, triangles, longest, radius, corners, nearest)
+    found = {}
+    element, across, spacing = node_spacings(xy, triangles, longest, radius, corners, nearest, out=found)
     progress.report(0.3)
     # Size is judged against the coarsest of the three nodes, so that an abrupt change of
     # spacing (a fine channel survey in a coarse model) does not look like land.
@@ -530,11 +576,20 @@ def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
         progress.check()
     progress.report(0.7)
     _refill_specks(neighbours, keep)
+    carved = keep.copy()
     rank = np.empty(n, dtype=np.int64)
     rank[np.arange(n) if nearest is not None else spatial_order(xy)] = np.arange(n)
     with np.errstate(divide="ignore", invalid="ignore"):
         long_size = longest / coarsest
-    keep = _repair(triangles, neighbours, keep, long_size, 0.5 * height * longest, corners, rank, progress)
+    # A repair keeps no triangle much larger than the spacing round its nodes (a wedge over land):
+    # larger by its size as an element (the side of the equilateral triangle of its area), so a
+    # sliver along a survey line, which covers nothing, is not one.
+    size = np.sqrt(2.0 * height * longest / np.sqrt(3.0))
+    too_large = size > REPAIR_MAX * found["around"][triangles].max(axis=1)
+    keep, isolated = _repair(triangles, neighbours, keep, long_size, 0.5 * height * longest, corners, rank, progress,
+                             too_large)
     _refill_pockets(neighbours, keep, islands | levees)
+    if details is not None:
+        details.update(spacing=spacing, carved=carved, repaired=keep & ~carved, isolated=isolated)
     progress.report(1.0)
     return keep

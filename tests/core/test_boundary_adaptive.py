@@ -88,10 +88,12 @@ def test_uniform_random_nodes_get_no_hole():
     assert not holes and mesh.dropped_rows.size == 0
 
 
-def test_a_stray_node_far_out_is_meshed_not_dropped():
+def test_a_stray_node_far_out_is_reported_not_joined_by_a_wedge_over_land():
+    from automesh.core import scatter as sc
+
     xyz = np.vstack([random_xyz(2000, seed=1), [[5000.0, 5000.0, 1.0]]])
     mesh = generate_mesh(xyz)
-    assert mesh.dropped_rows.size == 0 and bow_ties(mesh) == 0
+    assert list(mesh.dropped_rows) == [2000] and mesh.dropped_reasons == (sc.ISOLATED,) and bow_ties(mesh) == 0
 
 
 def test_tightness_moves_the_boundary_and_is_checked(sample_xyz):
@@ -121,3 +123,26 @@ def test_detect_boundary_on_its_own_matches_the_pipeline(sample_xyz):
     z = shapely.get_coordinates(found.polygon.exterior, include_z=True)[:, 2]
     np.testing.assert_array_equal(z, sample_xyz[np.r_[found.rings[0], found.rings[0][:1]], 2],
                                   "the polygon's z comes from its ring nodes")
+
+
+def test_a_stray_sounding_far_from_the_survey_is_dropped_as_isolated_not_joined_by_a_wedge():
+    from automesh.core import scatter as sc
+    from automesh.core.topology import signed_areas
+
+    x, y = np.meshgrid(np.arange(0, 300, 10.0), np.arange(0, 300, 10.0))
+    rng = np.random.default_rng(4)
+    xy = np.column_stack([x.ravel(), y.ravel()]) + rng.normal(0, 1.0, (x.size, 2))
+    stray = np.array([[600.0, 150.0]])
+    xyz = np.column_stack([np.vstack([xy, stray]), np.full(x.size + 1, 3.0)])
+    mesh = generate_mesh(xyz)
+    assert list(mesh.dropped_rows) == [x.size] and mesh.dropped_reasons == (sc.ISOLATED,)
+    area = signed_areas(mesh.nodes[:, :2], mesh.triangles)
+    assert np.sqrt(4 * area.max() / np.sqrt(3)) < 30.0  # no element bigger than three spacings
+
+
+def test_a_river_one_node_spacing_wide_keeps_its_channel_and_webs_no_land():
+    xyz, water = synthetic.narrow_river(1.0)
+    mesh = generate_mesh(xyz)
+    domain = shapely.union_all(shapely.polygons(mesh.nodes[mesh.triangles][:, :, :2]))
+    assert shapely.area(shapely.difference(domain, water)) < 0.001 * water.area
+    assert shapely.area(shapely.difference(water, domain)) < 0.001 * water.area

@@ -1,0 +1,163 @@
+"""The adaptive boundary on what breaks nodes-only boundaries: survey lines oblique to a shore,
+narrow rivers, fjord inlets, archipelagos, a barrier island; and the real meshes.
+
+    .venv/bin/python bench/bench_robustness.py [--pictures docs/images] [--cases substring]
+
+Columns (one default setting for every case):
+  iou, web, miss  against the true water (web and miss as shares of its area)
+  bridges         webbed elements joining water that is far apart by water: two of its nodes
+                  more than BRIDGE_DETOUR times further apart through the true water (along the
+                  edges of the truth's own mesh) than straight (barrier islands, spits, levees)
+  big repairs     elements the repairs kept again whose size (the side of the equilateral
+                  triangle of their area) is over three times the spacing of their nodes' neighbours
+  islands         islands wider than two local element sizes left open / all of them
+  dropped         nodes in no element (share of all)
+  s               seconds for the whole mesh
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import shapely
+from scipy.sparse import coo_matrix
+from scipy.sparse.csgraph import dijkstra
+from scipy.spatial import cKDTree
+
+HERE = Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE))
+sys.path.insert(0, str(HERE.parent / "tools"))
+
+import realdata  # noqa: E402
+import synthetic  # noqa: E402
+from bench_fidelity import domain_of, picture, score  # noqa: E402
+from machine import machine_line  # noqa: E402
+
+from automesh.core import generate_mesh  # noqa: E402
+from automesh.core.boundary.adaptive import carve  # noqa: E402
+from automesh.core.scatter import read_scatter_set  # noqa: E402
+from automesh.core.topology import unique_edges  # noqa: E402
+from automesh.core.triangulate import triangulate  # noqa: E402
+
+BRIDGE_DETOUR = 3.0
+BIG_REPAIR = 3.0
+
+
+def truth_mesh(xy: np.ndarray, truth, triangles=None) -> np.ndarray:
+    """The truth's own triangles over the nodes: a human mesh's, or the Delaunay triangles of
+    the nodes whose centroid is in the true water."""
+    if triangles is not None:
+        return triangles
+    tri = triangulate(xy).triangles
+    centroid = xy[tri].mean(axis=1)
+    shapely.prepare(truth)
+    return tri[shapely.contains_xy(truth, centroid[:, 0], centroid[:, 1])]
+
+
+def bridges(xy: np.ndarray, triangles: np.ndarray, truth, truth_triangles: np.ndarray) -> int:
+    """Web elements (centroid outside the truth) two of whose nodes are more than BRIDGE_DETOUR
+    times further apart through the truth's mesh than straight."""
+    centroid = xy[triangles].mean(axis=1)
+    shapely.prepare(truth)
+    web = triangles[~shapely.contains_xy(truth, centroid[:, 0], centroid[:, 1])]
+    if web.shape[0] == 0:
+        return 0
+    edges = unique_edges(truth_triangles)
+    length = np.hypot(*(xy[edges[:, 0]] - xy[edges[:, 1]]).T)
+    graph = coo_matrix((np.concatenate([length, length]), (np.concatenate([edges[:, 0], edges[:, 1]]),
+                                                          np.concatenate([edges[:, 1], edges[:, 0]]))),
+                       shape=(xy.shape[0], xy.shape[0])).tocsr()
+    pairs = np.concatenate([web[:, [0, 1]], web[:, [1, 2]], web[:, [2, 0]]])
+    straight = np.hypot(*(xy[pairs[:, 0]] - xy[pairs[:, 1]]).T)
+    sources, inverse = np.unique(pairs[:, 0], return_inverse=True)
+    far = np.zeros(pairs.shape[0], dtype=bool)
+    for lo in range(0, sources.size, 256):
+        chunk = sources[lo:lo + 256]
+        limit = BRIDGE_DETOUR * float(straight.max())
+        distance = dijkstra(graph, indices=chunk, limit=limit)
+        rows = np.flatnonzero((inverse >= lo) & (inverse < lo + chunk.size))
+        along = distance[inverse[rows] - lo, pairs[rows, 1]]
+        far[rows] = along > BRIDGE_DETOUR * straight[rows]
+    per_element = far.reshape(3, -1).any(axis=0)
+    return int(per_element.sum())
+
+
+def big_repairs(xyz: np.ndarray) -> int:
+    """Elements the repairs kept again whose size is over BIG_REPAIR times the spacing of their
+    nodes' neighbours (the median spacing of each node's 8 nearest nodes)."""
+    scatter = read_scatter_set(xyz)
+    xy = scatter.usable_xy
+    tri = triangulate(xy)
+    details = {}
+    carve(xy - xy.mean(axis=0), tri.triangles, neighbours=tri.neighbours, details=details)
+    spacing = details["spacing"]
+    _, near = cKDTree(xy).query(xy, k=9)
+    around = np.median(spacing[near[:, 1:]], axis=1)
+    repaired = tri.triangles[details["repaired"]]
+    if repaired.shape[0] == 0:
+        return 0
+    a, b, c = xy[repaired[:, 0]], xy[repaired[:, 1]], xy[repaired[:, 2]]
+    area = 0.5 * np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+    size = np.sqrt(4.0 * area / np.sqrt(3.0))  # the side of the equilateral triangle of its area
+    return int((size > BIG_REPAIR * around[repaired].max(axis=1)).sum())
+
+
+def wide_islands(truth, xy: np.ndarray) -> list:
+    """The holes of ``truth`` wider than two local element sizes (the median distance between
+    the nodes on the hole's ring)."""
+    tree = cKDTree(xy)
+    out = []
+    for part in getattr(truth, "geoms", [truth]):
+        for ring in part.interiors:
+            hole = shapely.Polygon(ring.coords)
+            coords = np.asarray(ring.coords)
+            gap = float(np.median(tree.query(coords, k=2)[0][:, 1]))
+            if not hole.buffer(-gap).is_empty:
+                out.append(hole)
+    return out
+
+
+def cases(wanted: str):
+    for label, make in synthetic.ROBUSTNESS_CASES.items():
+        if wanted in label:
+            xyz, truth = make()
+            yield label, xyz, truth, None
+    for label, xyz, triangles in realdata.human_meshes():
+        if wanted in label:
+            yield label, xyz, domain_of(xyz[:, :2], triangles), triangles
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--pictures", type=Path)
+    parser.add_argument("--cases", default="")
+    args = parser.parse_args()
+    print(machine_line())
+    print("\n| case | nodes | iou | web | miss | bridges | big repairs | islands | dropped | s |")
+    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    for label, xyz, truth, human in cases(args.cases):
+        started = time.perf_counter()
+        mesh = generate_mesh(xyz)
+        seconds = time.perf_counter() - started
+        xy, triangles = mesh.nodes[:, :2], mesh.triangles
+        metrics, domain = score(xy, triangles, truth)
+        rows = mesh.node_rows
+        truth_tri = truth_mesh(xyz[:, :2], truth, human)
+        bridge_count = bridges(xyz[:, :2], rows[triangles], truth, truth_tri)
+        islands = wide_islands(truth, xyz[:, :2])
+        opened = sum(shapely.area(shapely.intersection(h, domain)) < 0.5 * h.area for h in islands)
+        print(f"| {label} | {xyz.shape[0]:,} | {metrics['iou']:.4f} | {metrics['web']:.4f} | {metrics['miss']:.4f} | "
+              f"{bridge_count} | {big_repairs(xyz)} | {opened}/{len(islands)} | "
+              f"{mesh.dropped_rows.size} ({100 * mesh.dropped_rows.size / xyz.shape[0]:.2f}%) | {seconds:.1f} |",
+              flush=True)
+        if args.pictures:
+            name = "robust_" + "".join(c if c.isalnum() else "_" for c in label.lower()).strip("_")
+            picture(args.pictures / f"{name}.png", label, xy, triangles, truth, domain)
+
+
+if __name__ == "__main__":
+    main()
