@@ -23,7 +23,7 @@ WITH_DESKTOP="${WITH_DESKTOP:-1}"   # also install Xvfb for the desktop window t
 
 say() { printf 'setup: %s\n' "$*"; }
 
-APT_PACKAGES="qgis python3-qgis qgis-providers python3-numpy python3-scipy python3-pyproj python3-shapely python3-venv"
+APT_PACKAGES="qgis python3-qgis qgis-providers python3-numpy python3-scipy python3-pyproj python3-shapely python3-venv python3-gdal python3-matplotlib"
 BUILD_PACKAGES="libgeos-dev python3-dev gcc"   # only where shapely 2 has to be built
 DESKTOP_PACKAGES="xvfb xauth"
 # The Gmsh wheel's own libgmsh links these X/OpenGL libraries even when it never opens a window.
