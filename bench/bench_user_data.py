@@ -12,7 +12,8 @@ Tables:
               (NODES=0, adaptive): iou and web against the human mesh, beside no shoreline
   breaklines  lines across each real mesh (its long axis and diagonals): share of their length
               that is a chain of element edges, and elements they cross, NODES=0 and NODES=1
-  speed       (--speed N) an N x N raster of the largest case, NODES=1: seconds and peak memory
+  speed       (--speed N) an N x N raster of the largest case, NODES=1 and NODES=0: seconds and
+              peak memory (the process so far)
 """
 
 from __future__ import annotations
@@ -200,21 +201,27 @@ def breakline_table(pictures=None) -> None:
 
 
 def speed_table(size: int) -> None:
-    print(f"\n### A {size} x {size} raster ({size * size / 1e6:.0f}M cells), NODES=1\n")
+    print(f"\n### A {size} x {size} raster ({size * size / 1e6:.0f}M cells)\n")
     label, xyz, triangles = max(realdata.human_meshes(), key=lambda case: shapely.area(
         shapely.box(*case[1][:, :2].min(axis=0), *case[1][:, :2].max(axis=0))))
     values, (x0, y0, cell) = realdata.rasterised(xyz, triangles, size)
     values = values[:size]
     grid = Grid(values=values, x0=x0, y0=y0, dx=cell, dy=cell, crs=None)
     print(f"{label}, {values.shape[0]} x {values.shape[1]} cells of {cell:.1f} m, {int((values > 0).sum()):,} wet\n")
-    print("| element size | elements | min angle | s | peak MB |")
+    print("| mesh | elements | min angle | s | peak MB |")
     print("|---|---|---|---|---|")
     for cells in (16, 8):
         started = time.perf_counter()
         mesh = raster_mesh(grid, quality=QualityOptions(element_size=cells * cell))
         seconds = time.perf_counter() - started
-        print(f"| {cells} cells ({cells * cell:.0f} m) | {mesh.triangles.shape[0]:,} | "
-              f"{mesh.quality['min_angle'].min():.1f} | {seconds:.1f} | {peak_mb():.0f} |")
+        print(f"| NODES=1, element size {cells} cells ({cells * cell:.0f} m) | {mesh.triangles.shape[0]:,} | "
+              f"{mesh.quality['min_angle'].min():.1f} | {seconds:.1f} | {peak_mb():.0f} |", flush=True)
+    for stride in (2, 1):
+        started = time.perf_counter()
+        mesh = raster_mesh(grid, stride=stride)
+        seconds = time.perf_counter() - started
+        print(f"| NODES=0, STRIDE={stride} | {mesh.triangles.shape[0]:,} | {mesh.quality['min_angle'].min():.1f} | "
+              f"{seconds:.1f} | {peak_mb():.0f} |", flush=True)
 
 
 def main() -> None:

@@ -317,7 +317,7 @@ def _cell_mesh(grid: Grid, mask: WetMask, polygon, stride: int, cell: float, tra
     r, c = r[keep], c[keep]
     centres = forward(grid.centres(r, c))
     if stride > 1:  # a centre much nearer the rings than the node spacing would make slivers
-        near = shapely.dwithin(shapely.boundary(polygon), shapely.points(centres), NEAR_RING * spacing)
+        near = _near_rings(polygon, centres, NEAR_RING * spacing)
         centres, r, c = centres[~near], r[~near], c[~near]
     ring_z = grid.sample(back(ring_xy), mask.wet)
     xy = np.vstack([ring_xy, centres])
@@ -331,7 +331,11 @@ def _cell_mesh(grid: Grid, mask: WetMask, polygon, stride: int, cell: float, tra
         triangulation.insert_vertices(np.ascontiguousarray(xy - centre))
         triangulation.insert_edges(np.ascontiguousarray(ring_edges, dtype=np.uint32))
         triangulation.erase_outer_triangles_and_holes()
-        triangles = triangulation.triangles_array(copy=False)["vertices"].astype(np.int64)
+        table = triangulation.triangles_array(copy=False)
+        triangles = table["vertices"].astype(np.int64)  # counter-clockwise
+        # CDT's neighbour k lies across edge (k, k+1), opposite corner k+2; none is -1 as int32.
+        neighbours = table["neighbors"].view(np.int32)[:, [1, 2, 0]].astype(np.int64)
+        keep = np.ones(triangles.shape[0], dtype=bool)
         vertices = triangulation.vertices_array(copy=True)
         if len(vertices) > xy.shape[0]:  # rings never cross; a split would only come from rounding
             extra = np.column_stack([vertices["x"], vertices["y"]])[xy.shape[0]:] + centre
@@ -339,17 +343,36 @@ def _cell_mesh(grid: Grid, mask: WetMask, polygon, stride: int, cell: float, tra
             z = np.concatenate([z, grid.sample(back(extra), mask.wet)])
         how = f"PythonCDT {pythoncdt_version()}, constrained by the rings"
     else:
-        triangles = triangulate(xy, engine).triangles
+        triangulated = triangulate(xy, engine)
+        triangles, neighbours = triangulated.triangles, triangulated.neighbours
         centroid = xy[triangles].mean(axis=1)
         shapely.prepare(polygon)
-        triangles = triangles[shapely.contains_xy(polygon, centroid[:, 0], centroid[:, 1])]
+        keep = shapely.contains_xy(polygon, centroid[:, 0], centroid[:, 1])
         how = "scipy Qhull, elements whose centroid is in the water (pip install pythoncdt follows the rings exactly)"
-    progress.report(0.9, f"triangulation ({how}): {triangles.shape[0]} elements")
-    from .topology import orient_counter_clockwise
+    progress.report(0.9, f"triangulation ({how}): {int(keep.sum())} elements")
+    from .topology import boundary_edges_of, boundary_rings
 
-    triangles = orient_counter_clockwise(xy - centre_of(xy), triangles)
-    mesh = Mesh.from_input(np.column_stack([xy, z]), triangles, material=material)
+    # The rings from the triangulation's neighbours: linear, where matching all edges of ten
+    # million elements would take most of the run.
+    rings = boundary_rings(xy, triangles[keep], boundary_edges_of(triangles, neighbours, keep))
+    mesh = Mesh.from_input(np.column_stack([xy, z]), triangles[keep], material=material, rings=rings)
     return replace(mesh, node_rows=np.full(mesh.nodes.shape[0], NO_ROW, dtype=np.int64))
+
+
+def _near_rings(polygon, points: np.ndarray, distance: float) -> np.ndarray:
+    """``(q,) bool``: ``points (q, 2)`` within ``distance`` of the rings of ``polygon``: the
+    candidates found by a KD-tree of the rings' points every half ``distance``, then measured
+    exactly (GEOS's distance to a whole coastline per point is far slower)."""
+    from scipy.spatial import cKDTree
+
+    shore = shapely.boundary(polygon)
+    dense = shapely.get_coordinates(shapely.segmentize(shore, 0.5 * distance))
+    found, _ = cKDTree(dense).query(points, k=1, distance_upper_bound=1.5 * distance)
+    candidates = np.flatnonzero(np.isfinite(found))
+    near = np.zeros(points.shape[0], dtype=bool)
+    if candidates.size:
+        near[candidates] = shapely.distance(shore, shapely.points(points[candidates])) <= distance
+    return near
 
 
 def _raster_bed(grid: Grid, mask: WetMask, transforms, cell: float, stride: int, z_is_depth: bool,
