@@ -81,11 +81,11 @@ def filter_choice(alg, parameters, context):
     return rule, alg.parameterAsInt(parameters, alg.MATERIAL, context)
 
 
-def add_adh_parameters(alg, advanced: bool = True) -> None:
-    """DEPTH_CONVENTION and WATER_SURFACE for the AdH files."""
+def add_adh_parameters(alg, advanced: bool = True, convention: int = 0) -> None:
+    """DEPTH_CONVENTION (default ``convention``) and WATER_SURFACE for the AdH files."""
     depth = QgsProcessingParameterEnum(
         alg.DEPTH_CONVENTION, alg.tr("Depth convention of z"), [label for _, label in DEPTH_OPTIONS],
-        defaultValue=0)
+        defaultValue=convention)
     surface = QgsProcessingParameterNumber(
         alg.WATER_SURFACE, alg.tr("Initial water surface elevation for the hotstart"),
         type=compat.NUMBER_DOUBLE, defaultValue=0.0)

@@ -51,7 +51,7 @@ scatter set</i>.</p>
 <li><b>Bathymetry raster</b> (INPUT) and <b>band</b> (BAND). Nodata cells are neither water nor
 mesh.</li>
 <li><b>Depth convention</b> (DEPTH_CONVENTION): 0 = the values are depths, positive down; 1 = bed
-elevations, positive up.</li>
+elevations, positive up (default: GEBCO, CUDEM and DEMs hold elevations).</li>
 <li><b>Shoreline level</b> (SHORELINE_LEVEL): water where the bed elevation is below it (0 by
 default; it must lie within the raster's range).</li>
 <li><b>Minimum area</b> (MIN_AREA, cells): water bodies smaller than this are left out (reported
@@ -98,7 +98,7 @@ class RasterMesh(QualityParameterNames, ShorelineParameterNames, AutoMeshAlgorit
         self.addParameter(QgsProcessingParameterRasterLayer(self.INPUT, self.tr("Bathymetry raster")))
         self.addParameter(QgsProcessingParameterBand(self.BAND, self.tr("Band"), defaultValue=1,
                                                      parentLayerParameterName=self.INPUT, optional=True))
-        add_adh_parameters(self, advanced=False)
+        add_adh_parameters(self, advanced=False, convention=1)  # rasters (GEBCO, CUDEM, DEMs) hold elevations
         self.addParameter(QgsProcessingParameterNumber(
             self.SHORELINE_LEVEL, self.tr("Shoreline level (water where the bed elevation is below it)"),
             type=compat.NUMBER_DOUBLE, defaultValue=0.0))

@@ -81,7 +81,7 @@ def test_rastermesh_meshes_the_wet_cells_with_valid_outputs_and_adh_files(autome
     tiff = write_tiff(tmp_path / "bay.tif", bay())
     target = tmp_path / "bay.2dm"
     result, context = run("automesh:rastermesh", {
-        "INPUT": tiff, "OUTPUT_BOUNDARY": "memory:", "OUTPUT_MESH": "memory:", "OUTPUT_DROPPED": "memory:",
+        "INPUT": tiff, "DEPTH_CONVENTION": 0, "OUTPUT_BOUNDARY": "memory:", "OUTPUT_MESH": "memory:", "OUTPUT_DROPPED": "memory:",
         "OUTPUT_NODES": "memory:", "OUTPUT_ADH": str(target)})
     written = adh.read(target)
     assert written.triangles.shape[0] == result["ELEMENT_COUNT"] and written.nodes.shape[0] == result["NODE_COUNT"]
@@ -100,7 +100,7 @@ def test_rastermesh_meshes_the_wet_cells_with_valid_outputs_and_adh_files(autome
 
 def test_rastermesh_in_degrees_is_meshed_in_utm(automesh_provider, tmp_path):
     tiff = write_tiff(tmp_path / "geo.tif", bay(), x0=-75.0, y0=40.7, cell=1e-4, epsg=4326)
-    result, context = run("automesh:rastermesh", {"INPUT": tiff, "OUTPUT_MESH": "memory:"})
+    result, context = run("automesh:rastermesh", {"INPUT": tiff, "DEPTH_CONVENTION": 0, "OUTPUT_MESH": "memory:"})
     assert result["OUTPUT_CRS"] == "EPSG:32618"
     mesh = layer_of(result, "OUTPUT_MESH", context)
     assert mesh.crs().authid() == "EPSG:32618" and 300000 < mesh.extent().xMinimum() < 700000
@@ -114,13 +114,14 @@ def test_rastermesh_in_degrees_is_meshed_in_utm(automesh_provider, tmp_path):
 def test_rastermesh_refuses_bad_rasters_with_a_message(automesh_provider, tmp_path, values, level, message):
     tiff = write_tiff(tmp_path / "bad.tif", values)
     with pytest.raises(QgsProcessingException, match=message):
-        run("automesh:rastermesh", {"INPUT": tiff, "SHORELINE_LEVEL": level, "OUTPUT_MESH": "memory:"})
+        run("automesh:rastermesh", {"INPUT": tiff, "DEPTH_CONVENTION": 0, "SHORELINE_LEVEL": level,
+                                    "OUTPUT_MESH": "memory:"})
 
 
 @needs_gmsh
 def test_rastermesh_quality_mesh_through_processing(automesh_provider, tmp_path):
     tiff = write_tiff(tmp_path / "bay.tif", bay())
-    result, context = run("automesh:rastermesh", {"INPUT": tiff, "NODES": 1, "ELEMENT_SIZE": 40.0,
+    result, context = run("automesh:rastermesh", {"INPUT": tiff, "DEPTH_CONVENTION": 0, "NODES": 1, "ELEMENT_SIZE": 40.0,
                                                   "OUTPUT_MESH": "memory:"})
     mesh = layer_of(result, "OUTPUT_MESH", context)
     angles = np.array([f["min_angle"] for f in mesh.getFeatures()])
@@ -183,6 +184,15 @@ def test_breaklines_with_the_raster_cell_mesh_are_refused(automesh_provider, tmp
     algorithm = QgsApplication.processingRegistry().algorithmById("automesh:rastermesh")
     line = polygon_layer([f"LineString({X0} {Y0}, {X0 + 500} {Y0 - 500})"], kind="LineString")
     ok, message = algorithm.checkParameterValues({"INPUT": write_tiff(tmp_path / "b.tif", bay()), "NODES": 0,
+                                                  "DEPTH_CONVENTION": 0,
                                                   "BREAKLINES": line, "OUTPUT_MESH": "memory:"},
                                                  QgsProcessingContext())
     assert not ok and "NODES=1" in message
+
+
+def test_rastermesh_reads_elevations_by_default(automesh_provider, tmp_path):
+    depths = write_tiff(tmp_path / "depths.tif", bay())
+    elevations = write_tiff(tmp_path / "elevations.tif", -bay())
+    by_depth, _ = run("automesh:rastermesh", {"INPUT": depths, "DEPTH_CONVENTION": 0, "OUTPUT_MESH": "memory:"})
+    by_default, _ = run("automesh:rastermesh", {"INPUT": elevations, "OUTPUT_MESH": "memory:"})
+    assert by_default["ELEMENT_COUNT"] == by_depth["ELEMENT_COUNT"] > 0

@@ -192,11 +192,11 @@ def test_a_raster_through_qgis_process(tmp_path):
     from ..algorithms.test_user_data import bay, write_tiff
 
     tiff = write_tiff(tmp_path / "bay.tif", bay())
-    answer = run_json("automesh:rastermesh", "--", f"INPUT={tiff}", f"OUTPUT_MESH={tmp_path / 'r.gpkg'}",
+    answer = run_json("automesh:rastermesh", "--", f"INPUT={tiff}", "DEPTH_CONVENTION=0", f"OUTPUT_MESH={tmp_path / 'r.gpkg'}",
                       f"OUTPUT_ADH={tmp_path / 'r.2dm'}")
     rows, _ = mesh_rows(tmp_path / "r.gpkg")
     assert len(rows) == answer["results"]["ELEMENT_COUNT"] > 0
-    bad = run_qgis_process("run", "automesh:rastermesh", "--", f"INPUT={tiff}", "SHORELINE_LEVEL=900",
+    bad = run_qgis_process("run", "automesh:rastermesh", "--", f"INPUT={tiff}", "DEPTH_CONVENTION=0", "SHORELINE_LEVEL=900",
                            f"OUTPUT_MESH={tmp_path / 'bad.gpkg'}")
     assert bad.returncode != 0 and "SHORELINE_LEVEL 900" in bad.stdout + bad.stderr
     assert "Traceback" not in bad.stdout + bad.stderr
