@@ -34,8 +34,7 @@ from .parameters import (
     add_shoreline_parameters,
     adh_choice,
     boundary_choice,
-    check_breaklines_engine,
-    check_quality_parameters,
+    check_mesh_parameters,
     filter_choice,
     numbering_choice,
     quality_choice,
@@ -149,11 +148,8 @@ class GenerateMesh(QualityParameterNames, ShorelineParameterNames, AutoMeshAlgor
         add_mesh_outputs(self)
 
     def checkParameterValues(self, parameters, context):  # noqa: N802
-        for check in (check_quality_parameters, check_breaklines_engine):
-            ok, message = check(self, parameters, context)
-            if not ok:
-                return ok, message
-        return super().checkParameterValues(parameters, context)
+        ok, message = check_mesh_parameters(self, parameters, context)
+        return (ok, message) if not ok else super().checkParameterValues(parameters, context)
 
     def run_algorithm(self, parameters, context, feedback):
         started = time.perf_counter()

@@ -376,8 +376,7 @@ def read_shoreline(alg, parameters, target: QgsCoordinateReferenceSystem, contex
     layers = {}
     for name in (alg.WATER, alg.LAND):
         if parameters.get(name):
-            source = alg.parameterAsSource(parameters, name, context)
-            layers[name] = read_polygons(source, target, context, name) if source is not None else None
+            layers[name] = read_polygons(alg.parameterAsSource(parameters, name, context), target, context, name)
     if not layers:
         return None
     try:

@@ -37,8 +37,7 @@ from .parameters import (
     add_quality_parameters,
     add_scatter_parameters,
     add_shoreline_parameters,
-    check_breaklines_engine,
-    check_quality_parameters,
+    check_mesh_parameters,
     filter_choice,
     numbering_choice,
     quality_choice,
@@ -97,11 +96,8 @@ class MeshWithinBoundary(QualityParameterNames, ShorelineParameterNames, AutoMes
         self.addOutput(QgsProcessingOutputString("OUTPUT_CRS", self.tr("CRS of the outputs")))
 
     def checkParameterValues(self, parameters, context):  # noqa: N802
-        for check in (check_quality_parameters, check_breaklines_engine):
-            ok, message = check(self, parameters, context)
-            if not ok:
-                return ok, message
-        return super().checkParameterValues(parameters, context)
+        ok, message = check_mesh_parameters(self, parameters, context)
+        return (ok, message) if not ok else super().checkParameterValues(parameters, context)
 
     def run_algorithm(self, parameters, context, feedback):
         quality = quality_choice(self, parameters, context)

@@ -287,6 +287,16 @@ def add_shoreline_parameters(alg, breaklines: bool = True) -> None:
             alg.BREAKLINES, alg.tr("Breaklines (element edges follow them)"), [compat.SOURCE_LINE], optional=True))
 
 
+def check_mesh_parameters(alg, parameters, context):
+    """``(ok, message)`` of the algorithms that mesh soundings: the quality options, then the
+    engine that breaklines need."""
+    for check in (check_quality_parameters, check_breaklines_engine):
+        ok, message = check(alg, parameters, context)
+        if not ok:
+            return ok, message
+    return True, ""
+
+
 def check_breaklines_engine(alg, parameters, context):
     """``(ok, message)``: breaklines with NODES=0 need PythonCDT."""
     if not parameters.get(alg.BREAKLINES) or quality_choice(alg, parameters, context) is not None:

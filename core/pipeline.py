@@ -20,7 +20,7 @@ from .filtering import FILTERS, filter_elements
 from .memory import reusing_freed_memory
 from .mesh import NO_ROW, NUMBERINGS, Mesh
 from .progress import Progress, as_progress
-from .shoreline import Shoreline, breakline_segments, check_lines, densified, noded_lines
+from .shoreline import Shoreline, breakline_segments, check_lines, densified, lines_within, noded_lines
 from .topology import bandwidth_order, boundary_edges_of, boundary_rings, canonical_rings, spatial_order
 from .triangulate import Triangulation, centre_of, triangulate, triangulate_constrained
 
@@ -183,13 +183,6 @@ def _triangulation(scatter: sc.ScatterSet, meshed: np.ndarray, edges: Optional[n
     return scatter, meshed, triangulation, nearest
 
 
-def _on_shore_side(xy: np.ndarray, triangles: np.ndarray, shoreline: Optional[Shoreline]) -> np.ndarray:
-    """``(m,) bool``: triangles whose centroid is water by the shoreline (all, without one)."""
-    if shoreline is None or not shoreline.given:
-        return np.ones(triangles.shape[0], dtype=bool)
-    return ~shoreline.on_land(xy[triangles].mean(axis=1))
-
-
 @reusing_freed_memory
 def find_boundary(xyz, method: str = "adaptive", *, tightness: float = 1.0,
                   progress: Optional[Progress] = None, engine: str = "auto",
@@ -290,7 +283,7 @@ def generate_mesh(xyz, *, boundary_method: str = "adaptive", filter: str = "cent
             polygon = shoreline.clip(found.polygon)
             scatter = _set_aside_on_land(scatter, shoreline)
             meshed = _in_spatial_order(scatter)
-        lines = _lines_within(breaklines, polygon) if breaklines else None
+        lines = lines_within(breaklines, polygon) if breaklines else None
         scatter, meshed, edges = _with_breaklines(scatter, meshed, lines, engine) if lines else (scatter, meshed, None)
         scatter, meshed, triangulation, _ = _triangulation(scatter, meshed, edges, engine, False)
         found = Boundary(rings=(), polygon=polygon)  # its carving and rings were of the other triangles
@@ -310,33 +303,11 @@ def generate_mesh(xyz, *, boundary_method: str = "adaptive", filter: str = "cent
     else:
         keep = filter_elements(xy, triangulation.triangles, rule=filter, boundary_polygon=polygon,
                                boundary_mask=boundary_mask)
-        if with_shoreline and filter == "boundary-nodes":
-            keep &= _on_shore_side(xy, triangulation.triangles, shoreline)
+        if with_shoreline and filter == "boundary-nodes":  # the paper's rule tests no centroid: the shore does
+            keep &= ~shoreline.on_land(xy[triangulation.triangles].mean(axis=1))
     progress.report(1.0, f"filter ({filter}): kept {int(keep.sum())} of {keep.size} triangles")
     return _assemble(scatter, meshed, triangulation, keep, polygon, material, z_is_depth, numbering, rings, inputs,
                      isolated_rows)
-
-
-def _lines_within(breaklines: Sequence[np.ndarray], polygon) -> List[np.ndarray]:
-    """The parts of ``breaklines`` (``(k, 2 or 3)``) inside ``polygon``, z interpolated along
-    the line where both ends of its segment have one (NaN otherwise: GEOS would invent it)."""
-    out = []
-    flat = shapely.force_2d(polygon)
-    shapely.prepare(flat)
-    for line in check_lines(breaklines):
-        geometry = shapely.LineString(line[:, :2])
-        inside = shapely.intersection(geometry, flat)
-        along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(line[:, :2], axis=0).T))])
-        for part in shapely.get_parts(shapely.line_merge(inside) if inside.geom_type == "MultiLineString" else inside):
-            if part.geom_type != "LineString" or part.length <= 0:
-                continue
-            xy = shapely.get_coordinates(part)
-            where = shapely.line_locate_point(geometry, shapely.points(xy))
-            segment = np.clip(np.searchsorted(along, where, side="right") - 1, 0, line.shape[0] - 2)
-            t = (where - along[segment]) / np.maximum(along[segment + 1] - along[segment], 1e-300)
-            z = line[segment, 2] + t * (line[segment + 1, 2] - line[segment, 2])
-            out.append(np.column_stack([xy, z]))
-    return out
 
 
 def _rings_on_polygon(xy: np.ndarray, polygon, tolerance: float) -> np.ndarray:

@@ -205,16 +205,25 @@ def _runs(change: np.ndarray, side: np.ndarray, ends) -> np.ndarray:
     return np.concatenate(out)
 
 
+def _reprojected(grid: Grid, target: Optional[str]) -> bool:
+    return bool(target and grid.crs and target != grid.crs)
+
+
 def _to_target(grid: Grid, target: Optional[str]):
-    """``(forward, backward)``: coordinate functions from the grid's CRS to ``target`` and back,
-    or ``(None, None)`` where they are the same."""
-    if not target or not grid.crs or target == grid.crs:
-        return None, None
+    """``(forward, backward)``: coordinate functions from the grid's CRS to ``target`` and back
+    (the identity where they are the same)."""
+    if not _reprojected(grid, target):
+        return (lambda xy: xy), (lambda xy: xy)
     return (lambda xy: transform_xy(xy, grid.crs, target)), (lambda xy: transform_xy(xy, target, grid.crs))
 
 
-def _same(xy: np.ndarray) -> np.ndarray:
-    return xy
+def _strided(wet: np.ndarray, step: int) -> Tuple[np.ndarray, np.ndarray]:
+    """``(rows, cols)`` of the wet cells on every ``step``-th row and column (the middle ones)."""
+    r, c = np.nonzero(wet)
+    if step > 1:
+        keep = (r % step == step // 2) & (c % step == step // 2)
+        r, c = r[keep], c[keep]
+    return r, c
 
 
 def _cell_size_in_target(grid: Grid, forward) -> float:
@@ -270,14 +279,12 @@ def raster_mesh(grid: Grid, *, shoreline_level: float = 0.0, z_is_depth: bool = 
         progress.report(0.05, note)
     forward, backward = _to_target(grid, target)
     polygon = mask_polygon(grid, mask.wet)
-    if forward is None:
-        forward = backward = _same
-    else:  # cell edges are short: a few points along each keep the shape through the projection
+    if _reprojected(grid, target):  # cell edges are short: a few points along each keep the shape
         polygon = shapely.make_valid(shapely.transform(shapely.segmentize(polygon, 4 * max(grid.dx, grid.dy)), forward))
     parts = list(getattr(polygon, "geoms", [polygon]))
     progress.report(0.15, f"water polygon: {len(parts)} parts, {sum(len(p.interiors) for p in parts)} islands")
     cell = _cell_size_in_target(grid, forward)
-    rows, cols = grid.values.shape
+    cols = grid.values.shape[1]
     dropped_rows = mask.dropped.astype(np.int64)
     dr, dc = np.divmod(dropped_rows, cols)
     dropped_xyz = np.column_stack([forward(grid.centres(dr, dc)), grid.values[dr, dc]]) if dropped_rows.size else \
@@ -312,9 +319,7 @@ def _cell_mesh(grid: Grid, mask: WetMask, polygon, stride: int, cell: float, tra
     forward, back = transforms
     spacing = stride * cell
     ring_xy, ring_edges = _ring_nodes(polygon, spacing)
-    r, c = np.nonzero(mask.wet)
-    keep = (r % stride == stride // 2) & (c % stride == stride // 2) if stride > 1 else np.ones(r.size, dtype=bool)
-    r, c = r[keep], c[keep]
+    r, c = _strided(mask.wet, stride)
     centres = forward(grid.centres(r, c))
     if stride > 1:  # a centre much nearer the rings than the node spacing would make slivers
         near = _near_rings(polygon, centres, NEAR_RING * spacing)
@@ -384,9 +389,7 @@ def _raster_bed(grid: Grid, mask: WetMask, transforms, cell: float, stride: int,
     wet_count = int(mask.wet.sum())
     per_element = max(int(0.5 * (element_size or stride * cell) / cell), 1)
     step = max(per_element, int(math.ceil(math.sqrt(wet_count / MAX_BACKGROUND_SAMPLES))))
-    r, c = np.nonzero(mask.wet)
-    keep = (r % step == step // 2) & (c % step == step // 2) if step > 1 else np.ones(r.size, dtype=bool)
-    r, c = r[keep], c[keep]
+    r, c = _strided(mask.wet, step)
     if r.size < 3:
         r, c = np.nonzero(mask.wet)
     forward, backward = transforms

@@ -138,6 +138,31 @@ def noded_lines(lines: Sequence[np.ndarray]) -> List[np.ndarray]:
     return out
 
 
+def z_along(line: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """``(q,)``: the z of ``line (k, 3)`` at the points ``xy (q, 2)`` on it, interpolated along
+    the segment each lies on; NaN where an end of that segment has none (GEOS's overlays would
+    invent one)."""
+    along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(line[:, :2], axis=0).T))])
+    where = shapely.line_locate_point(shapely.LineString(line[:, :2]), shapely.points(xy))
+    segment = np.clip(np.searchsorted(along, where, side="right") - 1, 0, line.shape[0] - 2)
+    t = (where - along[segment]) / np.maximum(along[segment + 1] - along[segment], 1e-300)
+    return line[segment, 2] + t * (line[segment + 1, 2] - line[segment, 2])
+
+
+def lines_within(lines: Sequence[np.ndarray], polygon) -> List[np.ndarray]:
+    """The parts of ``lines`` (``(k, 2 or 3)``) inside ``polygon``, z from :func:`z_along`."""
+    out = []
+    flat = shapely.force_2d(polygon)
+    shapely.prepare(flat)
+    for line in check_lines(lines):
+        inside = shapely.intersection(shapely.LineString(line[:, :2]), flat)
+        for part in shapely.get_parts(shapely.line_merge(inside) if inside.geom_type == "MultiLineString" else inside):
+            if part.geom_type == "LineString" and part.length > 0:
+                xy = shapely.get_coordinates(part)
+                out.append(np.column_stack([xy, z_along(line, xy)]))
+    return out
+
+
 MAX_SAMPLES_PER_SEGMENT = 100_000
 
 
@@ -178,7 +203,7 @@ def breakline_segments(lines: Sequence[np.ndarray]) -> Tuple[np.ndarray, np.ndar
     if not lines:
         return np.zeros((0, 3)), np.zeros((0, 2), dtype=np.int64)
     stacked = np.concatenate(lines)
-    unique, first, inverse = np.unique(stacked[:, :2], axis=0, return_index=True, return_inverse=True)
+    unique, inverse = np.unique(stacked[:, :2], axis=0, return_inverse=True)
     inverse = inverse.ravel()
     z = np.full(unique.shape[0], np.nan)
     has_z = np.isfinite(stacked[:, 2])
@@ -194,4 +219,5 @@ def breakline_segments(lines: Sequence[np.ndarray]) -> Tuple[np.ndarray, np.ndar
     return np.column_stack([unique, z]), edges
 
 
-__all__ = ["ON_LAND", "Shoreline", "breakline_segments", "check_lines", "check_polygons", "noded_lines"]
+__all__ = ["ON_LAND", "Shoreline", "breakline_segments", "check_lines", "check_polygons", "densified", "lines_within",
+           "noded_lines", "resample_polyline", "z_along"]

@@ -162,22 +162,20 @@ def resample_domain(domain, size: SizeField) -> Tuple[object, List[str]]:
 
 def _split_at(line: np.ndarray, points: np.ndarray) -> List[np.ndarray]:
     """``line (k, 3)`` cut at ``points (c, 2)`` (on it): the pieces, each ending exactly on its
-    cut points (z interpolated along the segment cut, NaN where an end has none)."""
+    cut points (z from :func:`..shoreline.z_along`)."""
+    from ..shoreline import z_along
+
     if points.shape[0] == 0:
         return [line]
-    geometry = shapely.LineString(line[:, :2])
     along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(line[:, :2], axis=0).T))])
-    where = shapely.line_locate_point(geometry, shapely.points(points))
+    where = shapely.line_locate_point(shapely.LineString(line[:, :2]), shapely.points(points))
     order = np.argsort(where)
+    ends = np.column_stack([points[order], z_along(line, points[order])])
     pieces, current, vertex = [], [line[0]], 1
-    for cut, point in zip(where[order], points[order]):
+    for cut, end in zip(where[order], ends):
         while vertex < line.shape[0] and along[vertex] < cut:
             current.append(line[vertex])
             vertex += 1
-        a, b = line[vertex - 1], line[min(vertex, line.shape[0] - 1)]
-        t = 0.0 if along[min(vertex, line.shape[0] - 1)] == along[vertex - 1] else \
-            (cut - along[vertex - 1]) / (along[min(vertex, line.shape[0] - 1)] - along[vertex - 1])
-        end = np.array([point[0], point[1], a[2] + t * (b[2] - a[2])])
         current.append(end)
         pieces.append(np.array(current))
         current = [end]

@@ -205,10 +205,7 @@ def _wait(processes: List[subprocess.Popen], progress: Progress, expected: float
 
     try:
         while any(process.poll() is None for process in processes):
-            try:
-                processes[0].wait(timeout=0.25) if processes[0].poll() is None else time.sleep(0.25)
-            except subprocess.TimeoutExpired:
-                pass
+            time.sleep(0.25)
             progress.report(min(0.95, (time.perf_counter() - started) / seconds))
     except Cancelled:
         for process in processes:
