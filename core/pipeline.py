@@ -189,10 +189,11 @@ def find_boundary(xyz, method: str = "adaptive", *, tightness: float = 1.0,
                   shoreline: Optional[Shoreline] = None) -> Boundary:
     """Steps 1 to 3 on ``xyz (n, 3)``: the boundary, its rings as input rows and its polygon with
     the nodes' z at its vertices. Nodes without a depth and repeated positions are left out.
-    ``shoreline``: nodes on land are left out too, and the polygon is the detected one inside
-    WATER and outside LAND (its rings stay the detected ones)."""
+    ``shoreline``: the polygon is the detected one inside WATER and outside LAND (its rings
+    stay the detected ones), as in :func:`generate_mesh`: detected on all the nodes, those on
+    land too, so that it reaches past the shoreline that cuts it."""
     _check_choices(method, FILTERS[0], 1)
-    scatter = _set_aside_on_land(sc.read_scatter_set(xyz), shoreline)
+    scatter = sc.read_scatter_set(xyz)
     meshed = _in_spatial_order(scatter)
     triangulation = nearest = None
     if method != "chetn":
