@@ -193,3 +193,14 @@ def test_a_quality_mesh_embeds_breaklines_up_to_the_shore_and_takes_the_shorelin
     on_line = shapely.distance(shapely.LineString(line[:, :2]), shapely.points(mesh.nodes[:, :2])) < 1e-6
     assert on_line.sum() > 20 and np.allclose(mesh.nodes[on_line, 2], 7.5)
     assert mesh.quality["min_angle"].min() > 15.0
+
+
+def test_the_steps_with_a_shoreline_give_the_whole_pipeline_s_mesh():
+    from automesh.core import find_boundary
+
+    xyz = grid_xyz()
+    shoreline = Shoreline(land=shapely.box(600300, 600300, 600600, 600550))
+    whole = generate_mesh(xyz, shoreline=shoreline)
+    steps = mesh_within_boundary(xyz, find_boundary(xyz, shoreline=shoreline).polygon, shoreline=shoreline)
+    assert steps.triangles.shape[0] == whole.triangles.shape[0]
+    assert sorted(steps.dropped_rows.tolist()) == sorted(whole.dropped_rows.tolist())
