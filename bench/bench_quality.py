@@ -78,7 +78,7 @@ def measure(label: str, xyz: np.ndarray, mode: str, soundings_mesh, options: Qua
     domain = soundings_mesh.boundary
     shape = rp.shape_report(mesh)
     size = rp.size_report(mesh, options.grading)
-    _, min_size, _ = chosen_sizes(data_spacing(xyz[:, :2], soundings_mesh.triangles),
+    _, min_size, _ = chosen_sizes(data_spacing(soundings_mesh.nodes[:, :2], soundings_mesh.triangles),
                                   float(shapely.area(domain)), options)
     channels = rp.channel_report(mesh, domain, min_size)
     fit = rp.fit_report(mesh, domain)

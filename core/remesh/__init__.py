@@ -23,6 +23,7 @@ from .depths import DEPTH_METHODS, node_depths
 from .domain import drop_small_parts, embedded_lines, open_domain, resample_domain
 from .gmsh_mesher import INSTALL_HINT, gmsh_version, mesh_domain, require_gmsh
 from .sizing import SIZE_MODES, size_field
+from .smoothing import odt_smoothed
 
 MIN_SIZE_FRACTION = 0.2  # MIN_SIZE 0: a fifth of the element size
 MAX_SIZE_FACTOR = 10.0  # MAX_SIZE 0: ten times the element size
@@ -196,13 +197,15 @@ def bed_mesh(bed: Bed, domain, options: QualityOptions, *, crs: Optional[str] = 
                                       progress=progress.step(0.15, 0.9), lines=lines)
     triangles = orient_counter_clockwise(nodes_xy - nodes_xy.mean(axis=0), triangles)
     progress.report(0.9, f"Gmsh {gmsh_version()[0]}: {triangles.shape[0]} elements")
+    rings = boundary_rings(nodes_xy, triangles)
+    nodes_xy = odt_smoothed(nodes_xy, triangles, size.at(nodes_xy), _fixed_nodes(nodes_xy, rings, lines))
+    progress.report(0.93, "nodes smoothed towards the size function")
     node_depth, depth_note = bed.depths(nodes_xy, size.at(nodes_xy))
     z = node_depth if z_is_depth else -node_depth
     if lines:
         z = _line_z(nodes_xy, z, lines)
     nodes = np.column_stack([nodes_xy, z])
     progress.report(0.97, depth_note)
-    rings = boundary_rings(nodes_xy, triangles)
     mesh = Mesh(nodes=nodes, triangles=triangles, materials=element_materials(triangles.shape[0], material),
                 rings=tuple(rings), node_rows=np.full(nodes.shape[0], NO_ROW, dtype=np.int64), crs=crs,
                 z_is_depth=z_is_depth)
@@ -211,17 +214,36 @@ def bed_mesh(bed: Bed, domain, options: QualityOptions, *, crs: Optional[str] = 
     return mesh
 
 
-def _line_z(nodes_xy: np.ndarray, z: np.ndarray, lines: Sequence[np.ndarray]) -> np.ndarray:
-    """``z (N,)`` with the nodes that are breakline vertices given the line's z, where it has one."""
+def _on_lines(nodes_xy: np.ndarray, lines: Sequence[np.ndarray], with_z: bool = False) -> Tuple[np.ndarray, np.ndarray]:
+    """``(on_line (N,) bool, vertex (N,))``: the nodes that are vertices of ``lines`` (of those
+    with a z, if ``with_z``) and which vertex of the lines, concatenated, each one is."""
     from scipy.spatial import cKDTree
 
-    vertices = np.concatenate(lines)
-    vertices = vertices[np.isfinite(vertices[:, 2])]
+    vertices = np.concatenate(lines) if lines else np.zeros((0, 3))
+    if with_z:
+        vertices = vertices[np.isfinite(vertices[:, 2])]
     if vertices.shape[0] == 0:
-        return z
+        return np.zeros(nodes_xy.shape[0], dtype=bool), np.zeros(nodes_xy.shape[0], dtype=np.int64)
     extent = float(np.ptp(nodes_xy, axis=0).max()) or 1.0
     distance, nearest = cKDTree(vertices[:, :2]).query(nodes_xy, k=1, distance_upper_bound=1e-9 * extent)
-    on_line = np.isfinite(distance)
+    return np.isfinite(distance), np.minimum(nearest, vertices.shape[0] - 1)
+
+
+def _fixed_nodes(nodes_xy: np.ndarray, rings, lines: Sequence[np.ndarray]) -> np.ndarray:
+    """``(N,) bool``: the nodes smoothing must not move: on a boundary ring or a breakline."""
+    fixed, _ = _on_lines(nodes_xy, lines)
+    for ring in rings:
+        fixed[ring] = True
+    return fixed
+
+
+def _line_z(nodes_xy: np.ndarray, z: np.ndarray, lines: Sequence[np.ndarray]) -> np.ndarray:
+    """``z (N,)`` with the nodes that are breakline vertices given the line's z, where it has one."""
+    on_line, vertex = _on_lines(nodes_xy, lines, with_z=True)
+    if not on_line.any():
+        return z
+    vertices = np.concatenate(lines)
+    vertices = vertices[np.isfinite(vertices[:, 2])]
     z = z.copy()
-    z[on_line] = vertices[nearest[on_line], 2]
+    z[on_line] = vertices[vertex[on_line], 2]
     return z

@@ -14,6 +14,7 @@ from .sizing import SizeField, ring_arrays
 MIN_PART_ELEMENTS = 4.0  # an island or water body smaller than this many elements (h^2 each) is left out
 SAMPLES_PER_ELEMENT = 8  # how finely the size is read along a ring before its vertices are placed
 MIN_RING_VERTICES = 4
+OPENING_RADIUS = 0.4  # of the minimum size: water narrower than 0.8 minimum sizes is left out
 MAX_REPAIRS = 30  # rounds of splitting chords that cross, before a ring keeps its own vertices
 
 
@@ -29,20 +30,23 @@ def _described(kind: str, plural: str, areas: Sequence[float], places: Sequence[
 
 
 def open_domain(domain, min_size: float) -> Tuple[object, List[str]]:
-    """``(polygon, notes)``: ``domain`` without the water narrower than ``min_size`` (a
-    morphological opening by a disk of half that size: no element that small fits there); the
-    notes say how much was left out. Its soundings still feed the depths."""
-    radius = 0.5 * min_size
+    """``(polygon, notes)``: ``domain`` without the water narrower than 2 * OPENING_RADIUS
+    minimum sizes (a morphological opening by a disk of that radius: too narrow for elements of
+    about the minimum size; a radius under half the size keeps the mesh's shore within half an
+    element of the detected one); the notes say how much was left out. Its soundings still feed
+    the depths."""
+    radius = OPENING_RADIUS * min_size
     opened = shapely.make_valid(domain.buffer(-radius).buffer(radius))
     opened = shapely.union_all([g for g in getattr(opened, "geoms", [opened]) if g.geom_type in ("Polygon", "MultiPolygon")])
     lost = float(domain.area - shapely.area(shapely.intersection(domain, opened)))
     notes = []
     if lost > 1e-6 * domain.area:
-        notes.append(f"{lost:.0f} m2 of water narrower than the minimum element size ({min_size:g} m) left out "
+        notes.append(f"{lost:.0f} m2 of water narrower than {2 * radius:g} m ({2 * OPENING_RADIUS:g} times the "
+                     f"minimum element size, {min_size:g} m) left out "
                      f"({100 * lost / domain.area:.2f}% of the domain)")
     if opened.is_empty:
-        raise ValueError(f"all the water is narrower than the minimum element size ({min_size:g} m); give a smaller "
-                         "MIN_SIZE (or ELEMENT_SIZE)")
+        raise ValueError(f"all the water is narrower than {2 * radius:g} m ({2 * OPENING_RADIUS:g} times the minimum "
+                         f"element size, {min_size:g} m); give a smaller MIN_SIZE (or ELEMENT_SIZE)")
     return shapely.intersection(opened, domain), notes
 
 

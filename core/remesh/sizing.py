@@ -26,10 +26,11 @@ import shapely
 from scipy.spatial import cKDTree
 
 from ..topology import unique_edges
+from .smoothing import circumcentres
 
 SIZE_MODES = ("constant", "data", "depth")
 SAMPLES_PER_MIN_SIZE = 2  # shore samples per minimum element size: thin water is resolved at that scale
-GRADING_MARGIN = 1.0  # the size function is graded by this times the grading asked (Gmsh's own scatter on top)
+GRADING_MARGIN = 0.75  # the size function is graded by this times the grading asked (Gmsh's own scatter on top)
 CHANNEL_MARGIN = 1.25  # Gmsh's elements come out up to ~20% over the size asked: ask that much less across channels
 MAX_SHORE_SAMPLES = 2_000_000  # beyond this the shore is sampled more coarsely (and the log says so)
 
@@ -108,16 +109,9 @@ def shore_disks(samples: np.ndarray, domain) -> ShoreDisks:
     delaunay = Delaunay(samples - origin)
     local = delaunay.points
     triangles = delaunay.simplices
-    a, b, c = local[triangles[:, 0]], local[triangles[:, 1]], local[triangles[:, 2]]
-    bx, by, cx, cy = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1], c[:, 0] - a[:, 0], c[:, 1] - a[:, 1]
-    d = 2.0 * (bx * cy - by * cx)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        ux = (cy * (bx * bx + by * by) - by * (cx * cx + cy * cy)) / d
-        uy = (bx * (cx * cx + cy * cy) - cx * (bx * bx + by * by)) / d
-    finite = np.isfinite(ux) & np.isfinite(uy)
-    ux, uy = np.where(finite, ux, 0.0), np.where(finite, uy, 0.0)
-    centres = np.column_stack([ux, uy]) + a + origin
-    radii = np.where(finite, np.hypot(ux, uy), 0.0)
+    centres, radii = circumcentres(local[triangles[:, 0]], local[triangles[:, 1]], local[triangles[:, 2]])
+    finite = radii > 0
+    centres = centres + origin
     shapely.prepare(domain)
     wet = finite & shapely.contains_xy(domain, centres[:, 0], centres[:, 1])
     return ShoreDisks(delaunay=delaunay, origin=origin, centres=centres, radii=radii, wet=wet)

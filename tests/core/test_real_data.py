@@ -67,3 +67,18 @@ def test_the_adaptive_boundary_fits_the_human_meshes(name, floor, most_web):
     assert mesh.dropped_rows.size == 0
     degree = np.bincount(boundary_edges(mesh.triangles).ravel(), minlength=mesh.nodes.shape[0])
     assert (degree <= 2).all(), "no bow-tie node"
+
+
+@pytest.mark.parametrize("mode", ["data", "depth"])
+def test_the_quality_mesh_of_shinnecock_is_graded_and_fits_its_boundary(mode):
+    from automesh.core.remesh import QualityOptions, gmsh_version, quality_mesh
+    from automesh.core.remesh import report as rp
+
+    if gmsh_version()[0] is None:
+        pytest.skip(f"Gmsh cannot run here ({gmsh_version()[1]}); tools/setup.sh installs it")
+    xyz, _ = shinnecock()
+    soundings_mesh = generate_mesh(xyz, crs="EPSG:32618")
+    mesh = quality_mesh(soundings_mesh, options=QualityOptions(size_mode=mode))
+    assert rp.size_report(mesh, 0.25)["graded_pairs"] >= 0.99
+    assert rp.fit_report(mesh, soundings_mesh.boundary)["fit_max_elements"] <= 0.5
+    assert rp.shape_report(mesh)["share_25"] >= 0.99

@@ -235,3 +235,34 @@ def test_strips_meshed_on_several_cores_join_into_one_conforming_mesh(soundings,
                                                      whole.triangles).sum(), rel=1e-4)  # shore vertices moved onto cuts
     assert split.triangles.shape[0] == pytest.approx(whole.triangles.shape[0], rel=0.03)
     assert (split.quality["min_angle"] >= 25).mean() >= 0.99
+
+
+def test_smoothing_moves_free_nodes_towards_the_size_and_keeps_every_element_sound():
+    from scipy.spatial import Delaunay
+
+    from automesh.core.remesh.smoothing import MIN_ANGLE, odt_smoothed
+    from automesh.core.topology import boundary_rings, orient_counter_clockwise
+
+    rng = np.random.default_rng(1)
+    x, y = np.meshgrid(np.linspace(0, 100, 21), np.linspace(0, 100, 21))
+    xy = np.column_stack([x.ravel(), y.ravel()])
+    inner = (xy > 0).all(axis=1) & (xy < 100).all(axis=1)
+    xy[inner] += rng.normal(0, 1.0, (int(inner.sum()), 2))
+    xy += ORIGIN
+    triangles = orient_counter_clockwise(xy - ORIGIN, Delaunay(xy - ORIGIN).simplices)
+    wanted = 3.0 + 0.06 * (xy[:, 0] - ORIGIN[0])  # fine in the west, coarse in the east
+    fixed = np.zeros(xy.shape[0], dtype=bool)
+    for ring in boundary_rings(xy, triangles):
+        fixed[ring] = True
+    moved = odt_smoothed(xy, triangles, wanted, fixed)
+
+    assert np.array_equal(moved[fixed], xy[fixed]) and not np.array_equal(moved, xy)
+    assert (signed_areas(moved, triangles) > 0).all()
+    before = triangle_quality(xy, triangles)["min_angle"]
+    after = triangle_quality(moved, triangles)["min_angle"]
+    assert (after >= np.minimum(before, MIN_ANGLE) - 1e-9).all()
+    west = lambda p: p[triangles].mean(axis=1)[:, 0] < ORIGIN[0] + 50  # noqa: E731
+    size_before, size_after = rp.element_sizes(xy, triangles), rp.element_sizes(moved, triangles)
+    share_west = lambda s, p: s[west(p)].sum() / s.sum()  # noqa: E731
+    assert share_west(size_after, moved) < share_west(size_before, xy)  # elements smaller where asked
+    assert np.array_equal(moved, odt_smoothed(xy, triangles, wanted, fixed))

@@ -10,6 +10,7 @@ from automesh.core import scatter as sc
 from automesh.core.engine import pythoncdt_version
 from automesh.core.mesh import NO_ROW
 from automesh.core.remesh import QualityOptions, gmsh_version, quality_mesh
+from automesh.core.remesh.domain import OPENING_RADIUS
 from automesh.core.shoreline import Shoreline, noded_lines
 from automesh.core.topology import signed_areas
 
@@ -187,8 +188,9 @@ def test_a_quality_mesh_embeds_breaklines_up_to_the_shore_and_takes_the_shorelin
     assert_followed(mesh, [line], 1e-6)
     ring_nodes = mesh.nodes[np.concatenate(mesh.rings), :2]
     off = shapely.distance(water.boundary, shapely.points(ring_nodes))
-    # The shoreline, exactly; corners only rounded by the opening at MIN_SIZE (8 m): centimetres.
-    assert np.median(off) < 1e-6 and off.max() < 0.01 * 40.0
+    # The shoreline, exactly; the corners (90 degrees at the sharpest) only rounded by the opening
+    # (a disk of OPENING_RADIUS times MIN_SIZE, 8 m), which leaves a right angle's tip by r(sqrt 2 - 1).
+    assert np.median(off) < 1e-6 and off.max() <= OPENING_RADIUS * 8.0 * (np.sqrt(2.0) - 1.0) + 1e-6
     assert shapely.area(shapely.difference(domain(mesh), water)) < 1e-6 * water.area
     on_line = shapely.distance(shapely.LineString(line[:, :2]), shapely.points(mesh.nodes[:, :2])) < 1e-6
     assert on_line.sum() > 20 and np.allclose(mesh.nodes[on_line, 2], 7.5)

@@ -1,0 +1,78 @@
+"""Smoothing of a quality mesh towards its size function: a few rounds of optimal Delaunay
+triangulation (ODT) node moves on the mesh as Gmsh made it (same elements, boundary and
+embedded-line nodes fixed).
+
+Gmsh's Frontal-Delaunay elements scatter round the size asked by about 15% either way, so where
+the size function grows at the grading asked, neighbouring elements differ by more than it. An
+ODT move puts each free node at the mean of its elements' circumcentres weighted by area over
+h^4 (the density of the size h in 2D): elements then follow the size function more closely,
+and their shape stays as good. A move that would fold an element or make one thinner than both
+MIN_ANGLE and what it was is taken back.
+"""
+
+from __future__ import annotations
+
+from typing import Tuple
+
+import numpy as np
+
+from ..mesh import triangle_quality
+from ..topology import signed_areas
+
+ROUNDS = 3  # measured: most of the gain comes in the first round, none after the third
+MIN_ANGLE = 25.0  # degrees: a move may not make an element thinner than this (or than it was)
+
+
+def circumcentres(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """``(centres (m, 2), radii (m,))`` of the triangles with corners ``a, b, c (m, 2)``; a
+    degenerate triangle's centre is ``a`` and its radius 0."""
+    bx, by, cx, cy = b[:, 0] - a[:, 0], b[:, 1] - a[:, 1], c[:, 0] - a[:, 0], c[:, 1] - a[:, 1]
+    d = 2.0 * (bx * cy - by * cx)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        ux = (cy * (bx * bx + by * by) - by * (cx * cx + cy * cy)) / d
+        uy = (bx * (cx * cx + cy * cy) - cx * (bx * bx + by * by)) / d
+    finite = np.isfinite(ux) & np.isfinite(uy)
+    ux, uy = np.where(finite, ux, 0.0), np.where(finite, uy, 0.0)
+    return np.column_stack([ux, uy]) + a, np.where(finite, np.hypot(ux, uy), 0.0)
+
+
+def _scattered(triangles: np.ndarray, values: np.ndarray, n: int) -> np.ndarray:
+    """``(n,)``: the sum of the per-triangle ``values (m,)`` over each node's triangles."""
+    return np.bincount(triangles.ravel(), weights=np.repeat(values, 3), minlength=n)
+
+
+def odt_smoothed(xy: np.ndarray, triangles: np.ndarray, node_sizes: np.ndarray, fixed: np.ndarray,
+                 rounds: int = ROUNDS) -> np.ndarray:
+    """``(n, 2)``: the nodes ``xy (n, 2)`` of the counter-clockwise ``triangles (m, 3)`` after
+    ``rounds`` ODT moves towards the element size ``node_sizes (n,)`` (linear in each element);
+    the nodes flagged in ``fixed (n,)`` stay where they are."""
+    n = xy.shape[0]
+    origin = xy.mean(axis=0)
+    current = xy - origin
+    h = node_sizes[triangles].mean(axis=1)
+    density = 1.0 / np.maximum(h, 1e-12) ** 4
+    free = ~fixed & (np.bincount(triangles.ravel(), minlength=n) > 0)
+    for _ in range(rounds):
+        corners = current[triangles]
+        weight = np.abs(signed_areas(current, triangles)) * density
+        centres, _ = circumcentres(corners[:, 0], corners[:, 1], corners[:, 2])
+        total = _scattered(triangles, weight, n)
+        target = np.column_stack([_scattered(triangles, weight * centres[:, 0], n),
+                                  _scattered(triangles, weight * centres[:, 1], n)])
+        moving = free & (total > 0)
+        proposed = current.copy()
+        proposed[moving] = target[moving] / total[moving, None]
+        before = triangle_quality(current, triangles)["min_angle"]
+        while True:  # take back the moves round any element they spoil, until none is
+            after = triangle_quality(proposed, triangles)["min_angle"]
+            spoiled = (signed_areas(proposed, triangles) <= 0) | (after < np.minimum(before, MIN_ANGLE) - 1e-9)
+            back = np.unique(triangles[spoiled])
+            back = back[(proposed[back] != current[back]).any(axis=1)]
+            if back.size == 0:
+                break
+            proposed[back] = current[back]
+        current = proposed
+    return current + origin
+
+
+__all__ = ["circumcentres", "odt_smoothed"]
