@@ -16,7 +16,10 @@ the size mode given (element size 0: chosen from the data). Columns:
   graded        share of neighbouring elements whose sizes differ by at most the grading (25%)
   across        share of channel points (wider than 3 minimum sizes) with 3 elements across
   fit           largest distance of the mesh boundary from the detected one, in local elements
-  out           share of the mesh's area outside the detected boundary (elements whose centroid is)
+  out           share of the mesh's area outside the detected boundary (elements whose centroid is
+                outside it, and the furthest such centroid from the shore in its element's size;
+                elements in the islands smaller than four elements, meshed over and reported on
+                purpose)
   rmse / p99    |sounding - mesh bed| at the soundings inside (m); "TIN" the same for a TIN of
                 as many soundings as the quality mesh has nodes (random, seeded)
   s             seconds for the quality mesh (the soundings mesh not included)
@@ -87,7 +90,8 @@ def measure(label: str, xyz: np.ndarray, mode: str, soundings_mesh, options: Qua
           f"{int(shape['under_10'])} ({int(shape['under_10_at_sharp_corners'])}) | {shape['median_angle']:.1f} | "
           f"{size['median_edge']:.1f} | {100 * size['graded_pairs']:.1f}% | {100 * channels['share_across']:.1f}% "
           f"({channels['p1_across']:.1f}) | "
-          f"{fit['fit_max_elements']:.2f} | {100 * fit['area_outside']:.2f}% ({int(fit['elements_outside'])}) | "
+          f"{fit['fit_max_elements']:.2f} | {100 * fit['area_outside']:.2f}% ({int(fit['elements_outside'])}, "
+          f"{fit['outside_max_elements']:.2f}; {int(fit['elements_in_small_islands'])}) | "
           f"{depths['rmse']:.3f} / {depths['p99']:.3f} | "
           f"{depths['compare_rmse']:.3f} / {depths['compare_p99']:.3f} | {seconds:.1f} |", flush=True)
     return mesh

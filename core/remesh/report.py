@@ -97,8 +97,12 @@ def fit_report(mesh: Mesh, domain) -> Dict[str, float]:
     """The mesh's boundary against ``domain`` (the detected water): the largest distance from a
     mesh boundary node or edge midpoint to the domain's rings, over the local boundary edge
     (elements), its 99th percentile, the share of the mesh's area outside the domain (the
-    slivers between a chord of the resampled shore and a jagged detected one) and the elements
-    whose centroid is outside it."""
+    slivers between a chord of the resampled shore and a jagged detected one), the elements
+    whose centroid is outside it (and how far the furthest centroid is from the shore, in its
+    element's size) besides the ones in islands smaller than MIN_PART_ELEMENTS elements (of the
+    mesh's size inside them), which the quality mesh meshes over and reports on purpose."""
+    from .domain import MIN_PART_ELEMENTS
+
     xy = mesh.nodes[:, :2]
     shore = shapely.boundary(domain)
     shapely.prepare(shore)
@@ -115,9 +119,20 @@ def fit_report(mesh: Mesh, domain) -> Dict[str, float]:
     centroids = xy[mesh.triangles].mean(axis=1)
     shapely.prepare(domain)
     centred_outside = ~shapely.contains_xy(domain, centroids[:, 0], centroids[:, 1])
+    in_small_island = np.zeros(centroids.shape[0], dtype=bool)
+    sizes = element_sizes(xy, mesh.triangles)
+    for part in getattr(domain, "geoms", [domain]):
+        for ring in part.interiors:
+            hole = shapely.Polygon(ring)
+            inside = centred_outside & shapely.contains_xy(hole, centroids[:, 0], centroids[:, 1])
+            if inside.any() and hole.area < MIN_PART_ELEMENTS * float(np.median(sizes[inside])) ** 2:
+                in_small_island |= inside
+    stray = centred_outside & ~in_small_island
+    into_land = shapely.distance(shore, shapely.points(centroids[stray])) / sizes[stray]
     return {"fit_max_elements": float(ratios.max()), "fit_p99_elements": float(np.percentile(ratios, 99)),
             "area_outside": float(outside / shapely.area(polygons).sum()),
-            "elements_outside": float(centred_outside.sum())}
+            "elements_outside": float(stray.sum()), "outside_max_elements": float(into_land.max(initial=0.0)),
+            "elements_in_small_islands": float(in_small_island.sum())}
 
 
 def bed_at(mesh: Mesh, points: np.ndarray) -> np.ndarray:
