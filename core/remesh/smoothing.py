@@ -20,7 +20,7 @@ from ..mesh import triangle_quality
 from ..topology import signed_areas
 
 ROUNDS = 3  # measured: most of the gain comes in the first round, none after the third
-MIN_ANGLE = 25.0  # degrees: a move may not make an element thinner than this (or than it was)
+MIN_ANGLE = 30.0  # degrees: a move may not make an element thinner than this (or than it was)
 
 
 def circumcentres(a: np.ndarray, b: np.ndarray, c: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
