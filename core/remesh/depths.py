@@ -65,6 +65,21 @@ class Locator:
             done = k
         return element, weights
 
+    def nearest_weights(self, points: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """``(element (q,), weights (q, 3))``: for points outside the triangles (a chord of a
+        resampled shore, rounding), the triangle round each point's nearest vertex that it is
+        least outside of, and its barycentric weights clipped to that triangle."""
+        _, vertex = self.tree.query(points, k=1, workers=-1)
+        counts = self._starts[vertex + 1] - self._starts[vertex]
+        owner = np.repeat(np.arange(points.shape[0]), counts)
+        offset = np.arange(owner.size) - np.repeat(np.cumsum(counts) - counts, counts)
+        candidate = self._order[np.repeat(self._starts[vertex], counts) + offset] // 3
+        w = _barycentric(self.xy, self.triangles[candidate], points[owner])
+        best = np.lexsort((-w.min(axis=1), owner))  # per point, its least-outside triangle first
+        first = best[np.concatenate([[True], owner[best][1:] != owner[best][:-1]])]
+        clipped = np.clip(w[first], 0.0, None)
+        return candidate[first], clipped / clipped.sum(axis=1, keepdims=True)
+
 
 def locate(xy: np.ndarray, triangles: np.ndarray, points: np.ndarray,
            searches: Tuple[int, ...] = (6, 32)) -> Tuple[np.ndarray, np.ndarray]:
@@ -82,19 +97,16 @@ def _barycentric(xy: np.ndarray, triangles: np.ndarray, points: np.ndarray) -> n
 
 def linear_depths(xyz: np.ndarray, triangles: np.ndarray, points: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     """``(depth (q,), used (u,))``: z of the soundings ``xyz (n, 3)`` interpolated linearly in
-    ``triangles`` at ``points (q, 2)`` (the nearest sounding's z outside them), and the
+    ``triangles`` at ``points (q, 2)`` (outside them: on the nearest triangle, clipped), and the
     soundings that had a weight."""
-    element, weights = locate(xyz[:, :2], triangles, points)
-    inside = element >= 0
-    out = np.empty(points.shape[0])
-    corners = triangles[element[inside]]
-    out[inside] = (weights[inside] * xyz[corners, 2]).sum(axis=1)
-    used = [corners[weights[inside] > 0]]
-    if (~inside).any():
-        _, nearest = cKDTree(xyz[:, :2]).query(points[~inside], k=1)
-        out[~inside] = xyz[nearest, 2]
-        used.append(nearest)
-    return out, np.unique(np.concatenate(used))
+    locator = Locator(xyz[:, :2], triangles)
+    element, weights = locator.locate(points)
+    outside = element < 0
+    if outside.any():
+        element[outside], weights[outside] = locator.nearest_weights(points[outside])
+    corners = triangles[element]
+    out = (weights * xyz[corners, 2]).sum(axis=1)
+    return out, np.unique(corners[weights > 0])
 
 
 def mean_depths(xyz: np.ndarray, points: np.ndarray, radius: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:

@@ -99,6 +99,7 @@ class ShoreDisks:
     centres: np.ndarray
     radii: np.ndarray
     wet: np.ndarray
+    domain: object = None
 
 
 def shore_disks(samples: np.ndarray, domain) -> ShoreDisks:
@@ -114,7 +115,7 @@ def shore_disks(samples: np.ndarray, domain) -> ShoreDisks:
     centres = centres + origin
     shapely.prepare(domain)
     wet = finite & shapely.contains_xy(domain, centres[:, 0], centres[:, 1])
-    return ShoreDisks(delaunay=delaunay, origin=origin, centres=centres, radii=radii, wet=wet)
+    return ShoreDisks(delaunay=delaunay, origin=origin, centres=centres, radii=radii, wet=wet, domain=domain)
 
 
 def channel_disks(domain, narrowest: float, spacing: float) -> ShoreDisks:
@@ -179,11 +180,33 @@ def width_limit(points: np.ndarray, disks: ShoreDisks, elements: int, cap: float
     the disks that cover it.
     """
     diameter = 2.0 * disks.radii
-    at_centres = widest_covering(disks.centres, disks, diameter, cap)
+    at_centres = diameter.copy()  # a disk cap wide or more makes every point it covers wide anyway
+    narrow = disks.wet & (diameter < cap)
+    at_centres[narrow] = widest_covering(disks.centres[narrow], disks, diameter, cap)
     width = widest_covering(points, disks, np.where(disks.wet, at_centres, 0.0), cap)
     out = np.full(points.shape[0], np.inf)
     narrow = np.isfinite(width) & (width > 0)
     out[narrow] = width[narrow] / (elements * CHANNEL_MARGIN)
+    return out
+
+
+def narrow_water_limit(points: np.ndarray, domain, shore: np.ndarray, wide, narrowest: float,
+                       min_size: float) -> np.ndarray:
+    """``(b,)``: at the ``points (b, 2)`` outside ``wide`` (``domain`` without its water
+    narrower than ``narrowest``, where the rule of elements across applies), the size that puts
+    one element across the water of ``domain`` (``shore (s, 2)``: samples of its rings), never
+    under ``min_size``; inf elsewhere. Without it a channel too narrow for that rule took the
+    size of the open water round it, and its resampled shore cut across the land."""
+    out = np.full(points.shape[0], np.inf)
+    shapely.prepare(wide)
+    narrow = ~shapely.contains_xy(shapely.buffer(wide, 1e-3 * min_size), points[:, 0], points[:, 1])
+    if narrow.any():
+        # The shore within that width of the narrow water is all its disks need.
+        near, _ = cKDTree(points[narrow]).query(shore, k=1, distance_upper_bound=narrowest, workers=-1)
+        local = shore[np.isfinite(near)]
+        if local.shape[0] >= 3:
+            disks = shore_disks(local, domain)
+            out[narrow] = np.maximum(width_limit(points[narrow], disks, 1, narrowest), min_size)
     return out
 
 
@@ -259,6 +282,8 @@ def size_field(domain, *, mode: str = "constant", element_size: float, min_size:
     if channel_elements > 0:
         sizes = np.minimum(sizes, np.maximum(width_limit(points, disks, channel_elements, cap),
                                              min_size))
+        sizes = np.minimum(sizes, narrow_water_limit(points, domain, shore, disks.domain,
+                                                     channel_elements * min_size, min_size))
     from ..triangulate import triangulate
 
     triangulation = triangulate(points)

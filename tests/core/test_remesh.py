@@ -1,6 +1,8 @@
 """The model-ready mesh (NODES=1): Gmsh's quality mesh of the water, sized and with depths from
 the soundings. Gmsh is optional: these tests skip, saying so, where it cannot run."""
 
+from types import SimpleNamespace
+
 import numpy as np
 import pytest
 import shapely
@@ -160,6 +162,23 @@ def test_width_limit_follows_the_channel_and_ignores_open_water():
     assert np.isinf(limit[2]) and np.isinf(limit[3]), "open water, even at its shore"
 
 
+def test_water_too_narrow_for_three_elements_gets_one_across_and_the_rest_is_left_alone():
+    from automesh.core.remesh.sizing import channel_disks, narrow_water_limit
+
+    # A 40 m creek off a basin: with a 20 m minimum, three across needs 60 m, so the creek is
+    # outside the reach of that rule and gets at most its width; the basin and its shore nothing.
+    water = shapely.union(shapely.box(0, 0, 2000, 2000), shapely.box(2000, 900, 3000, 940))
+    samples, _ = shore_samples(water, 10.0)
+    wide = channel_disks(water, 3 * 20.0, 10.0).domain
+    points = np.array([[2500.0, 920.0], [2500.0, 900.0], [2990.0, 920.0], [1000.0, 1000.0], [1000.0, 0.0],
+                       [2000.0, 1500.0]])
+    limit = narrow_water_limit(points, water, samples, wide, 3 * 20.0, 20.0)
+    assert limit[0] == pytest.approx(40.0 / CHANNEL_MARGIN, rel=0.05)  # disks through samples 10 m apart
+    assert limit[1] == pytest.approx(40.0 / CHANNEL_MARGIN, rel=0.05), "on the creek's bank too"
+    assert limit[2] >= 20.0, "never under the minimum, even at the creek's head"
+    assert np.isinf(limit[3:]).all(), "open water, its shore and its corners"
+
+
 def test_node_depths_choose_linear_or_mean_by_the_element_size():
     xy = np.random.default_rng(1).random((4000, 2)) * 1000
     from automesh.core.triangulate import triangulate
@@ -247,22 +266,21 @@ def test_smoothing_moves_free_nodes_towards_the_size_and_keeps_every_element_sou
     x, y = np.meshgrid(np.linspace(0, 100, 21), np.linspace(0, 100, 21))
     xy = np.column_stack([x.ravel(), y.ravel()])
     inner = (xy > 0).all(axis=1) & (xy < 100).all(axis=1)
-    xy[inner] += rng.normal(0, 1.0, (int(inner.sum()), 2))
+    xy[inner] += rng.uniform(-1.2, 1.2, (int(inner.sum()), 2))  # a 5 m grid, shaken
     xy += ORIGIN
     triangles = orient_counter_clockwise(xy - ORIGIN, Delaunay(xy - ORIGIN).simplices)
-    wanted = 3.0 + 0.06 * (xy[:, 0] - ORIGIN[0])  # fine in the west, coarse in the east
     fixed = np.zeros(xy.shape[0], dtype=bool)
     for ring in boundary_rings(xy, triangles):
         fixed[ring] = True
-    moved = odt_smoothed(xy, triangles, wanted, fixed)
+    moved = odt_smoothed(xy, triangles, np.full(xy.shape[0], 5.0), fixed)
 
     assert np.array_equal(moved[fixed], xy[fixed]) and not np.array_equal(moved, xy)
     assert (signed_areas(moved, triangles) > 0).all()
     before = triangle_quality(xy, triangles)["min_angle"]
     after = triangle_quality(moved, triangles)["min_angle"]
     assert (after >= np.minimum(before, MIN_ANGLE) - 1e-9).all()
-    west = lambda p: p[triangles].mean(axis=1)[:, 0] < ORIGIN[0] + 50  # noqa: E731
-    size_before, size_after = rp.element_sizes(xy, triangles), rp.element_sizes(moved, triangles)
-    share_west = lambda s, p: s[west(p)].sum() / s.sum()  # noqa: E731
-    assert share_west(size_after, moved) < share_west(size_before, xy)  # elements smaller where asked
-    assert np.array_equal(moved, odt_smoothed(xy, triangles, wanted, fixed))
+    scatter = lambda p: np.std(np.log(rp.element_sizes(p, triangles)))  # noqa: E731
+    assert scatter(moved) < 0.7 * scatter(xy), "the element sizes closer to the 5 m asked"
+    graded = lambda p: rp.size_report(SimpleNamespace(nodes=p, triangles=triangles), 0.1)["graded_pairs"]  # noqa: E731
+    assert graded(moved) > graded(xy) + 0.1
+    assert np.array_equal(moved, odt_smoothed(xy, triangles, np.full(xy.shape[0], 5.0), fixed))
