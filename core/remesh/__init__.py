@@ -214,14 +214,16 @@ def bed_mesh(bed: Bed, domain, options: QualityOptions, *, crs: Optional[str] = 
     return mesh
 
 
-def _on_lines(nodes_xy: np.ndarray, lines: Sequence[np.ndarray], with_z: bool = False) -> Tuple[np.ndarray, np.ndarray]:
-    """``(on_line (N,) bool, vertex (N,))``: the nodes that are vertices of ``lines`` (of those
-    with a z, if ``with_z``) and which vertex of the lines, concatenated, each one is."""
+def _line_vertices(lines: Sequence[np.ndarray], with_z: bool = False) -> np.ndarray:
+    """``(k, 3)``: the vertices of ``lines`` (only those with a z, if ``with_z``)."""
+    vertices = np.concatenate(lines) if lines else np.zeros((0, 3))
+    return vertices[np.isfinite(vertices[:, 2])] if with_z else vertices
+
+
+def _matched(nodes_xy: np.ndarray, vertices: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """``(on (N,) bool, vertex (N,))``: the nodes that are one of ``vertices (k, 3)``, and which."""
     from scipy.spatial import cKDTree
 
-    vertices = np.concatenate(lines) if lines else np.zeros((0, 3))
-    if with_z:
-        vertices = vertices[np.isfinite(vertices[:, 2])]
     if vertices.shape[0] == 0:
         return np.zeros(nodes_xy.shape[0], dtype=bool), np.zeros(nodes_xy.shape[0], dtype=np.int64)
     extent = float(np.ptp(nodes_xy, axis=0).max()) or 1.0
@@ -231,7 +233,7 @@ def _on_lines(nodes_xy: np.ndarray, lines: Sequence[np.ndarray], with_z: bool = 
 
 def _fixed_nodes(nodes_xy: np.ndarray, rings, lines: Sequence[np.ndarray]) -> np.ndarray:
     """``(N,) bool``: the nodes smoothing must not move: on a boundary ring or a breakline."""
-    fixed, _ = _on_lines(nodes_xy, lines)
+    fixed, _ = _matched(nodes_xy, _line_vertices(lines))
     for ring in rings:
         fixed[ring] = True
     return fixed
@@ -239,11 +241,8 @@ def _fixed_nodes(nodes_xy: np.ndarray, rings, lines: Sequence[np.ndarray]) -> np
 
 def _line_z(nodes_xy: np.ndarray, z: np.ndarray, lines: Sequence[np.ndarray]) -> np.ndarray:
     """``z (N,)`` with the nodes that are breakline vertices given the line's z, where it has one."""
-    on_line, vertex = _on_lines(nodes_xy, lines, with_z=True)
-    if not on_line.any():
-        return z
-    vertices = np.concatenate(lines)
-    vertices = vertices[np.isfinite(vertices[:, 2])]
+    vertices = _line_vertices(lines, with_z=True)
+    on_line, vertex = _matched(nodes_xy, vertices)
     z = z.copy()
     z[on_line] = vertices[vertex[on_line], 2]
     return z

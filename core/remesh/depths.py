@@ -31,12 +31,20 @@ class Locator:
         self._starts = np.searchsorted(corners[self._order], np.arange(xy.shape[0] + 1))
         self.tree = cKDTree(xy)
 
+    def _triangles_round(self, vertex: np.ndarray, owner_of: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+        """``(owner (c,), triangle (c,))``: every triangle round each of ``vertex (k,)``, with the
+        ``owner_of (k,)`` entry of the vertex it is round."""
+        counts = self._starts[vertex + 1] - self._starts[vertex]
+        owner = np.repeat(owner_of, counts)
+        offset = np.arange(owner.size) - np.repeat(np.cumsum(counts) - counts, counts)  # 0.. per vertex
+        return owner, self._order[np.repeat(self._starts[vertex], counts) + offset] // 3
+
     def locate(self, points: np.ndarray, searches: Tuple[int, ...] = (6, 32)) -> Tuple[np.ndarray, np.ndarray]:
         """``(element (q,), weights (q, 3))``: the triangle holding each of ``points (q, 2)``
         and its barycentric weights; element -1 outside. Looked for among the triangles round
         the nearest vertices: the first ``searches[0]`` of them, then, for the points not found
         yet, up to ``searches[1]`` (long triangles between survey tracks)."""
-        xy, triangles, order, starts = self.xy, self.triangles, self._order, self._starts
+        xy, triangles = self.xy, self.triangles
         element = np.full(points.shape[0], -1, dtype=np.int64)
         weights = np.zeros((points.shape[0], 3))
         done = 0
@@ -51,11 +59,7 @@ class Locator:
                 left = element[todo] < 0
                 if not left.any():
                     break
-                owner_of, vertex = todo[left], nearest[left, rank]
-                counts = starts[vertex + 1] - starts[vertex]
-                owner = np.repeat(owner_of, counts)
-                offset = np.arange(owner.size) - np.repeat(np.cumsum(counts) - counts, counts)  # 0.. per vertex
-                candidate = order[np.repeat(starts[vertex], counts) + offset] // 3
+                owner, candidate = self._triangles_round(nearest[left, rank], todo[left])
                 w = _barycentric(xy, triangles[candidate], points[owner])
                 inside = (w >= -1e-9).all(axis=1)  # on an edge, whatever the rounding
                 found_owner, first = np.unique(owner[inside], return_index=True)
@@ -70,10 +74,7 @@ class Locator:
         resampled shore, rounding), the triangle round each point's nearest vertex that it is
         least outside of, and its barycentric weights clipped to that triangle."""
         _, vertex = self.tree.query(points, k=1, workers=-1)
-        counts = self._starts[vertex + 1] - self._starts[vertex]
-        owner = np.repeat(np.arange(points.shape[0]), counts)
-        offset = np.arange(owner.size) - np.repeat(np.cumsum(counts) - counts, counts)
-        candidate = self._order[np.repeat(self._starts[vertex], counts) + offset] // 3
+        owner, candidate = self._triangles_round(vertex, np.arange(points.shape[0]))
         w = _barycentric(self.xy, self.triangles[candidate], points[owner])
         best = np.lexsort((-w.min(axis=1), owner))  # per point, its least-outside triangle first
         first = best[np.concatenate([[True], owner[best][1:] != owner[best][:-1]])]

@@ -121,12 +121,13 @@ def fit_report(mesh: Mesh, domain) -> Dict[str, float]:
     centred_outside = ~shapely.contains_xy(domain, centroids[:, 0], centroids[:, 1])
     in_small_island = np.zeros(centroids.shape[0], dtype=bool)
     sizes = element_sizes(xy, mesh.triangles)
+    out_rows = np.flatnonzero(centred_outside)
     for part in getattr(domain, "geoms", [domain]):
         for ring in part.interiors:
             hole = shapely.Polygon(ring)
-            inside = centred_outside & shapely.contains_xy(hole, centroids[:, 0], centroids[:, 1])
-            if inside.any() and hole.area < MIN_PART_ELEMENTS * float(np.median(sizes[inside])) ** 2:
-                in_small_island |= inside
+            inside = out_rows[shapely.contains_xy(hole, centroids[out_rows, 0], centroids[out_rows, 1])]
+            if inside.size and hole.area < MIN_PART_ELEMENTS * float(np.median(sizes[inside])) ** 2:
+                in_small_island[inside] = True
     stray = centred_outside & ~in_small_island
     into_land = shapely.distance(shore, shapely.points(centroids[stray])) / sizes[stray]
     return {"fit_max_elements": float(ratios.max()), "fit_p99_elements": float(np.percentile(ratios, 99)),

@@ -181,8 +181,8 @@ def width_limit(points: np.ndarray, disks: ShoreDisks, elements: int, cap: float
     """
     diameter = 2.0 * disks.radii
     at_centres = diameter.copy()  # a disk cap wide or more makes every point it covers wide anyway
-    narrow = disks.wet & (diameter < cap)
-    at_centres[narrow] = widest_covering(disks.centres[narrow], disks, diameter, cap)
+    small = disks.wet & (diameter < cap)
+    at_centres[small] = widest_covering(disks.centres[small], disks, diameter, cap)
     width = widest_covering(points, disks, np.where(disks.wet, at_centres, 0.0), cap)
     out = np.full(points.shape[0], np.inf)
     narrow = np.isfinite(width) & (width > 0)
@@ -198,8 +198,9 @@ def narrow_water_limit(points: np.ndarray, domain, shore: np.ndarray, wide, narr
     under ``min_size``; inf elsewhere. Without it a channel too narrow for that rule took the
     size of the open water round it, and its resampled shore cut across the land."""
     out = np.full(points.shape[0], np.inf)
-    shapely.prepare(wide)
-    narrow = ~shapely.contains_xy(shapely.buffer(wide, 1e-3 * min_size), points[:, 0], points[:, 1])
+    around = shapely.buffer(wide, 1e-3 * min_size)  # its own shore points are not narrow water
+    shapely.prepare(around)
+    narrow = ~shapely.contains_xy(around, points[:, 0], points[:, 1])
     if narrow.any():
         # The shore within that width of the narrow water is all its disks need.
         near, _ = cKDTree(points[narrow]).query(shore, k=1, distance_upper_bound=narrowest, workers=-1)
