@@ -247,6 +247,22 @@ def barrier_island(spacing: float = 60.0):
     return np.column_stack([xy, np.full(xy.shape[0], 5.0)]), water
 
 
+def levee(spacing: float = 60.0, width: float = 0.4):
+    """A river and its floodplain, both water, parted by a levee ``width`` node spacings wide
+    for most of their length, shore nodes on both its banks (staggered, as digitised): the
+    levee must stay land (no bridge), the water beside it water."""
+    rng = np.random.default_rng(31)
+    centre = _winding(4000.0, 150.0, 4000.0)
+    valley = shapely.buffer(centre, 600.0, cap_style="flat")
+    crest = shapely.offset_curve(centre, 200.0)
+    wall = shapely.intersection(shapely.buffer(crest, 0.5 * width * spacing, cap_style="flat"),
+                                shapely.box(-100, -1000, 3300, 1000))
+    water = shapely.difference(valley, wall)
+    parts = [shore_nodes(water, lambda px, py: spacing), interior_nodes(rng, water, spacing, keep_off=0.45)]
+    xy = np.unique(np.vstack(parts).round(3), axis=0)
+    return np.column_stack([xy, np.full(xy.shape[0], 4.0)]), water
+
+
 ROBUSTNESS_CASES = {
     **{f"survey {angle} deg, tracks {track} m": (lambda angle=angle, track=track: oblique_survey(angle, track))
        for angle in (15, 30, 60) for track in (20, 40, 60)},
@@ -255,4 +271,5 @@ ROBUSTNESS_CASES = {
     "fjord coast": fjords,
     "archipelago": archipelago,
     "barrier island": barrier_island,
+    "levee 0.4 spacings wide": levee,
 }

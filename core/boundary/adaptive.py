@@ -29,7 +29,16 @@ with their meaning and how they were chosen, at the top of the module.
    (the banks of a levee, a jetty, a breakwater) leave a strip of triangles that are thin for
    their place, each corner with its other bank (the nearest node off its line, sine above
    LEVEE_OFF_ROW_SINE) closer than LEVEE_BANK_DISTANCE of its element size, in strips of at
-   least LEVEE_STRIP_TRIANGLES.
+   least LEVEE_STRIP_TRIANGLES. Where the banks' nodes are staggered, the nearest node across is
+   further than the banks are apart, so a strip is also a chain of caps: triangles thin for
+   their place (under LEVEE_CHAIN_THINNESS) whose one bank edge (at least LEVEE_BANK_EDGE of
+   their longest) faces water (a triangle neither thin nor too big), and whose two other edges
+   cross to the next caps of the chain; up to LEVEE_CHAIN_GAP thin triangles in a row between links (where a
+   bank faces a thin water triangle) join it. Between survey tracks the thin triangles are
+   needles whose long edges cross to the next track and face other needles, so they never form
+   such a chain.
+   Removal runs along a strip but not out of it: the triangles beside a levee are judged from
+   the outside, as everywhere.
 4. Carving (:func:`carve`). Removal starts at the convex hull, at island seeds
    (:func:`island_seeds`: at least ISLAND_SEED_TRIANGLES neighbouring triangles whose longest
    edge exceeds ISLAND_EDGE times their coarsest spacing) and at levee strips, and spreads to
@@ -86,6 +95,9 @@ LEVEE_THINNESS = 0.45  # height over the longest edge / median corner element si
 LEVEE_OFF_ROW_SINE = 0.5  # sine of 30 deg: an edge this far off a node's line reaches the other bank
 LEVEE_BANK_DISTANCE = 0.6  # other bank / element size below which a node's other bank is close
 LEVEE_STRIP_TRIANGLES = 8  # thin triangles side by side that make a strip (fewer are scatter quirks)
+LEVEE_CHAIN_THINNESS = 0.5  # height over the longest edge / median corner element size of a cap in a chain
+LEVEE_BANK_EDGE = 0.9  # of a triangle's longest edge: an edge this long can lie along a bank
+LEVEE_CHAIN_GAP = 3  # links missing in a row that a chain bridges (where a bank faces a thin water triangle)
 
 # 5. Repairs.
 REPAIR_MAX = 3.0  # element size / the spacing round its nodes above which a repair never keeps a triangle
@@ -95,8 +107,10 @@ ISLAND_EDGE = 2.5  # longest edge / coarsest corner spacing of a triangle that c
 ISLAND_SEED_TRIANGLES = 3  # such triangles side by side that make an island (one alone is a quirk)
 
 
-def triangle_shape(xy: np.ndarray, triangles: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """``(longest edge, circumradius, height over the longest edge)``, each ``(m,)``."""
+def triangle_shape(xy: np.ndarray, triangles: np.ndarray,
+                   out: Optional[dict] = None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(longest edge, circumradius, height over the longest edge)``, each ``(m,)``. ``out``: a
+    dict to receive ``edges (m, 3)``, the length of the edge opposite each corner."""
     x, y = np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1])  # gathers from strided columns are slower
     a, b, c = triangles[:, 0], triangles[:, 1], triangles[:, 2]
     ax, ay, bx, by, cx, cy = x[a], y[a], x[b], y[b], x[c], y[c]
@@ -108,6 +122,8 @@ def triangle_shape(xy: np.ndarray, triangles: np.ndarray) -> Tuple[np.ndarray, n
     with np.errstate(divide="ignore", invalid="ignore"):
         radius = la * lb * lc / (4.0 * area)
         height = 2.0 * area / longest
+    if out is not None:
+        out["edges"] = np.column_stack([la, lb, lc])
     return longest, np.nan_to_num(radius, nan=np.inf, posinf=np.inf), np.nan_to_num(height)
 
 
@@ -340,6 +356,14 @@ def _groups(flags: np.ndarray, neighbours: np.ndarray) -> Tuple[np.ndarray, np.n
     return members, connected_components(graph, directed=False)[1]
 
 
+def _reached(neighbours: np.ndarray, flags: np.ndarray) -> np.ndarray:
+    """``(m,) bool``: the triangles across an edge of a flagged one."""
+    across_edges = neighbours[flags].ravel()
+    out = np.zeros_like(flags)
+    out[across_edges[across_edges >= 0]] = True
+    return out
+
+
 def _in_groups(flags: np.ndarray, neighbours: np.ndarray, least: int) -> np.ndarray:
     """``flags`` restricted to edge-connected groups of at least ``least`` triangles."""
     members, label = _groups(flags, neighbours)
@@ -520,18 +544,56 @@ def island_seeds(longest: np.ndarray, coarsest: np.ndarray, neighbours: np.ndarr
 
 
 def levee_strips(triangles: np.ndarray, height: np.ndarray, element: np.ndarray, across: np.ndarray,
-                 neighbours: np.ndarray) -> np.ndarray:
+                 neighbours: np.ndarray, edges: np.ndarray, big: np.ndarray) -> np.ndarray:
     """Rule 3, ``(m,) bool``: the triangles of levee strips. A triangle is thin for its place
     (``height`` over its longest edge under LEVEE_THINNESS of its corners' median element size)
     with every corner's other bank (``across``, ``(n,)``) closer than LEVEE_BANK_DISTANCE of its
-    ``element`` size; it counts in strips of at least LEVEE_STRIP_TRIANGLES (a lone thin
-    triangle between two close nodes is common in any scatter and means nothing)."""
+    ``element`` size, or it is a cap in a chain (:func:`_cap_chains`); it counts in strips of
+    at least LEVEE_STRIP_TRIANGLES (a lone thin triangle between two close nodes is common in
+    any scatter and means nothing). ``edges (m, 3)``: the length of the edge opposite each
+    corner, as ``neighbours`` is ordered; ``big (m,) bool``: the triangles too big for their
+    place (rule 2)."""
     a, b, c = element[triangles[:, 0]], element[triangles[:, 1]], element[triangles[:, 2]]
     middle = np.maximum(np.minimum(a, b), np.minimum(np.maximum(a, b), c))  # the median of three, exactly, without a sort
     with np.errstate(divide="ignore", invalid="ignore"):
-        thin = height / middle < LEVEE_THINNESS
+        thinness = height / middle
         banks_close = (across / element)[triangles].max(axis=1) < LEVEE_BANK_DISTANCE
-    return _in_groups(thin & banks_close, neighbours, LEVEE_STRIP_TRIANGLES)
+    strip = (thinness < LEVEE_THINNESS) & banks_close
+    thin = thinness < LEVEE_CHAIN_THINNESS
+    chains = _cap_chains(thin, neighbours, edges, big)
+    for _ in range(LEVEE_CHAIN_GAP):  # a thin triangle between a link of a chain and a strip is a link
+        near = _reached(neighbours, chains) & thin & ~chains
+        if not near.any():
+            break
+        candidates = np.flatnonzero(near)
+        facing = neighbours[candidates]
+        inside = facing >= 0
+        facing = np.where(inside, facing, 0)
+        links = inside & (chains[facing] | strip[facing])
+        chains[candidates[links.sum(axis=1) >= 2]] = True
+    return _in_groups(strip | chains, neighbours, LEVEE_STRIP_TRIANGLES)
+
+
+def _cap_chains(thin: np.ndarray, neighbours: np.ndarray, edges: np.ndarray, big: np.ndarray) -> np.ndarray:
+    """``(m,) bool``: ``thin`` triangles with exactly one bank edge (at least LEVEE_BANK_EDGE of
+    their longest) facing water (a triangle neither thin nor ``big``), whose two other edges
+    both face such caps: the triangles between two rows of nodes closer together than their
+    spacing along the rows, with water on both sides. A creek narrower than an element has the
+    same caps but land (big triangles) beyond its banks, and needles between survey tracks
+    have their long edges on needles. The outside of the triangulation is no bank (the
+    carving starts there anyway)."""
+    thin_ones = np.flatnonzero(thin)  # the only candidates, a fraction of all
+    facing = neighbours[thin_ones]
+    inside = facing >= 0
+    facing = np.where(inside, facing, 0)
+    length = edges[thin_ones]
+    bank = (length >= LEVEE_BANK_EDGE * length.max(axis=1, keepdims=True)) & inside & ~(thin | big)[facing]
+    cap = np.zeros_like(thin)
+    cap[thin_ones] = bank.sum(axis=1) == 1
+    chained = cap[thin_ones] & ((~bank & inside & cap[facing]).sum(axis=1) == 2)
+    out = np.zeros_like(thin)
+    out[thin_ones[chained]] = True
+    return out
 
 
 def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
@@ -554,25 +616,26 @@ def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
     if neighbours is None:
         neighbours = triangle_neighbours(triangles)
     corners = _Corners(triangles, n)
-    longest, radius, height = triangle_shape(xy, triangles)
     found = {}
+    longest, radius, height = triangle_shape(xy, triangles, out=found)
     element, across, spacing = node_spacings(xy, triangles, longest, radius, corners, nearest, out=found)
     progress.report(0.3)
     # Size is judged against the coarsest of the three nodes, so that an abrupt change of
     # spacing (a fine channel survey in a coarse model) does not look like land.
     coarsest = spacing[triangles].max(axis=1)
     islands = island_seeds(longest, coarsest, neighbours, tightness)
-    levees = levee_strips(triangles, height, element, across, neighbours)
-    removable = too_big(radius, longest, coarsest, tightness) | levees
+    big = too_big(radius, longest, coarsest, tightness)
+    levees = levee_strips(triangles, height, element, across, neighbours, found.pop("edges"), big)
+    removable = big | levees
     on_hull = (neighbours < 0).any(axis=1)
     front = removable & (on_hull | islands | levees)
     keep = np.ones(triangles.shape[0], dtype=bool)
     while front.any():
         keep[front] = False
-        across_edges = neighbours[front].ravel()
-        reached = np.zeros_like(keep)
-        reached[across_edges[across_edges >= 0]] = True
-        front = reached & keep & removable
+        # Along a levee strip, but not out of it into the triangles beside it: those are judged
+        # from the outside, as everywhere (a strip across a floodplain has big water triangles on
+        # both sides).
+        front = keep & ((_reached(neighbours, front & ~levees) & removable) | (_reached(neighbours, front) & levees))
         progress.check()
     progress.report(0.7)
     _refill_specks(neighbours, keep)

@@ -146,3 +146,53 @@ def test_a_river_one_node_spacing_wide_keeps_its_channel_and_webs_no_land():
     domain = shapely.union_all(shapely.polygons(mesh.nodes[mesh.triangles][:, :, :2]))
     assert shapely.area(shapely.difference(domain, water)) < 0.001 * water.area
     assert shapely.area(shapely.difference(water, domain)) < 0.001 * water.area
+
+
+def _levee_between_two_waters(stagger: float):
+    """Two rows of nodes 24 m apart, 60 m along each (the banks of a levee), ``stagger`` of the
+    spacing apart along it, and water meshed at 60 m beyond each bank."""
+    rng = np.random.default_rng(5)
+    along = np.arange(0.0, 3000.0, 60.0)
+    banks = [np.column_stack([along, np.zeros_like(along)]),
+             np.column_stack([along + stagger * 60.0, np.full_like(along, 24.0)])]
+    gx, gy = np.meshgrid(np.arange(0.0, 3000.0, 60.0), np.arange(60.0, 600.0, 55.0))
+    water = np.column_stack([gx.ravel(), gy.ravel()]) + rng.uniform(-8, 8, (gx.size, 2))
+    xy = np.vstack([*banks, water * [1, -1] + [30, 0], water + [0, 24.0 - 10.0]])
+    return xy
+
+
+@pytest.mark.parametrize("stagger", [0.5, 0.3])
+def test_a_levee_between_two_waters_is_opened_as_land(stagger):
+    # Its triangles are thin caps whose bank edges face water on both sides: the nearest node
+    # across is 30-40 m away, more than the banks' 24 m, so only the chain of caps finds it.
+    xy = _levee_between_two_waters(stagger)
+    tri = triangulate(xy)
+    keep = carve(xy, tri.triangles, neighbours=tri.neighbours)
+    centroid = xy[tri.triangles].mean(axis=1)
+    on_levee = (centroid[:, 1] > 0) & (centroid[:, 1] < 24) & (centroid[:, 0] > 200) & (centroid[:, 0] < 2800)
+    off = np.abs(centroid[:, 1] - 12)
+    beside = (off > 40) & (off < 400) & (centroid[:, 0] > 300) & (centroid[:, 0] < 2700)
+    assert on_levee.sum() > 80
+    assert keep[on_levee].mean() < 0.05
+    assert keep[beside].all()
+
+
+def test_a_survey_of_close_tracks_is_no_levee():
+    # Needles between tracks 40 m apart, a sounding every 5 m: thin, but their long edges face
+    # other needles, so no chain: the water between the tracks stays.
+    rng = np.random.default_rng(9)
+    x, y = np.meshgrid(np.arange(0.0, 2000.0, 5.0), np.arange(0.0, 800.0, 40.0))
+    xy = np.column_stack([x.ravel(), y.ravel()]) + rng.normal(0, 0.8, (x.size, 2))
+    tri = triangulate(xy)
+    keep = carve(xy, tri.triangles, neighbours=tri.neighbours)
+    centroid = xy[tri.triangles].mean(axis=1)
+    inner = (centroid[:, 0] > 100) & (centroid[:, 0] < 1900) & (centroid[:, 1] > 60) & (centroid[:, 1] < 700)
+    assert keep[inner].all()
+
+
+def test_the_synthetic_levee_stays_land_and_the_water_beside_it_water():
+    xyz, water = synthetic.levee()
+    meshed = domain(generate_mesh(xyz))
+    wall = shapely.difference(water.buffer(30).buffer(-30), water)  # the closing fills the notch
+    assert shapely.area(shapely.intersection(meshed, wall)) < 0.35 * wall.area  # 0.5 without the chains
+    assert shapely.area(shapely.difference(water, meshed)) < 0.003 * water.area  # 0.0094
