@@ -1,5 +1,6 @@
 """The water domain of a model-ready mesh: the detected (or given) boundary without the water
-too narrow or too small for the elements asked for, its rings resampled at the local size."""
+too narrow or too small for the elements asked for (and without the necks the opening leaves),
+its rings resampled at the local size with a vertex at the tip of every spike of land."""
 
 from __future__ import annotations
 
@@ -16,6 +17,9 @@ SAMPLES_PER_ELEMENT = 8  # how finely the size is read along a ring before its v
 MIN_RING_VERTICES = 4
 OPENING_RADIUS = 0.4  # of the minimum size: water narrower than 0.8 minimum sizes is left out
 MAX_REPAIRS = 30  # rounds of splitting chords that cross, before a ring keeps its own vertices
+LAND_SPIKE = 30.0  # degrees: a spike of land into the water sharper than this gets a ring vertex at its tip
+NECK_WIDTH = 1.0  # of the opening radius: a neck the opening left narrower than this is cut
+NECK_SHORE_APART = 4.0  # of the opening radius: shore points this far apart along the ring can face across a neck
 
 
 def _parts(domain) -> list:
@@ -33,7 +37,8 @@ def open_domain(domain, min_size: float) -> Tuple[object, List[str]]:
     """``(polygon, notes)``: ``domain`` without the water narrower than 2 * OPENING_RADIUS
     minimum sizes (a morphological opening by a disk of that radius: too narrow for elements of
     about the minimum size; a radius under half the size keeps the mesh's shore within half an
-    element of the detected one); the notes say how much was left out. Its soundings still feed
+    element of the detected one), and cut across the necks the opening leaves
+    (:func:`_cut_necks`); the notes say how much was left out. Its soundings still feed
     the depths."""
     radius = OPENING_RADIUS * min_size
     opened = shapely.make_valid(domain.buffer(-radius).buffer(radius))
@@ -47,7 +52,56 @@ def open_domain(domain, min_size: float) -> Tuple[object, List[str]]:
     if opened.is_empty:
         raise ValueError(f"all the water is narrower than {2 * radius:g} m ({2 * OPENING_RADIUS:g} times the minimum "
                          f"element size, {min_size:g} m); give a smaller MIN_SIZE (or ELEMENT_SIZE)")
+    opened, necks = _cut_necks(opened, radius)
+    if necks:
+        x, y = necks[0]
+        notes.append(f"{len(necks)} neck{'s' if len(necks) > 1 else ''} of water narrower than {NECK_WIDTH * radius:g} m "
+                     f"cut, where the opening left two parts touching (the first at {x:.0f}, {y:.0f})")
     return shapely.intersection(opened, domain), notes
+
+
+def _cut_necks(domain, radius: float) -> Tuple[object, List[Tuple[float, float]]]:
+    """``(polygon, places)``: ``domain`` cut across its necks narrower than NECK_WIDTH * ``radius``.
+    An opening by a disk of ``radius`` leaves such necks wherever two of its disks just overlap
+    (two parts of the water nearly touching): any width down to zero, which the shore's
+    vertices on both sides would turn into slivers. Found among points every ``radius`` / 2
+    along the rings: pairs closer than the neck width, far apart along the shore, whose middle
+    is in the water; each is cut out with the water within ``radius`` of it."""
+    from scipy.spatial import cKDTree
+
+    width = NECK_WIDTH * radius
+    cuts = []
+    for part in _parts(domain):
+        points, ring_of, along, perimeter = [], [], [], []
+        for r, ring in enumerate([part.exterior, *part.interiors]):
+            coords = np.asarray(shapely.segmentize(ring, 0.5 * radius).coords)[:-1, :2]
+            step = np.hypot(*np.diff(np.vstack([coords, coords[:1]]), axis=0).T)
+            points.append(coords)
+            ring_of.append(np.full(coords.shape[0], r))
+            along.append(np.concatenate([[0.0], np.cumsum(step[:-1])]))
+            perimeter.append(np.full(coords.shape[0], step.sum()))
+        points, ring_of = np.vstack(points), np.concatenate(ring_of)
+        along, perimeter = np.concatenate(along), np.concatenate(perimeter)
+        pairs = cKDTree(points).query_pairs(width, output_type="ndarray")
+        if pairs.shape[0] == 0:
+            continue
+        a, b = pairs[:, 0], pairs[:, 1]
+        apart = np.abs(along[a] - along[b])
+        apart = np.minimum(apart, perimeter[a] - apart)
+        far = (ring_of[a] != ring_of[b]) | (apart > NECK_SHORE_APART * radius)
+        a, b = a[far], b[far]
+        middle = 0.5 * (points[a] + points[b])
+        wet = shapely.contains_xy(part, middle[:, 0], middle[:, 1])
+        if not wet.any():
+            continue
+        cuts.append(shapely.buffer(shapely.linestrings(np.stack([points[a[wet]], points[b[wet]]], axis=1)), radius))
+    if not cuts:
+        return domain, []
+    cut = shapely.union_all(np.concatenate(cuts))
+    kept = shapely.make_valid(shapely.difference(domain, cut))
+    kept = shapely.union_all([g for g in getattr(kept, "geoms", [kept]) if g.geom_type in ("Polygon", "MultiPolygon")])
+    places = [(float(c.x), float(c.y)) for c in shapely.centroid(np.asarray(_parts(cut), dtype=object))]
+    return kept, sorted(places)
 
 
 def drop_small_parts(domain, size: SizeField) -> Tuple[object, List[str]]:
@@ -85,10 +139,11 @@ def drop_small_parts(domain, size: SizeField) -> Tuple[object, List[str]]:
     return (kept[0] if len(kept) == 1 else shapely.MultiPolygon(kept)), notes
 
 
-def _placed(coords: np.ndarray, size: SizeField) -> Tuple[np.ndarray, np.ndarray]:
+def _placed(coords: np.ndarray, size: SizeField, water_on_left: bool = True) -> Tuple[np.ndarray, np.ndarray]:
     """``(positions (k,), along (p + 1,))``: arc lengths of vertices along the closed ring
-    ``coords (p + 1, 2)`` spaced by the local element size (uniformly in integral ds / h), and
-    the arc length of each of its own vertices."""
+    ``coords (p + 1, 2)`` spaced by the local element size (uniformly in integral ds / h), with
+    one at the tip of every spike of land into the water (:func:`_land_spikes`), and the arc
+    length of each of its own vertices."""
     along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(coords, axis=0).T))])
     perimeter = float(along[-1])
     h_min = float(size.values.min())
@@ -97,7 +152,44 @@ def _placed(coords: np.ndarray, size: SizeField) -> Tuple[np.ndarray, np.ndarray
     inverse = 1.0 / size.at(_at(coords, along, s))
     elements = np.concatenate([[0.0], np.cumsum(0.5 * (inverse[1:] + inverse[:-1]) * np.diff(s))])
     total = max(int(round(float(elements[-1]))), MIN_RING_VERTICES)
-    return np.interp(np.arange(total) * (float(elements[-1]) / total), elements, s), along
+    tips = _land_spikes(coords, along, size, water_on_left)
+    if tips.size == 0 or total < 2 * tips.size:
+        return np.interp(np.arange(total) * (float(elements[-1]) / total), elements, s), along
+    # Each stretch between two tips gets its own whole number of elements, so a vertex sits on
+    # every tip: a chord across a spike's tip would join its two sides across the land with a
+    # sliver, at any element size.
+    at_tips = np.interp(tips, s, elements)
+    ends = np.append(at_tips[1:], at_tips[0] + float(elements[-1]))
+    positions = []
+    for start, end in zip(at_tips, ends):
+        pieces = max(int(round(end - start)), 1)
+        positions.append(start + np.arange(pieces) * ((end - start) / pieces))
+    placed = np.concatenate(positions) % float(elements[-1])
+    return np.sort(np.interp(placed, elements, s)), along
+
+
+def _land_spikes(coords: np.ndarray, along: np.ndarray, size: SizeField, water_on_left: bool) -> np.ndarray:
+    """``(t,)``: arc lengths of the ring's vertices at the tip of a spike of land into the
+    water: the water's angle between the ring half an element before and after the vertex over
+    360 - LAND_SPIKE degrees, the sharpest within half an element along the ring. ``coords
+    (p + 1, 2)`` closed, ``along (p + 1,)`` their arc lengths."""
+    vertices, s = coords[:-1], along[:-1]
+    perimeter = float(along[-1])
+    reach = 0.5 * size.at(vertices)
+    if perimeter < 4.0 * float(reach.min()):
+        return np.empty(0)
+    before = _at(coords, along, (s - reach) % perimeter) - vertices
+    after = _at(coords, along, (s + reach) % perimeter) - vertices
+    turn = np.degrees(np.arctan2(before[:, 0] * after[:, 1] - before[:, 1] * after[:, 0], (before * after).sum(axis=1)))
+    # ``turn`` is the counter-clockwise angle from the ring behind to the ring ahead; the water on
+    # the left spans the other way round, from ahead back to behind.
+    water = np.mod(-turn if water_on_left else turn, 360.0)
+    candidates = np.flatnonzero(water > 360.0 - LAND_SPIKE)
+    tips = []
+    for k in candidates[np.argsort(-water[candidates], kind="stable")]:
+        if all(min(abs(s[k] - t), perimeter - abs(s[k] - t)) > reach[k] for t in tips):
+            tips.append(float(s[k]))
+    return np.sort(np.asarray(tips))
 
 
 def _at(coords: np.ndarray, along: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -132,7 +224,9 @@ def resample_polygon(part, size: SizeField) -> Tuple[object, bool]:
     chords are split at their middle along the ring until none does; a part that will not come
     right keeps its own vertices (``resampled`` False)."""
     rings = [np.asarray(part.exterior.coords)[:, :2]] + [np.asarray(r.coords)[:, :2] for r in part.interiors]
-    placed = [_placed(coords, size) for coords in rings]
+    # The water is on the left of a counter-clockwise exterior and of a clockwise interior ring.
+    placed = [_placed(coords, size, water_on_left=(shapely.LinearRing(coords).is_ccw == (r == 0)))
+              for r, coords in enumerate(rings)]
     positions = [p for p, _ in placed]
     for _ in range(MAX_REPAIRS):
         points = [_at(coords, along, s) for coords, (_, along), s in zip(rings, placed, positions)]

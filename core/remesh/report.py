@@ -15,6 +15,9 @@ from ..topology import triangle_neighbours, unique_edges
 from .depths import Locator
 from .sizing import channel_disks, widest_covering
 
+# The quality mesh judges an island by the size asked for along its shore; its elements come out
+# up to a fifth smaller (Gmsh, then the smoothing), so the report allows that much.
+MESHED_OVER_SLACK = 1.25
 SHARP_CORNER = 10.0  # degrees: an element this thin is forced where the boundary's own corner is sharper
 
 
@@ -100,7 +103,8 @@ def fit_report(mesh: Mesh, domain) -> Dict[str, float]:
     slivers between a chord of the resampled shore and a jagged detected one), the elements
     whose centroid is outside it (and how far the furthest centroid is from the shore, in its
     element's size) besides the ones in islands smaller than MIN_PART_ELEMENTS elements (of the
-    mesh's size inside them), which the quality mesh meshes over and reports on purpose."""
+    mesh's size inside them, over MESHED_OVER_SLACK), which the quality mesh meshes over and
+    reports on purpose."""
     from .domain import MIN_PART_ELEMENTS
 
     xy = mesh.nodes[:, :2]
@@ -126,7 +130,7 @@ def fit_report(mesh: Mesh, domain) -> Dict[str, float]:
         for ring in part.interiors:
             hole = shapely.Polygon(ring)
             inside = out_rows[shapely.contains_xy(hole, centroids[out_rows, 0], centroids[out_rows, 1])]
-            if inside.size and hole.area < MIN_PART_ELEMENTS * float(np.median(sizes[inside])) ** 2:
+            if inside.size and hole.area < MIN_PART_ELEMENTS * (MESHED_OVER_SLACK * float(np.median(sizes[inside]))) ** 2:
                 in_small_island[inside] = True
     stray = centred_outside & ~in_small_island
     into_land = shapely.distance(shore, shapely.points(centroids[stray])) / sizes[stray]

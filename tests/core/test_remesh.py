@@ -284,3 +284,32 @@ def test_smoothing_moves_free_nodes_towards_the_size_and_keeps_every_element_sou
     graded = lambda p: rp.size_report(SimpleNamespace(nodes=p, triangles=triangles), 0.1)["graded_pairs"]  # noqa: E731
     assert graded(moved) > graded(xy) + 0.1
     assert np.array_equal(moved, odt_smoothed(xy, triangles, np.full(xy.shape[0], 5.0), fixed))
+
+
+def test_a_neck_the_opening_leaves_between_two_basins_is_cut_and_reported():
+    from automesh.core.remesh.domain import open_domain
+
+    # Two round basins whose shores all but touch: a neck 4.5 m wide, which an opening by any
+    # disk keeps (each side is a big disk), and whose shore vertices would face across it.
+    basins = shapely.union(shapely.Point(0, 0).buffer(100, quad_segs=64), shapely.Point(199.95, 0).buffer(100, quad_segs=64))
+    opened, notes = open_domain(basins, min_size=20.0)
+    assert len(getattr(opened, "geoms", [opened])) == 2
+    assert any("1 neck of water narrower than 8 m cut" in note for note in notes)
+    assert opened.area > 0.99 * basins.area
+    wide, notes = open_domain(shapely.union(basins, shapely.box(80, -10, 120, 10)), min_size=20.0)
+    assert len(getattr(wide, "geoms", [wide])) == 1 and not any("neck" in note for note in notes)
+
+
+@needs_gmsh
+def test_a_spike_of_land_into_the_water_gets_a_vertex_at_its_tip_and_no_sliver():
+    # A wedge of land 2 degrees wide reaching 600 m into a basin (a thin strip carved between two
+    # survey lines): a chord across its tip would join its two sides with slivers.
+    xyz, _ = basin_and_channel()
+    tip = ORIGIN + [1500.0, 1400.0]
+    wedge = shapely.Polygon([tip, ORIGIN + [1490.0, 2001.0], ORIGIN + [1510.0, 2001.0]])
+    domain = shapely.difference(shapely.affinity.translate(shapely.box(0, 0, 2000, 2000), *ORIGIN), wedge)
+    mesh = quality_mesh(generate_mesh(xyz), domain=domain, options=QualityOptions(element_size=60.0))
+    boundary = np.concatenate([np.asarray(ring) for ring in mesh.rings])
+    assert np.hypot(*(mesh.nodes[boundary, :2] - tip).T).min() < 1e-6
+    assert rp.shape_report(mesh)["under_10"] == 0
+    assert rp.fit_report(mesh, domain)["elements_outside"] == 0  # the chord across the tip covered land
