@@ -173,8 +173,8 @@ with the square root of depth; MIN_SIZE and MAX_SIZE (m; 0 = a fifth and ten tim
 size, or the data's 1st and 99th percentile spacing); SHORE_SIZE (m; 0 = none); GRADING (0.25:
 neighbouring elements differ by at most about 25%); CHANNEL_ELEMENTS (3: at least three elements
 across every channel wider than three minimum sizes; 0 = off); DEPTH_METHOD 0 = automatic,
-1 = linear, 2 = mean. Water narrower than MIN_SIZE and islands or water bodies smaller than four
-elements are left out and reported in the log.</li>
+1 = linear, 2 = mean. Water narrower than 0.7 MIN_SIZE and islands or water bodies smaller than
+four elements are left out and reported in the log.</li>
 """
 
 

@@ -90,7 +90,7 @@ def measure(label: str, xyz: np.ndarray, mode: str, soundings_mesh, options: Qua
           f"{int(shape['under_10'])} ({int(shape['under_10_at_sharp_corners'])}) | {shape['median_angle']:.1f} | "
           f"{size['median_edge']:.1f} | {100 * size['graded_pairs']:.1f}% | {100 * channels['share_across']:.1f}% "
           f"({channels['p1_across']:.1f}) | "
-          f"{fit['fit_max_elements']:.2f} | {100 * fit['area_outside']:.2f}% ({int(fit['elements_outside'])}, "
+          f"{fit['fit_max_elements']:.3f} | {100 * fit['area_outside']:.2f}% ({int(fit['elements_outside'])}, "
           f"{fit['outside_max_elements']:.2f}; {int(fit['elements_in_small_islands'])}) | "
           f"{depths['rmse']:.3f} / {depths['p99']:.3f} | "
           f"{depths['compare_rmse']:.3f} / {depths['compare_p99']:.3f} | {seconds:.1f} |", flush=True)

@@ -15,7 +15,7 @@ from .sizing import SizeField, ring_arrays
 MIN_PART_ELEMENTS = 4.0  # an island or water body smaller than this many elements (h^2 each) is left out
 SAMPLES_PER_ELEMENT = 8  # how finely the size is read along a ring before its vertices are placed
 MIN_RING_VERTICES = 4
-OPENING_RADIUS = 0.4  # of the minimum size: water narrower than 0.8 minimum sizes is left out
+OPENING_RADIUS = 0.35  # of the minimum size: water narrower than 0.7 minimum sizes is left out
 MAX_REPAIRS = 30  # rounds of splitting chords that cross, before a ring keeps its own vertices
 LAND_SPIKE = 30.0  # degrees: a spike of land into the water sharper than this gets a ring vertex at its tip
 NECK_WIDTH = 1.0  # of the opening radius: a neck the opening left narrower than this is cut

@@ -4,10 +4,10 @@ keeps one core busy however many there are).
 
 The strips meet along cut lines ``x = c``. Each cut is placed at a quantile of the expected
 elements (not of the area: a fine part weighs more), the rings are given a vertex exactly where
-they cross it (the nearest vertex moved there when it is less than half an element away, so no
-element is squeezed), and each cut segment gets its vertices at the local element size from one
-function of its two ends: both strips then hold the very same seam nodes, and their meshes join
-into one conforming mesh by those coordinates.
+they cross it (the nearest vertex moved there when it is less than half an element away and
+not a corner, so no element is squeezed and no corner cut off), and each cut segment gets its
+vertices at the local element size from one function of its two ends: both strips then hold
+the very same seam nodes, and their meshes join into one conforming mesh by those coordinates.
 """
 
 from __future__ import annotations
@@ -20,6 +20,7 @@ import shapely
 
 from .sizing import SizeField
 
+SNAP_TURN = 20.0  # degrees: a ring vertex turning more than this is a corner, never moved onto a cut
 SNAP = 0.5  # a ring vertex this many local elements from a cut is moved onto it
 
 
@@ -72,15 +73,23 @@ def _ring_with_cut_vertices(coords: np.ndarray, x: float, size: SizeField) -> np
         t = da / (da - db)
         point = np.array([x, a[1] + t * (b[1] - a[1])])
         h = float(size.at(point[None, :])[0])
-        if np.hypot(*(point - a)) < SNAP * h and not moved[i]:
+        if np.hypot(*(point - a)) < SNAP * h and not moved[i] and _straight(ring, i):
             out[-1] = point
             moved[i] = True
-        elif np.hypot(*(point - b)) < SNAP * h and (i + 1) % k != 0:
+        elif np.hypot(*(point - b)) < SNAP * h and (i + 1) % k != 0 and _straight(ring, (i + 1) % k):
             ring[(i + 1) % k] = point
             moved[(i + 1) % k] = True
         else:
             out.append(point)
     return np.asarray(out)
+
+
+def _straight(ring: np.ndarray, i: int) -> bool:
+    """Whether the ring turns by less than SNAP_TURN degrees at vertex ``i``: a corner (an
+    island's, a land spike's tip) is never moved onto a cut, which would cut it off."""
+    before, after = ring[i] - ring[i - 1], ring[(i + 1) % ring.shape[0]] - ring[i]
+    turn = np.degrees(np.arctan2(abs(before[0] * after[1] - before[1] * after[0]), float(before @ after)))
+    return bool(turn < SNAP_TURN)
 
 
 def _with_seams(polygon, cuts: Sequence[float], size: SizeField):

@@ -294,7 +294,7 @@ def test_a_neck_the_opening_leaves_between_two_basins_is_cut_and_reported():
     basins = shapely.union(shapely.Point(0, 0).buffer(100, quad_segs=64), shapely.Point(199.95, 0).buffer(100, quad_segs=64))
     opened, notes = open_domain(basins, min_size=20.0)
     assert len(getattr(opened, "geoms", [opened])) == 2
-    assert any("1 neck of water narrower than 8 m cut" in note for note in notes)
+    assert any("1 neck of water narrower than 7 m cut" in note for note in notes)
     assert opened.area > 0.99 * basins.area
     wide, notes = open_domain(shapely.union(basins, shapely.box(80, -10, 120, 10)), min_size=20.0)
     assert len(getattr(wide, "geoms", [wide])) == 1 and not any("neck" in note for note in notes)
