@@ -1,6 +1,6 @@
 """The water domain of a model-ready mesh: the detected (or given) boundary without the water
 too narrow or too small for the elements asked for (and without the necks the opening leaves),
-its rings resampled at the local size with a vertex at the tip of every spike of land."""
+its rings resampled at the local size with a vertex at the tip of every cape or spike of land."""
 
 from __future__ import annotations
 
@@ -17,7 +17,7 @@ SAMPLES_PER_ELEMENT = 8  # how finely the size is read along a ring before its v
 MIN_RING_VERTICES = 4
 OPENING_RADIUS = 0.35  # of the minimum size: water narrower than 0.7 minimum sizes is left out
 MAX_REPAIRS = 30  # rounds of splitting chords that cross, before a ring keeps its own vertices
-LAND_SPIKE = 30.0  # degrees: a spike of land into the water sharper than this gets a ring vertex at its tip
+LAND_SPIKE = 120.0  # degrees: a cape or spike of land into the water sharper than this gets a ring vertex at its tip
 NECK_WIDTH = 1.0  # of the opening radius: a neck the opening left narrower than this is cut
 NECK_SHORE_APART = 4.0  # of the opening radius: shore points this far apart along the ring can face across a neck
 
@@ -142,7 +142,7 @@ def drop_small_parts(domain, size: SizeField) -> Tuple[object, List[str]]:
 def _placed(coords: np.ndarray, size: SizeField, water_on_left: bool = True) -> Tuple[np.ndarray, np.ndarray]:
     """``(positions (k,), along (p + 1,))``: arc lengths of vertices along the closed ring
     ``coords (p + 1, 2)`` spaced by the local element size (uniformly in integral ds / h), with
-    one at the tip of every spike of land into the water (:func:`_land_spikes`), and the arc
+    one at the tip of every cape or spike of land into the water (:func:`_land_spikes`), and the arc
     length of each of its own vertices."""
     along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(coords, axis=0).T))])
     perimeter = float(along[-1])
@@ -156,8 +156,8 @@ def _placed(coords: np.ndarray, size: SizeField, water_on_left: bool = True) -> 
     if tips.size == 0 or total < 2 * tips.size:
         return np.interp(np.arange(total) * (float(elements[-1]) / total), elements, s), along
     # Each stretch between two tips gets its own whole number of elements, so a vertex sits on
-    # every tip: a chord across a spike's tip would join its two sides across the land with a
-    # sliver, at any element size.
+    # every tip: a chord across a cape covers land, and across a thin spike's tip it would join
+    # its two sides across the land with a sliver, at any element size.
     at_tips = np.interp(tips, s, elements)
     ends = np.append(at_tips[1:], at_tips[0] + float(elements[-1]))
     positions = []
@@ -169,7 +169,7 @@ def _placed(coords: np.ndarray, size: SizeField, water_on_left: bool = True) -> 
 
 
 def _land_spikes(coords: np.ndarray, along: np.ndarray, size: SizeField, water_on_left: bool) -> np.ndarray:
-    """``(t,)``: arc lengths of the ring's vertices at the tip of a spike of land into the
+    """``(t,)``: arc lengths of the ring's vertices at the tip of a cape or spike of land into the
     water: the water's angle between the ring half an element before and after the vertex over
     360 - LAND_SPIKE degrees, the sharpest within half an element along the ring. ``coords
     (p + 1, 2)`` closed, ``along (p + 1,)`` their arc lengths."""
