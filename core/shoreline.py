@@ -18,6 +18,13 @@ import shapely
 from .scatter import ON_LAND
 
 
+def polygonal(geometry):
+    """The (Multi)Polygon parts of ``geometry`` (what an overlay or ``make_valid`` may mix with
+    lines and points) as one (Multi)Polygon; an empty Polygon when there are none."""
+    polygons = [g for g in getattr(geometry, "geoms", [geometry]) if g.geom_type in ("Polygon", "MultiPolygon")]
+    return shapely.union_all(polygons) if polygons else shapely.Polygon()
+
+
 def check_polygons(geometry, name: str):
     """``geometry`` (shapely, or None) as a valid (Multi)Polygon, or a ``ValueError`` naming
     ``name`` and the fix."""
@@ -28,11 +35,11 @@ def check_polygons(geometry, name: str):
     if not shapely.is_valid(geometry):
         raise ValueError(f"the {name} layer has invalid polygons ({shapely.is_valid_reason(geometry)}); "
                          "run 'Fix geometries' on it first")
-    polygons = [g for g in getattr(geometry, "geoms", [geometry]) if g.geom_type in ("Polygon", "MultiPolygon")]
-    if not polygons or shapely.area(geometry) <= 0:
+    polygons = polygonal(geometry)
+    if polygons.is_empty or shapely.area(geometry) <= 0:
         raise ValueError(f"the {name} layer must hold polygons with an area (it has {geometry.geom_type}); "
                          "give a polygon layer")
-    return shapely.force_2d(shapely.union_all(polygons))
+    return shapely.force_2d(polygons)
 
 
 @dataclass(frozen=True)
@@ -78,8 +85,7 @@ class Shoreline:
             domain = shapely.intersection(domain, self.water)
         if self.land is not None:
             domain = shapely.difference(domain, self.land)
-        polygons = [g for g in getattr(domain, "geoms", [domain]) if g.geom_type in ("Polygon", "MultiPolygon")]
-        return shapely.union_all(polygons) if polygons else shapely.Polygon()
+        return polygonal(domain)
 
 
 def check_lines(lines: Optional[Sequence[np.ndarray]]) -> List[np.ndarray]:

@@ -364,6 +364,14 @@ def _reached(neighbours: np.ndarray, flags: np.ndarray) -> np.ndarray:
     return out
 
 
+def _facing(neighbours: np.ndarray, rows: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """``(facing (r, 3), inside (r, 3) bool)``: the triangles across each edge of ``rows``, 0
+    where the edge is on the outside (``inside`` False), so they index arrays directly."""
+    facing = neighbours[rows]
+    inside = facing >= 0
+    return np.where(inside, facing, 0), inside
+
+
 def _in_groups(flags: np.ndarray, neighbours: np.ndarray, least: int) -> np.ndarray:
     """``flags`` restricted to edge-connected groups of at least ``least`` triangles."""
     members, label = _groups(flags, neighbours)
@@ -566,9 +574,7 @@ def levee_strips(triangles: np.ndarray, height: np.ndarray, element: np.ndarray,
         if not near.any():
             break
         candidates = np.flatnonzero(near)
-        facing = neighbours[candidates]
-        inside = facing >= 0
-        facing = np.where(inside, facing, 0)
+        facing, inside = _facing(neighbours, candidates)
         links = inside & (chains[facing] | strip[facing])
         chains[candidates[links.sum(axis=1) >= 2]] = True
     return _in_groups(strip | chains, neighbours, LEVEE_STRIP_TRIANGLES)
@@ -583,9 +589,7 @@ def _cap_chains(thin: np.ndarray, neighbours: np.ndarray, edges: np.ndarray, big
     have their long edges on needles. The outside of the triangulation is no bank (the
     carving starts there anyway)."""
     thin_ones = np.flatnonzero(thin)  # the only candidates, a fraction of all
-    facing = neighbours[thin_ones]
-    inside = facing >= 0
-    facing = np.where(inside, facing, 0)
+    facing, inside = _facing(neighbours, thin_ones)
     length = edges[thin_ones]
     bank = (length >= LEVEE_BANK_EDGE * length.max(axis=1, keepdims=True)) & inside & ~(thin | big)[facing]
     cap = np.zeros_like(thin)
@@ -635,7 +639,9 @@ def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
         # Along a levee strip, but not out of it into the triangles beside it: those are judged
         # from the outside, as everywhere (a strip across a floodplain has big water triangles on
         # both sides).
-        front = keep & ((_reached(neighbours, front & ~levees) & removable) | (_reached(neighbours, front) & levees))
+        from_water = _reached(neighbours, front & ~levees)
+        from_levee = _reached(neighbours, front & levees)
+        front = keep & ((from_water & removable) | (from_levee & levees))
         progress.check()
     progress.report(0.7)
     _refill_specks(neighbours, keep)

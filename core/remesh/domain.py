@@ -4,12 +4,14 @@ its rings resampled at the local size with a vertex at the tip of every cape or 
 
 from __future__ import annotations
 
+import bisect
 import math
 from typing import List, Sequence, Tuple
 
 import numpy as np
 import shapely
 
+from ..shoreline import check_lines, noded_lines, polygonal, resample_polyline, z_along
 from .sizing import SizeField, ring_arrays
 
 MIN_PART_ELEMENTS = 4.0  # an island or water body smaller than this many elements (h^2 each) is left out
@@ -41,8 +43,7 @@ def open_domain(domain, min_size: float) -> Tuple[object, List[str]]:
     (:func:`_cut_necks`); the notes say how much was left out. Its soundings still feed
     the depths."""
     radius = OPENING_RADIUS * min_size
-    opened = shapely.make_valid(domain.buffer(-radius).buffer(radius))
-    opened = shapely.union_all([g for g in getattr(opened, "geoms", [opened]) if g.geom_type in ("Polygon", "MultiPolygon")])
+    opened = polygonal(shapely.make_valid(domain.buffer(-radius).buffer(radius)))
     lost = float(domain.area - shapely.area(shapely.intersection(domain, opened)))
     notes = []
     if lost > 1e-6 * domain.area:
@@ -98,8 +99,7 @@ def _cut_necks(domain, radius: float) -> Tuple[object, List[Tuple[float, float]]
     if not cuts:
         return domain, []
     cut = shapely.union_all(np.concatenate(cuts))
-    kept = shapely.make_valid(shapely.difference(domain, cut))
-    kept = shapely.union_all([g for g in getattr(kept, "geoms", [kept]) if g.geom_type in ("Polygon", "MultiPolygon")])
+    kept = polygonal(shapely.make_valid(shapely.difference(domain, cut)))
     places = [(float(c.x), float(c.y)) for c in shapely.centroid(np.asarray(_parts(cut), dtype=object))]
     return kept, sorted(places)
 
@@ -185,11 +185,13 @@ def _land_spikes(coords: np.ndarray, along: np.ndarray, size: SizeField, water_o
     # the left spans the other way round, from ahead back to behind.
     water = np.mod(-turn if water_on_left else turn, 360.0)
     candidates = np.flatnonzero(water > 360.0 - LAND_SPIKE)
-    tips = []
+    tips: List[float] = []  # sorted, so only a candidate's neighbours along the ring (and the two ends) can be near it
     for k in candidates[np.argsort(-water[candidates], kind="stable")]:
-        if all(min(abs(s[k] - t), perimeter - abs(s[k] - t)) > reach[k] for t in tips):
-            tips.append(float(s[k]))
-    return np.sort(np.asarray(tips))
+        at = bisect.bisect(tips, s[k])
+        nearby = {tips[j] for j in (at - 1, at, 0, -1) if -len(tips) <= j < len(tips)}
+        if all(min(abs(s[k] - t), perimeter - abs(s[k] - t)) > reach[k] for t in nearby):
+            bisect.insort(tips, float(s[k]))
+    return np.asarray(tips)
 
 
 def _at(coords: np.ndarray, along: np.ndarray, s: np.ndarray) -> np.ndarray:
@@ -261,8 +263,6 @@ def resample_domain(domain, size: SizeField) -> Tuple[object, List[str]]:
 def _split_at(line: np.ndarray, points: np.ndarray) -> List[np.ndarray]:
     """``line (k, 3)`` cut at ``points (c, 2)`` (on it): the pieces, each ending exactly on its
     cut points (z from :func:`..shoreline.z_along`)."""
-    from ..shoreline import z_along
-
     if points.shape[0] == 0:
         return [line]
     along = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(line[:, :2], axis=0).T))])
@@ -322,8 +322,6 @@ def embedded_lines(breaklines, domain, size: SizeField) -> Tuple[object, List[np
     boundary (the nearest boundary vertex of ``domain`` moved onto each crossing, so the line
     ends on a boundary node), the pieces in the water resampled at the local element size
     (their own vertices kept); the note says how much of them is embedded."""
-    from ..shoreline import check_lines, noded_lines, resample_polyline
-
     lines = noded_lines(check_lines(breaklines))
     boundary = shapely.boundary(domain)
     crossings = []
