@@ -1,6 +1,7 @@
 """The water domain of a model-ready mesh: the detected (or given) boundary without the water
 too narrow or too small for the elements asked for (and without the necks the opening leaves),
-its rings resampled at the local size with a vertex at the tip of every cape or spike of land."""
+its rings resampled at the local size with a vertex at the tip of every cape or spike of land
+and at any corner of land that a chord would cut off."""
 
 from __future__ import annotations
 
@@ -20,6 +21,11 @@ MIN_RING_VERTICES = 4
 OPENING_RADIUS = 0.35  # of the minimum size: water narrower than 0.7 minimum sizes is left out
 MAX_REPAIRS = 30  # rounds of splitting chords that cross, before a ring keeps its own vertices
 LAND_SPIKE = 120.0  # degrees: a cape or spike of land into the water sharper than this gets a ring vertex at its tip
+LAND_CORNER = 0.2  # of a chord: where the ring runs further than this into the land beyond it, a vertex goes there
+LAND_CORNER_APART = 0.25  # of a chord along the ring: ... unless that point is this close to one of its ends,
+LAND_CORNER_SHORTEST = 0.35  # of the element size: or an edge to it would be shorter (a thin element on it),
+LAND_CORNER_CENTROID = 0.25  # or the centroid of an element on the chord (this far off its middle) would be on water,
+LAND_CORNER_WATER_ANGLE = 60.0  # degrees: or it would leave the water a corner sharper than this at the chord's ends
 NECK_WIDTH = 1.0  # of the opening radius: a neck the opening left narrower than this is cut
 NECK_SHORE_APART = 4.0  # of the opening radius: shore points this far apart along the ring can face across a neck
 
@@ -154,7 +160,8 @@ def _placed(coords: np.ndarray, size: SizeField, water_on_left: bool = True) -> 
     total = max(int(round(float(elements[-1]))), MIN_RING_VERTICES)
     tips = _land_spikes(coords, along, size, water_on_left)
     if tips.size == 0 or total < 2 * tips.size:
-        return np.interp(np.arange(total) * (float(elements[-1]) / total), elements, s), along
+        placed = np.interp(np.arange(total) * (float(elements[-1]) / total), elements, s)
+        return _onto_land_corners(coords, along, placed, size, water_on_left), along
     # Each stretch between two tips gets its own whole number of elements, so a vertex sits on
     # every tip: a chord across a cape covers land, and across a thin spike's tip it would join
     # its two sides across the land with a sliver, at any element size.
@@ -165,7 +172,87 @@ def _placed(coords: np.ndarray, size: SizeField, water_on_left: bool = True) -> 
         pieces = max(int(round(end - start)), 1)
         positions.append(start + np.arange(pieces) * ((end - start) / pieces))
     placed = np.concatenate(positions) % float(elements[-1])
-    return np.sort(np.interp(placed, elements, s)), along
+    return _onto_land_corners(coords, along, np.sort(np.interp(placed, elements, s)), size, water_on_left), along
+
+
+def _onto_land_corners(coords: np.ndarray, along: np.ndarray, placed: np.ndarray, size: SizeField,
+                       water_on_left: bool, rounds: int = 3) -> np.ndarray:
+    """``(k',)``: the sorted arc lengths ``placed (k,)`` along the closed ring ``coords (p + 1, 2)``
+    plus, for each chord between two of them past which the ring behind it reaches more than
+    LAND_CORNER of its length (the land between them would be meshed) far enough to hold the
+    centroid of the element on the chord, the ring vertex that reaches furthest, unless it is
+    within LAND_CORNER_APART of the chord's ends or would spoil the elements there
+    (:func:`_corner_keeps_shape`; ``size`` the element sizes). The case: the blunt end of a levee
+    or strip of land, two corners under half an element apart, of which the tips rule keeps one;
+    the chord from it past the other would cover land with an element."""
+    vertices, s = coords[:-1], along[:-1]
+    perimeter = float(along[-1])
+    for _ in range(rounds):
+        if placed.size < 3:
+            return placed
+        chord = np.searchsorted(placed, s, side="right") - 1  # the chord each ring vertex lies behind
+        chord[chord < 0] = placed.size - 1  # before the first placed vertex: the closing chord
+        start_s = placed[chord]
+        end_s = np.append(placed[1:], placed[0] + perimeter)[chord]
+        offset = np.mod(s - start_s, perimeter)
+        start, end = _at(coords, along, start_s), _at(coords, along, end_s % perimeter)
+        direction = end - start
+        length = np.hypot(*direction.T)
+        cross = direction[:, 0] * (vertices[:, 1] - start[:, 1]) - direction[:, 1] * (vertices[:, 0] - start[:, 0])
+        # On the water's side of the chord, the ring behind it has land on the mesh's side.
+        land_in = (cross if water_on_left else -cross) / np.maximum(length, 1e-300)
+        span = np.mod(end_s - start_s, perimeter)
+        eligible = ((land_in > LAND_CORNER * length) & (offset > LAND_CORNER_APART * span)
+                    & (span - offset > LAND_CORNER_APART * span))
+        if not eligible.any():
+            return placed
+        rows = np.flatnonzero(eligible)
+        rows = rows[np.lexsort((-land_in[rows] / length[rows], chord[rows]))]
+        first = np.ones(rows.size, dtype=bool)
+        first[1:] = chord[rows[1:]] != chord[rows[:-1]]
+        rows = rows[first]
+        rows = rows[_corner_keeps_shape(_at(coords, along, placed), chord[rows], vertices[rows],
+                                        LAND_CORNER_SHORTEST * size.at(vertices[rows]), water_on_left)]
+        by_chord = np.lexsort((offset, chord))  # the ring vertices behind each chord, in order along it
+        bounds = np.searchsorted(chord[by_chord], [chord[rows], chord[rows] + 1])
+        added = [s[k] for k, lo, hi in zip(rows, *bounds)
+                 if _element_on_land(vertices[by_chord[lo:hi]], start[k], end[k], water_on_left)]
+        if not added:
+            return placed
+        placed = np.sort(np.concatenate([placed, added]))
+    return placed
+
+
+def _corner_keeps_shape(points: np.ndarray, chords: np.ndarray, corners: np.ndarray, shortest: np.ndarray,
+                        water_on_left: bool) -> np.ndarray:
+    """``(c,) bool``: for each chord ``chords (c,)`` between ring vertices ``points (k, 2)`` (chord
+    j from vertex j to j + 1), whether a vertex at ``corners (c, 2)`` leaves both new edges at
+    least ``shortest (c,)`` long and the water's angle at the chord's two ends at
+    least LAND_CORNER_WATER_ANGLE (at a cove's corner, or a raster's stair step, a vertex into the
+    water beside it would make a sharp corner of water, and thin elements there)."""
+    k = points.shape[0]
+    before, start, end, after = (points[(chords + step) % k] for step in (-1, 0, 1, 2))
+    apart = (np.hypot(*(corners - start).T) >= shortest) & (np.hypot(*(corners - end).T) >= shortest)
+
+    def water_angle(at, behind, ahead):
+        turn = np.degrees(np.arctan2(*(behind - at).T[::-1]) - np.arctan2(*(ahead - at).T[::-1]))
+        return np.mod(turn if water_on_left else -turn, 360.0)
+
+    return (apart & (water_angle(start, before, corners) >= LAND_CORNER_WATER_ANGLE)
+            & (water_angle(end, corners, after) >= LAND_CORNER_WATER_ANGLE))
+
+
+def _element_on_land(behind: np.ndarray, start: np.ndarray, end: np.ndarray, water_on_left: bool) -> bool:
+    """Whether the centroid of an element on the chord ``start``-``end`` (LAND_CORNER_CENTROID
+    of its length off its middle, on the water's side) lies in the land between the chord and
+    the ring vertices ``behind (b, 2)`` it, in order."""
+    direction = end - start
+    normal = np.array([-direction[1], direction[0]]) if water_on_left else np.array([direction[1], -direction[0]])
+    centroid = 0.5 * (start + end) + LAND_CORNER_CENTROID * normal
+    cut_off = shapely.Polygon(np.vstack([start, behind, end]))
+    if not cut_off.is_valid:
+        cut_off = shapely.make_valid(cut_off)
+    return bool(shapely.contains_xy(cut_off, *centroid))
 
 
 def _land_spikes(coords: np.ndarray, along: np.ndarray, size: SizeField, water_on_left: bool) -> np.ndarray:

@@ -313,3 +313,39 @@ def test_a_spike_of_land_into_the_water_gets_a_vertex_at_its_tip_and_no_sliver()
     assert np.hypot(*(mesh.nodes[boundary, :2] - tip).T).min() < 1e-6
     assert rp.shape_report(mesh)["under_10"] == 0
     assert rp.fit_report(mesh, domain)["elements_outside"] == 0  # the chord across the tip covered land
+
+
+@needs_gmsh
+def test_the_blunt_end_of_a_levee_keeps_both_its_corners_on_the_ring():
+    # A levee 36 m wide (under half an element) reaching 600 m into a basin, its end square: the
+    # tips rule puts a vertex on one corner of the end; a chord from it past the other corner
+    # would cut the land off and cover it with an element.
+    xyz, _ = basin_and_channel()
+    corners = [ORIGIN + [1482.0, 1400.0], ORIGIN + [1518.0, 1400.0]]
+    levee = shapely.Polygon([corners[0], corners[1], ORIGIN + [1518.0, 2001.0], ORIGIN + [1482.0, 2001.0]])
+    domain = shapely.difference(shapely.affinity.translate(shapely.box(0, 0, 2000, 2000), *ORIGIN), levee)
+    mesh = quality_mesh(generate_mesh(xyz), domain=domain, options=QualityOptions(element_size=80.0))
+    boundary = mesh.nodes[np.concatenate([np.asarray(ring) for ring in mesh.rings]), :2]
+    for corner in corners:  # within the opening's polygonal rounding
+        assert np.hypot(*(boundary - corner).T).min() < 0.5
+    fit = rp.fit_report(mesh, domain)
+    assert fit["elements_outside"] == 0 and fit["fit_max_elements"] < 0.5
+    assert rp.shape_report(mesh)["under_10"] == 0
+
+
+def test_a_land_corner_gets_a_ring_vertex_only_where_its_edges_stay_long_enough():
+    from automesh.core.remesh.domain import LAND_CORNER_SHORTEST, resample_polygon
+    from automesh.core.remesh.sizing import SizeField
+
+    box = [(0.0, 0.0), (2000.0, 0.0), (2000.0, 2000.0), (0.0, 2000.0)]
+    size = SizeField(points=np.array(box), triangles=np.array([[0, 1, 2], [0, 2, 3]]), values=np.full(4, 80.0))
+    for width, both in ((36.0, True), (12.0, False)):  # the levee's end: 0.45 and 0.15 of an element
+        corners = np.array([[1000.0 - width / 2, 1400.0], [1000.0 + width / 2, 1400.0]])
+        levee = shapely.Polygon([*corners, (1000.0 + width / 2, 2001.0), (1000.0 - width / 2, 2001.0)])
+        resampled, done = resample_polygon(shapely.difference(shapely.Polygon(box), levee), size)
+        assert done
+        ring = np.vstack([np.asarray(resampled.exterior.coords)] + [np.asarray(r.coords) for r in resampled.interiors])
+        on_corner = [np.hypot(*(ring[:, :2] - corner).T).min() < 1e-6 for corner in corners]
+        assert all(on_corner) == both and any(on_corner)
+        edges = np.hypot(*np.diff(np.asarray(resampled.exterior.coords), axis=0).T)
+        assert edges.min() >= LAND_CORNER_SHORTEST * 80.0 - 1e-6
