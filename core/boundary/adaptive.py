@@ -38,7 +38,10 @@ with their meaning and how they were chosen, at the top of the module.
    needles whose long edges cross to the next track and face other needles, so they never form
    such a chain.
    Removal runs along a strip but not out of it: the triangles beside a levee are judged from
-   the outside, as everywhere.
+   the outside, as everywhere. After the carving (rule 4) the chains are looked for once more,
+   with the triangles too big for their place that the carving kept counted as water (beside a
+   levee between two waters, a scatter often leaves such a gap along a bank); the strips found
+   then that touch a removed triangle are removed too.
 4. Carving (:func:`carve`). Removal starts at the convex hull, at island seeds
    (:func:`island_seeds`: at least ISLAND_SEED_TRIANGLES neighbouring triangles whose longest
    edge exceeds ISLAND_EDGE times their coarsest spacing) and at levee strips, and spreads to
@@ -356,6 +359,20 @@ def _groups(flags: np.ndarray, neighbours: np.ndarray) -> Tuple[np.ndarray, np.n
     return members, connected_components(graph, directed=False)[1]
 
 
+def _touching(flags: np.ndarray, neighbours: np.ndarray, removed: np.ndarray) -> np.ndarray:
+    """``flags`` restricted to the edge-connected groups with a triangle next to a ``removed``
+    one or on the hull."""
+    members, label = _groups(flags, neighbours)
+    out = np.zeros_like(flags)
+    if members.size:
+        across = neighbours[members]
+        beside = ((across < 0) | removed[np.where(across >= 0, across, 0)]).any(axis=1)
+        touching = np.zeros(label.max() + 1, dtype=bool)
+        touching[label[beside]] = True
+        out[members[touching[label]]] = True
+    return out
+
+
 def _reached(neighbours: np.ndarray, flags: np.ndarray) -> np.ndarray:
     """``(m,) bool``: the triangles across an edge of a flagged one."""
     across_edges = neighbours[flags].ravel()
@@ -559,8 +576,9 @@ def levee_strips(triangles: np.ndarray, height: np.ndarray, element: np.ndarray,
     ``element`` size, or it is a cap in a chain (:func:`_cap_chains`); it counts in strips of
     at least LEVEE_STRIP_TRIANGLES (a lone thin triangle between two close nodes is common in
     any scatter and means nothing). ``edges (m, 3)``: the length of the edge opposite each
-    corner, as ``neighbours`` is ordered; ``big (m,) bool``: the triangles too big for their
-    place (rule 2)."""
+    corner, as ``neighbours`` is ordered; ``big (m,) bool``: the triangles a bank facing them
+    does not face water by: too big for their place (rule 2), or, on the second look after the
+    carving, those too big that it removed."""
     a, b, c = element[triangles[:, 0]], element[triangles[:, 1]], element[triangles[:, 2]]
     middle = np.maximum(np.minimum(a, b), np.minimum(np.maximum(a, b), c))  # the median of three, exactly, without a sort
     with np.errstate(divide="ignore", invalid="ignore"):
@@ -629,7 +647,8 @@ def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
     coarsest = spacing[triangles].max(axis=1)
     islands = island_seeds(longest, coarsest, neighbours, tightness)
     big = too_big(radius, longest, coarsest, tightness)
-    levees = levee_strips(triangles, height, element, across, neighbours, found.pop("edges"), big)
+    edges = found.pop("edges")
+    levees = levee_strips(triangles, height, element, across, neighbours, edges, big)
     removable = big | levees
     on_hull = (neighbours < 0).any(axis=1)
     front = removable & (on_hull | islands | levees)
@@ -643,6 +662,21 @@ def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
         from_levee = _reached(neighbours, front & levees)
         front = keep & ((from_water & removable) | (from_levee & levees))
         progress.check()
+    # A second look at the levees, now that the carving has said which triangles are water: a
+    # bank that faces a triangle too big for its place which the carving kept (water on both
+    # sides of a levee, where a random scatter leaves a gap along the bank) faces water. Beyond a
+    # creek's banks the land was carved away, so a creek is still no levee. Only strips that
+    # touch what was removed (a levee's end, or the part the first look found): the voids of a
+    # random scatter also make such chains here and there, and would become holes.
+    second = levee_strips(triangles, height, element, across, neighbours, edges, big & ~keep) & keep & ~levees
+    second = _touching(second, neighbours, ~keep)
+    if second.any():
+        levees = levees | second
+        front = second
+        while front.any():
+            keep[front] = False
+            front = keep & _reached(neighbours, front) & levees
+            progress.check()
     progress.report(0.7)
     _refill_specks(neighbours, keep)
     carved = keep.copy()

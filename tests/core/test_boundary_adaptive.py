@@ -190,9 +190,19 @@ def test_a_survey_of_close_tracks_is_no_levee():
     assert keep[inner].all()
 
 
-def test_the_synthetic_levee_stays_land_and_the_water_beside_it_water():
-    xyz, water = synthetic.levee()
+@pytest.mark.parametrize("width, meshed_share", [(0.4, 0.18), (0.25, 0.66)])
+def test_the_synthetic_levee_stays_land_and_the_water_beside_it_water(width, meshed_share):
+    # Meshed share of the levee: 0.12 and 0.62; 0.23 and 0.71 without the second look at the
+    # chains after the carving, 0.5 at 0.4 wide without the chains.
+    xyz, water = synthetic.levee(60.0, width)
     meshed = domain(generate_mesh(xyz))
     wall = shapely.difference(water.buffer(30).buffer(-30), water)  # the closing fills the notch
-    assert shapely.area(shapely.intersection(meshed, wall)) < 0.35 * wall.area  # 0.5 without the chains
-    assert shapely.area(shapely.difference(water, meshed)) < 0.003 * water.area  # 0.0094
+    assert shapely.area(shapely.intersection(meshed, wall)) < meshed_share * wall.area
+    assert shapely.area(shapely.difference(water, meshed)) < 0.003 * water.area  # 0.0094 without the chains
+
+
+def test_the_second_look_at_levees_opens_no_holes_in_a_random_scatter():
+    # The voids of a random scatter make chains of caps facing kept big triangles here and there;
+    # only strips touching a removed triangle are levees (without that: 6 rings, 3 holes more).
+    xyz, _ = synthetic.CASES["synthetic uniform random"]()
+    assert len(generate_mesh(xyz).rings) <= 3
