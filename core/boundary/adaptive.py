@@ -53,7 +53,9 @@ with their meaning and how they were chosen, at the top of the module.
    node that only such a wedge over land would mesh is left isolated, and reported. A node where two
    parts of the mesh touch at one point (a bow-tie, which solvers reject) is mended by the change
    of least area: keeping a gap (a run of removed triangles between two kept fans round the
-   node), or dropping a dangling fan of one or two. A pocket of removed triangles that such a
+   node), or dropping a dangling fan of one or two; the triangles of a long levee strip (at
+   least LEVEE_LONG_STRIP) count LEVEE_REPAIR_WEIGHT times their area, so that at a bend or
+   fork of the strip the triangle at the elbow goes rather than the strip coming back. A pocket of removed triangles that such a
    repair closed off, holding no island seed or levee strip, is kept again.
 
 ``tightness`` (default 1) scales TOO_BIG_RADIUS, TOO_BIG_EDGE and ISLAND_EDGE: the one knob.
@@ -104,6 +106,8 @@ LEVEE_CHAIN_GAP = 3  # links missing in a row that a chain bridges (where a bank
 
 # 5. Repairs.
 REPAIR_MAX = 3.0  # element size / the spacing round its nodes above which a repair never keeps a triangle
+LEVEE_LONG_STRIP = 32  # triangles: a levee strip this long is no scatter quirk (those in random nodes have at most 15)
+LEVEE_REPAIR_WEIGHT = 10.0  # a long strip's triangles count this times their area when a bow-tie repair chooses
 
 # 4. Island seeds (the edge ratio scaled by ``tightness``).
 ISLAND_EDGE = 2.5  # longest edge / coarsest corner spacing of a triangle that can seed an island
@@ -689,8 +693,11 @@ def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
     # sliver along a survey line, which covers nothing, is not one.
     size = np.sqrt(2.0 * height * longest / np.sqrt(3.0))
     too_large = size > REPAIR_MAX * found["around"][triangles].max(axis=1)
-    keep, isolated = _repair(triangles, neighbours, keep, long_size, 0.5 * height * longest, corners, rank, progress,
-                             too_large)
+    # At a bend or fork of a long levee strip the repair would mend a bow-tie by keeping the
+    # strip again (thin triangles, little area) rather than drop the triangle at the elbow.
+    area = 0.5 * height * longest
+    area[_in_groups(levees, neighbours, LEVEE_LONG_STRIP)] *= LEVEE_REPAIR_WEIGHT
+    keep, isolated = _repair(triangles, neighbours, keep, long_size, area, corners, rank, progress, too_large)
     _refill_pockets(neighbours, keep, islands | levees)
     if details is not None:
         details.update(spacing=spacing, carved=carved, repaired=keep & ~carved, isolated=isolated)

@@ -46,9 +46,11 @@ def test_automesh_of_the_shinnecock_nodes_exports_for_adh(tmp_path):
     assert len(strings) == len(mesh.rings) == len(boundary_rings(mesh.nodes[:, :2], mesh.triangles))
 
 
-# Measured (bench/bench_fidelity.py): Shinnecock 0.9974 / 0.0026, Mississippi 0.9920 / 0.0078,
-# Albemarle-Pamlico 0.9909 / 0.0092 (iou / web); the paper's method: 0.9966, 0.9838, 0.8717 iou.
-@pytest.mark.parametrize("name, floor, most_web", [("shinnecock", 0.995, 0.004), ("mississippi", 0.988, 0.011),
+# Measured (bench/bench_fidelity.py): Shinnecock 0.9974 / 0.0026, Mississippi 0.9987 / 0.0009,
+# Albemarle-Pamlico 0.9910 / 0.0091 (iou / web); the paper's method: 0.9966, 0.9838, 0.8717 iou.
+# The Mississippi's web was 0.0078 before the levee chains, 0.0017 before their second look and
+# 0.0013 before the repair stopped keeping long levee strips again at their bends.
+@pytest.mark.parametrize("name, floor, most_web", [("shinnecock", 0.995, 0.004), ("mississippi", 0.998, 0.0011),
                                                    ("apes", 0.988, 0.011)])
 def test_the_adaptive_boundary_fits_the_human_meshes(name, floor, most_web):
     import shapely
