@@ -190,8 +190,12 @@ def breakline_table(pictures=None) -> None:
         share0, crossed0 = breakline_report(soundings, lines, tolerance)
         plain = generate_mesh(xyz)
         edges = np.hypot(*(plain.nodes[plain.triangles[:, 0], :2] - plain.nodes[plain.triangles[:, 1], :2]).T)
-        quality = quality_mesh(plain, options=QualityOptions(element_size=float(np.median(edges)) * 2),
-                               breaklines=lines)
+        try:
+            quality = quality_mesh(plain, options=QualityOptions(element_size=float(np.median(edges)) * 2),
+                                   breaklines=lines)
+        except ValueError as error:  # Gmsh stopped after stalling: the row says so
+            print(f"| {label} | {share0:.4f} | {crossed0} | not meshed: {error} | |")
+            continue
         share1, crossed1 = breakline_report(quality, lines, tolerance)
         print(f"| {label} | {share0:.4f} | {crossed0} | {share1:.4f} | {crossed1} |")
         if pictures and label.startswith("Shinnecock"):

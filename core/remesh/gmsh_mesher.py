@@ -35,6 +35,8 @@ ELEMENTS_PER_SECOND = 16_000.0  # Gmsh's Frontal-Delaunay on this project's VM (
 MAX_ELEMENTS = 20_000_000  # beyond this a run takes hours and tens of GB: refuse with advice
 PARALLEL_FROM = 200_000  # elements from which the domain is cut into strips meshed on several cores
 MAX_WORKERS = 4
+STALL_FACTOR = 10.0  # a run this many times longer than expected (and over STALL_SECONDS) has stalled
+STALL_SECONDS = 120.0
 
 
 def worker_python() -> str:
@@ -183,7 +185,8 @@ def _worker_count(expected: float) -> int:
 
 def _wait(processes: List[subprocess.Popen], progress: Progress, expected: float) -> None:
     """Follow the workers to their end, reporting an estimated fraction (from the expected
-    element count of each) and stopping them all when the run is cancelled."""
+    element count of each) and stopping them all when the run is cancelled or has stalled
+    (STALL_FACTOR times the expected time, and at least STALL_SECONDS)."""
     import threading
 
     errors: List[List[str]] = [[] for _ in processes]
@@ -203,15 +206,29 @@ def _wait(processes: List[subprocess.Popen], progress: Progress, expected: float
             process.stdout.close()
             process.stderr.close()
 
-    try:
-        while any(process.poll() is None for process in processes):
-            time.sleep(0.25)
-            progress.report(min(0.95, (time.perf_counter() - started) / seconds))
-    except Cancelled:
+    limit = max(STALL_FACTOR * seconds, STALL_SECONDS)
+
+    def stop() -> None:
         for process in processes:
             process.kill()
             process.wait()
         close()
+
+    try:
+        while any(process.poll() is None for process in processes):
+            time.sleep(0.25)
+            elapsed = time.perf_counter() - started
+            progress.report(min(0.95, elapsed / seconds))
+            if elapsed > limit:
+                # Gmsh can loop for ever on some embedded lines (seen with breaklines crossing
+                # many thin land strips): stop it rather than hang a script.
+                stop()
+                raise ValueError(f"Gmsh had not finished meshing after {elapsed:.0f} s (about {seconds:.0f} s "
+                                 f"expected for {expected:.0f} elements) and was stopped; it can stall where "
+                                 "BREAKLINES cross many narrow strips of land: try without BREAKLINES, with "
+                                 "fewer or simpler lines, or another ELEMENT_SIZE")
+    except Cancelled:
+        stop()
         raise
     close()
     for process, said in zip(processes, errors):

@@ -349,3 +349,19 @@ def test_a_land_corner_gets_a_ring_vertex_only_where_its_edges_stay_long_enough(
         assert all(on_corner) == both and any(on_corner)
         edges = np.hypot(*np.diff(np.asarray(resampled.exterior.coords), axis=0).T)
         assert edges.min() >= LAND_CORNER_SHORTEST * 80.0 - 1e-6
+
+
+def test_a_stalled_gmsh_worker_is_stopped_with_advice(monkeypatch):
+    import subprocess
+    import sys
+    import time
+
+    monkeypatch.setattr(gmsh_mesher, "STALL_SECONDS", 1.0)
+    monkeypatch.setattr(gmsh_mesher, "STALL_FACTOR", 1.0)
+    stalled = subprocess.Popen([sys.executable, "-c", "import time; time.sleep(60)"], stdout=subprocess.PIPE,
+                               stderr=subprocess.PIPE, text=True)
+    started = time.perf_counter()
+    with pytest.raises(ValueError, match="had not finished meshing.*try without BREAKLINES"):
+        gmsh_mesher._wait([stalled], Progress(), expected=100.0)
+    assert time.perf_counter() - started < 10.0
+    assert stalled.poll() is not None, "the worker was killed"
