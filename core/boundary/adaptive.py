@@ -363,6 +363,20 @@ def _groups(flags: np.ndarray, neighbours: np.ndarray) -> Tuple[np.ndarray, np.n
     return members, connected_components(graph, directed=False)[1]
 
 
+def _remove_from(front: np.ndarray, keep: np.ndarray, neighbours: np.ndarray, removable: np.ndarray,
+                 levees: np.ndarray, progress: Progress) -> None:
+    """Clear ``keep`` from the ``front`` triangles on, spreading to neighbours that are
+    ``removable``, and along a levee strip (``levees``) but not out of it into the triangles
+    beside it: those are judged from the outside, as everywhere (a strip across a floodplain has
+    big water triangles on both sides)."""
+    while front.any():
+        keep[front] = False
+        from_water = _reached(neighbours, front & ~levees)
+        from_levee = _reached(neighbours, front & levees)
+        front = keep & ((from_water & removable) | (from_levee & levees))
+        progress.check()
+
+
 def _touching(flags: np.ndarray, neighbours: np.ndarray, removed: np.ndarray) -> np.ndarray:
     """``flags`` restricted to the edge-connected groups with a triangle next to a ``removed``
     one or on the hull."""
@@ -657,15 +671,7 @@ def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
     on_hull = (neighbours < 0).any(axis=1)
     front = removable & (on_hull | islands | levees)
     keep = np.ones(triangles.shape[0], dtype=bool)
-    while front.any():
-        keep[front] = False
-        # Along a levee strip, but not out of it into the triangles beside it: those are judged
-        # from the outside, as everywhere (a strip across a floodplain has big water triangles on
-        # both sides).
-        from_water = _reached(neighbours, front & ~levees)
-        from_levee = _reached(neighbours, front & levees)
-        front = keep & ((from_water & removable) | (from_levee & levees))
-        progress.check()
+    _remove_from(front, keep, neighbours, removable, levees, progress)
     # A second look at the levees, now that the carving has said which triangles are water: a
     # bank that faces a triangle too big for its place which the carving kept (water on both
     # sides of a levee, where a random scatter leaves a gap along the bank) faces water. Beyond a
@@ -676,11 +682,7 @@ def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
     second = _touching(second, neighbours, ~keep)
     if second.any():
         levees = levees | second
-        front = second
-        while front.any():
-            keep[front] = False
-            front = keep & _reached(neighbours, front) & levees
-            progress.check()
+        _remove_from(second, keep, neighbours, removable, levees, progress)
     progress.report(0.7)
     _refill_specks(neighbours, keep)
     carved = keep.copy()

@@ -207,7 +207,7 @@ def _onto_land_corners(coords: np.ndarray, along: np.ndarray, placed: np.ndarray
         if not eligible.any():
             return placed
         rows = np.flatnonzero(eligible)
-        rows = rows[np.lexsort((-land_in[rows] / length[rows], chord[rows]))]
+        rows = rows[np.lexsort((-land_in[rows], chord[rows]))]  # the furthest first on each chord
         first = np.ones(rows.size, dtype=bool)
         first[1:] = chord[rows[1:]] != chord[rows[:-1]]
         rows = rows[first]
@@ -233,13 +233,17 @@ def _corner_keeps_shape(points: np.ndarray, chords: np.ndarray, corners: np.ndar
     k = points.shape[0]
     before, start, end, after = (points[(chords + step) % k] for step in (-1, 0, 1, 2))
     apart = (np.hypot(*(corners - start).T) >= shortest) & (np.hypot(*(corners - end).T) >= shortest)
+    return (apart & (_water_angle(before - start, corners - start, water_on_left) >= LAND_CORNER_WATER_ANGLE)
+            & (_water_angle(corners - end, after - end, water_on_left) >= LAND_CORNER_WATER_ANGLE))
 
-    def water_angle(at, behind, ahead):
-        turn = np.degrees(np.arctan2(*(behind - at).T[::-1]) - np.arctan2(*(ahead - at).T[::-1]))
-        return np.mod(turn if water_on_left else -turn, 360.0)
 
-    return (apart & (water_angle(start, before, corners) >= LAND_CORNER_WATER_ANGLE)
-            & (water_angle(end, corners, after) >= LAND_CORNER_WATER_ANGLE))
+def _water_angle(behind: np.ndarray, ahead: np.ndarray, water_on_left: bool) -> np.ndarray:
+    """``(n,)`` degrees in [0, 360): the water's angle at ring vertices, from ``behind (n, 2)``
+    and ``ahead (n, 2)``, the vectors from each vertex to the ring behind and ahead of it."""
+    turn = np.degrees(np.arctan2(behind[:, 0] * ahead[:, 1] - behind[:, 1] * ahead[:, 0], (behind * ahead).sum(axis=1)))
+    # ``turn`` is the counter-clockwise angle from the ring behind to the ring ahead; the water on
+    # the left spans the other way round, from ahead back to behind.
+    return np.mod(-turn if water_on_left else turn, 360.0)
 
 
 def _element_on_land(behind: np.ndarray, start: np.ndarray, end: np.ndarray, water_on_left: bool) -> bool:
@@ -267,10 +271,7 @@ def _land_spikes(coords: np.ndarray, along: np.ndarray, size: SizeField, water_o
         return np.empty(0)
     before = _at(coords, along, (s - reach) % perimeter) - vertices
     after = _at(coords, along, (s + reach) % perimeter) - vertices
-    turn = np.degrees(np.arctan2(before[:, 0] * after[:, 1] - before[:, 1] * after[:, 0], (before * after).sum(axis=1)))
-    # ``turn`` is the counter-clockwise angle from the ring behind to the ring ahead; the water on
-    # the left spans the other way round, from ahead back to behind.
-    water = np.mod(-turn if water_on_left else turn, 360.0)
+    water = _water_angle(before, after, water_on_left)
     candidates = np.flatnonzero(water > 360.0 - LAND_SPIKE)
     tips: List[float] = []  # sorted, so only a candidate's neighbours along the ring (and the two ends) can be near it
     for k in candidates[np.argsort(-water[candidates], kind="stable")]:
