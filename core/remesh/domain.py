@@ -372,33 +372,41 @@ def _split_at(line: np.ndarray, points: np.ndarray) -> List[np.ndarray]:
 
 def _snap_ring_vertices(domain, points: np.ndarray) -> Tuple[object, np.ndarray]:
     """``(polygon, snapped (c,) bool)``: ``domain`` with, for each of ``points (c, 2)`` (on its
-    boundary), the nearest ring vertex moved onto it (one point per vertex), so that a line
-    ending there meets the boundary at a node; a move that would spoil the polygon is undone."""
+    boundary), the nearer end of the ring segment it lies on moved onto it (one point per
+    vertex; the further end where the nearer is taken), so that a line ending there meets the
+    boundary at a node; a move that would spoil the polygon is undone."""
     parts = list(getattr(domain, "geoms", [domain]))
     rings = [[np.asarray(r.coords)[:-1, :2].copy() for r in (p.exterior, *p.interiors)] for p in parts]
     flat = [(pi, ri) for pi, part in enumerate(rings) for ri in range(len(part))]
-    stacked = np.concatenate([rings[pi][ri] for pi, ri in flat])
-    owner = np.concatenate([np.full(rings[pi][ri].shape[0], k) for k, (pi, ri) in enumerate(flat)])
-    offsets = np.concatenate([[0], np.cumsum([rings[pi][ri].shape[0] for pi, ri in flat])])
-    from scipy.spatial import cKDTree
-
     snapped = np.zeros(points.shape[0], dtype=bool)
     if points.shape[0] == 0:
         return domain, snapped
-    _, nearest = cKDTree(stacked).query(points, k=1)
+    stacked = np.concatenate([rings[pi][ri] for pi, ri in flat])
+    following = np.concatenate([np.roll(rings[pi][ri], -1, axis=0) for pi, ri in flat])
+    owner = np.concatenate([np.full(rings[pi][ri].shape[0], k) for k, (pi, ri) in enumerate(flat)])
+    offsets = np.concatenate([[0], np.cumsum([rings[pi][ri].shape[0] for pi, ri in flat])])
+    # Not simply the nearest vertex: across a levee narrower than an element that can be a
+    # vertex of the other bank, and moving it onto this bank pinches the water to a point
+    # there (Gmsh then never finished meshing).
+    segments = shapely.linestrings(np.stack([stacked, following], axis=1))
+    segment = shapely.STRtree(segments).query_nearest(shapely.points(points), all_matches=False)[1]
     taken = set()
-    for k, vertex in enumerate(nearest.tolist()):
-        if vertex in taken:
-            continue
-        pi, ri = flat[owner[vertex]]
-        index = vertex - offsets[owner[vertex]]
-        before = rings[pi][ri][index].copy()
-        rings[pi][ri][index] = points[k]
-        candidate = shapely.Polygon(rings[pi][0], rings[pi][1:])
-        if candidate.is_valid:
-            taken.add(vertex)
-            snapped[k] = True
-        else:
+    for k, start in enumerate(segment.tolist()):
+        ring = owner[start]
+        pi, ri = flat[ring]
+        count = offsets[ring + 1] - offsets[ring]
+        ends = [start, offsets[ring] + (start - offsets[ring] + 1) % count]
+        ends.sort(key=lambda vertex: float(np.hypot(*(stacked[vertex] - points[k]))))
+        for vertex in ends:
+            if vertex in taken:
+                continue
+            index = vertex - offsets[ring]
+            before = rings[pi][ri][index].copy()
+            rings[pi][ri][index] = points[k]
+            if shapely.Polygon(rings[pi][0], rings[pi][1:]).is_valid:
+                taken.add(vertex)
+                snapped[k] = True
+                break
             rings[pi][ri][index] = before
     polygons = [shapely.Polygon(part[0], part[1:]) for part in rings]
     return (polygons[0] if len(polygons) == 1 else shapely.MultiPolygon(polygons)), snapped

@@ -206,3 +206,46 @@ def test_the_steps_with_a_shoreline_give_the_whole_pipeline_s_mesh():
     steps = mesh_within_boundary(xyz, find_boundary(xyz, shoreline=shoreline).polygon, shoreline=shoreline)
     assert steps.triangles.shape[0] == whole.triangles.shape[0]
     assert sorted(steps.dropped_rows.tolist()) == sorted(whole.dropped_rows.tolist())
+
+
+
+def levee_water(width=8.0, spacing=40.0):
+    """Water on both sides of a levee ``width`` m wide from the left shore to x = 800, the
+    banks' ring vertices ``spacing`` apart and staggered by half of it (as resampled rings are)."""
+    low, high = 300.0 - 0.5 * width, 300.0 + 0.5 * width
+    upper = [(x, high) for x in np.arange(0.5 * spacing, 800.0, spacing)]
+    lower = [(x, low) for x in np.arange(800.0 - spacing, 0.0, -spacing)]
+    return shapely.Polygon([(0.0, 0.0), (1000.0, 0.0), (1000.0, 600.0), (0.0, 600.0), (0.0, high)] + upper
+                           + [(800.0, high), (800.0, low)] + lower + [(0.0, low)])
+
+
+def clearance(polygon):
+    """The smallest distance from a ring vertex to a segment of the ring not ending on it."""
+    ring = np.asarray(polygon.exterior.coords)[:-1]
+    segments = shapely.linestrings(np.stack([ring, np.roll(ring, -1, axis=0)], axis=1))
+    distance = shapely.distance(shapely.points(ring)[:, None], segments[None, :])
+    count = ring.shape[0]
+    distance[np.arange(count), np.arange(count)] = np.inf
+    distance[np.arange(count), np.arange(count) - 1] = np.inf
+    return float(distance.min())
+
+
+def test_a_breakline_across_a_levee_ends_on_a_vertex_of_each_bank_it_crosses():
+    from automesh.core.remesh.domain import embedded_lines
+    from automesh.core.remesh.sizing import SizeField
+
+    water = levee_water()
+    size = SizeField(points=np.array([[-100.0, -100.0], [1100.0, -100.0], [1100.0, 700.0], [-100.0, 700.0]]),
+                     triangles=np.array([[0, 1, 2], [0, 2, 3]]), values=np.full(4, 40.0))
+    # Oblique to the levee: it crosses the lower bank at x = 178, nearer to a vertex of the
+    # upper bank (180, 304) than to any of its own, and the upper bank at x = 200, nearer to
+    # the lower bank's (200, 296).
+    line = np.array([[68.0, 256.0, np.nan], [310.0, 344.0, np.nan]])
+    snapped, pieces, note = embedded_lines([line], water, size)
+    assert "2 of 2 shore crossings on a boundary node" in note
+    ring = np.asarray(snapped.exterior.coords)[:-1]
+    for end in ((178.0, 296.0), (200.0, 304.0)):
+        assert np.hypot(*(ring - end).T).min() < 1e-9
+    # Each bank's own vertex moved: the water is not pinched to a point across the levee.
+    assert clearance(snapped) > 0.5 * 8.0
+    assert len(pieces) == 2 and all(shapely.covered_by(shapely.LineString(p[:, :2]), snapped) for p in pieces)
