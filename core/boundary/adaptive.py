@@ -46,7 +46,12 @@ with their meaning and how they were chosen, at the top of the module.
    (:func:`island_seeds`: at least ISLAND_SEED_TRIANGLES neighbouring triangles whose longest
    edge exceeds ISLAND_EDGE times their coarsest spacing) and at levee strips, and spreads to
    neighbouring triangles that are too big or in a levee strip. A big triangle deep in the water
-   with normal water all round stays.
+   with normal water all round stays, but for the islands of a regular scatter
+   (:func:`quiet_islands`): a group of too-big triangles the carving kept whose largest empty
+   disk is wider than QUIET_ISLAND_RADIUS times the spacing just round it, where the nodes
+   nearby are neither survey tracks nor a random scatter (whose voids look like islands
+   everywhere). There the water's triangles are all near their spacing, so an island two or
+   three elements wide stands out, though its fill triangles are too short to seed an island.
 5. Repair. A lone removed triangle with water all round is kept again. A node left in no
    triangle gets back its best-shaped one, but never one larger (as an element: the side of
    the equilateral triangle of its area) than REPAIR_MAX times the spacing round its nodes: a
@@ -58,7 +63,7 @@ with their meaning and how they were chosen, at the top of the module.
    fork of the strip the triangle at the elbow goes rather than the strip coming back. A pocket of removed triangles that such a
    repair closed off, holding no island seed or levee strip, is kept again.
 
-``tightness`` (default 1) scales TOO_BIG_RADIUS, TOO_BIG_EDGE and ISLAND_EDGE: the one knob.
+``tightness`` (default 1) scales TOO_BIG_RADIUS, TOO_BIG_EDGE, ISLAND_EDGE and QUIET_ISLAND_RADIUS: the one knob.
 Below 1 the boundary hugs the nodes more tightly (more islands open, more risk of cutting narrow
 water), above 1 it is looser. Ties are broken by coordinates, so the result does not depend on
 the order of the nodes.
@@ -109,9 +114,15 @@ REPAIR_MAX = 3.0  # element size / the spacing round its nodes above which a rep
 LEVEE_LONG_STRIP = 32  # triangles: a levee strip this long is no scatter quirk (those in random nodes have at most 15)
 LEVEE_REPAIR_WEIGHT = 10.0  # a long strip's triangles count this times their area when a bow-tie repair chooses
 
-# 4. Island seeds (the edge ratio scaled by ``tightness``).
+# 4. Island seeds (the edge ratio scaled by ``tightness``), and the islands of a regular scatter.
 ISLAND_EDGE = 2.5  # longest edge / coarsest corner spacing of a triangle that can seed an island
 ISLAND_SEED_TRIANGLES = 3  # such triangles side by side that make an island (one alone is a quirk)
+QUIET_ISLAND_RADIUS = 1.15  # largest circumradius / mean spacing just round a group: wider than this is an island
+#   (a node missing from a regular grid leaves 1.0-1.05; islands three elements wide 1.25-1.37)
+QUIET_SPREAD = 2.25  # largest / smallest spacing of the group's nodes: more is a change of spacing, not an island
+QUIET_RADIUS = 8.0  # mean spacings of its nodes beyond the group: the neighbourhood that must be regular
+QUIET_NEAREST = 0.72  # second-nearest distance / spacing under which a node is on a survey track (at most half may be)
+QUIET_RATE = 0.3  # share of the neighbourhood's nodes on other such triangles: a random scatter has 0.39 or more
 
 
 def triangle_shape(xy: np.ndarray, triangles: np.ndarray,
@@ -554,6 +565,7 @@ def node_spacings(xy: np.ndarray, triangles: np.ndarray, longest: np.ndarray, ra
     spacing = np.minimum(spacing, SPACING_CAP * around)
     if out is not None:
         out["around"] = around
+        out["along"] = along
     return element, across, spacing
 
 
@@ -584,6 +596,73 @@ def island_seeds(longest: np.ndarray, coarsest: np.ndarray, neighbours: np.ndarr
     with np.errstate(divide="ignore", invalid="ignore"):
         long = longest / coarsest > ISLAND_EDGE * tightness
     return _in_groups(long, neighbours, ISLAND_SEED_TRIANGLES)
+
+
+def quiet_islands(xy: np.ndarray, triangles: np.ndarray, neighbours: np.ndarray, candidates: np.ndarray,
+                  radius: np.ndarray, spacing: np.ndarray, along: np.ndarray, tightness: float = 1.0) -> np.ndarray:
+    """Rule 4b, ``(m,) bool``: the groups of ``candidates`` (too-big triangles the carving kept,
+    ``(m,)``) that are islands of a regular scatter (a model mesh, a gridded survey). A group's
+    largest empty disk (``radius``: circumradii ``(m,)``) is wider than QUIET_ISLAND_RADIUS
+    (times ``tightness``) the mean spacing of the nodes just round it (its own nodes have
+    larger spacings, their nearest nodes being further away); its nodes are alike (spacings
+    within QUIET_SPREAD: not a change of spacing); and the nodes within QUIET_RADIUS of their
+    mean spacing round it are a regular scatter: at most half on survey tracks (``along (n,)``,
+    the second-nearest distance, under QUIET_NEAREST of the spacing) and under QUIET_RATE on
+    another such triangle (a random scatter's voids look like islands everywhere)."""
+    out = np.zeros(triangles.shape[0], dtype=bool)
+    members, label = _groups(candidates, neighbours)
+    if members.size == 0:
+        return out
+    order = np.argsort(label, kind="stable")
+    members, label = members[order], label[order].astype(np.int64)
+    size = np.bincount(label)
+    starts = np.concatenate([[0], np.cumsum(size)[:-1]])
+    corners = triangles[members]
+    widest = np.maximum.reduceat(radius[members], starts)
+    lowest = np.minimum.reduceat(spacing[corners].min(axis=1), starts)
+    highest = np.maximum.reduceat(spacing[corners].max(axis=1), starts)
+    # The nodes just round the group: the third corners of the triangles beside it.
+    beside, inside = _facing(neighbours, members)
+    group_of = np.full(triangles.shape[0], -1)
+    group_of[members] = label
+    outer = inside & (group_of[beside] != label[:, None])
+    third = triangles[beside].sum(axis=2) - (corners.sum(axis=1)[:, None] - corners)
+    outer_group = np.broadcast_to(label[:, None], outer.shape)[outer]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        typical = np.bincount(outer_group, weights=spacing[third[outer]], minlength=size.size) / \
+            np.bincount(outer_group, minlength=size.size)
+        chosen = np.flatnonzero((size >= ISLAND_SEED_TRIANGLES) & (highest < QUIET_SPREAD * lowest)
+                                & (widest > QUIET_ISLAND_RADIUS * tightness * typical))
+    if chosen.size == 0:
+        return out
+    # Each chosen group's nodes, once: its centre, reach and node count.
+    pick = np.isin(label, chosen)
+    pair = np.unique(label[pick].repeat(3) * xy.shape[0] + corners[pick].ravel())
+    node_group, node = pair // xy.shape[0], pair % xy.shape[0]
+    own = np.bincount(node_group, minlength=size.size)[chosen].astype(np.float64)
+    centre = np.column_stack([np.bincount(node_group, weights=xy[node, k], minlength=size.size)[chosen]
+                              for k in (0, 1)]) / own[:, None]
+    farthest = np.zeros(size.size)
+    np.maximum.at(farthest, node_group, np.hypot(*(xy[node] - centre[np.searchsorted(chosen, node_group)]).T))
+    reach = farthest[chosen] + QUIET_RADIUS * np.bincount(node_group, weights=spacing[node],
+                                                          minlength=size.size)[chosen] / own
+    on_big = np.zeros(xy.shape[0], dtype=bool)
+    on_big[corners.ravel()] = True
+    with np.errstate(divide="ignore", invalid="ignore"):
+        track = ~(along / spacing > QUIET_NEAREST)  # no spacing counts as a track node
+
+    def within(flags: np.ndarray) -> np.ndarray:
+        if not flags.any():
+            return np.zeros(chosen.size)
+        tree = cKDTree(xy[flags], balanced_tree=False, compact_nodes=False)  # built twice as fast
+        return np.asarray(tree.query_ball_point(centre, reach, return_length=True), dtype=np.float64)
+
+    total, big_nodes, track_nodes = within(np.ones(xy.shape[0], dtype=bool)), within(on_big), within(track)
+    rate = (big_nodes - own) / np.maximum(total - own, 1.0)
+    island = np.zeros(size.size, dtype=bool)
+    island[chosen[(2 * track_nodes < total) & (rate < QUIET_RATE)]] = True
+    out[members[island[label]]] = True
+    return out
 
 
 def levee_strips(triangles: np.ndarray, height: np.ndarray, element: np.ndarray, across: np.ndarray,
@@ -683,6 +762,9 @@ def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
     if second.any():
         levees = levees | second
         _remove_from(second, keep, neighbours, removable, levees, progress)
+    quiet = quiet_islands(xy, triangles, neighbours, big & keep, radius, spacing, found["along"], tightness)
+    if quiet.any():
+        _remove_from(quiet, keep, neighbours, removable, levees, progress)
     progress.report(0.7)
     _refill_specks(neighbours, keep)
     carved = keep.copy()
@@ -700,7 +782,7 @@ def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
     area = 0.5 * height * longest
     area[_in_groups(levees, neighbours, LEVEE_LONG_STRIP)] *= LEVEE_REPAIR_WEIGHT
     keep, isolated = _repair(triangles, neighbours, keep, long_size, area, corners, rank, progress, too_large)
-    _refill_pockets(neighbours, keep, islands | levees)
+    _refill_pockets(neighbours, keep, islands | levees | quiet)
     if details is not None:
         details.update(spacing=spacing, carved=carved, repaired=keep & ~carved, isolated=isolated)
     progress.report(1.0)

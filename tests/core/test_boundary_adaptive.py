@@ -206,3 +206,63 @@ def test_the_second_look_at_levees_opens_no_holes_in_a_random_scatter():
     # only strips touching a removed triangle are levees (without that: 6 rings, 3 holes more).
     xyz, _ = synthetic.CASES["synthetic uniform random"]()
     assert len(generate_mesh(xyz).rings) <= 3
+
+
+def _hole_share_meshed(mesh, hole):
+    return shapely.area(shapely.intersection(domain(mesh), hole)) / hole.area
+
+
+def test_islands_three_elements_wide_open_in_a_regular_mesh():
+    # Their fill triangles are under the island seeds' 2.5 spacings long; in a regular scatter
+    # the void stands out all the same (before: only the islands five elements wide opened).
+    xyz, water = synthetic.archipelago()
+    mesh = generate_mesh(xyz)
+    holes = [shapely.Polygon(ring.coords) for ring in water.interiors]
+    wide = [hole for hole in holes if np.sqrt(hole.area / np.pi) * 2 > 2.5 * 40.0]
+    assert len(wide) == 8
+    assert all(_hole_share_meshed(mesh, hole) < 0.5 for hole in wide)
+    assert mesh.dropped_rows.size == 0 and bow_ties(mesh) == 0
+
+
+def _lattice(count=60, spacing=10.0, jitter=0.1, seed=5):
+    """``(count^2, 2)``: a triangular lattice, jittered by ``jitter`` spacings (normal)."""
+    rng = np.random.default_rng(seed)
+    column, row = np.meshgrid(np.arange(count), np.arange(count))
+    xy = np.column_stack([(column + 0.5 * (row % 2)).ravel(), (row * np.sqrt(3) / 2).ravel()]) * spacing
+    return xy + rng.normal(0.0, jitter * spacing, xy.shape), (column.ravel() % 6 == 3) & (row.ravel() % 6 == 3)
+
+
+@pytest.mark.parametrize("jitter", [0.0, 0.1, 0.25])
+def test_nodes_missing_from_a_regular_grid_leave_no_holes(jitter):
+    # Each leaves a void two spacings wide (a disk of one spacing's radius), which is water.
+    xy, every_sixth = _lattice(jitter=jitter)
+    single = xy[~every_sixth]
+    assert every_sixth.sum() == 100
+    assert len(generate_mesh(np.column_stack([single, np.ones(single.shape[0])])).rings) == 1
+
+
+@pytest.mark.parametrize("jitter", [0.0, 0.1])
+def test_a_void_four_spacings_wide_in_a_regular_grid_is_an_island(jitter):
+    xy, _ = _lattice(jitter=jitter)
+    centre = xy.mean(axis=0)
+    seven = np.argsort(np.hypot(*(xy - centre).T))[:7]
+    island = np.delete(xy, seven, axis=0)
+    mesh = generate_mesh(np.column_stack([island, np.ones(island.shape[0])]))
+    assert len(mesh.rings) == 2 and not domain(mesh).contains(shapely.Point(*centre))
+    assert mesh.dropped_rows.size == 0 and bow_ties(mesh) == 0
+
+
+def test_a_gap_in_survey_tracks_is_not_taken_for_an_island(monkeypatch):
+    # Tracks 40 m apart, a sounding every 5 m, two neighbouring tracks broken for 80 m: between
+    # survey tracks a void that size is no sign of land (the regular-scatter rule stays out).
+    along = np.arange(0.0, 1000.0, 5.0)
+    tracks = [np.column_stack([along, np.full(along.size, 40.0 * k)]) for k in range(20)]
+    for k in (9, 10):
+        tracks[k] = tracks[k][(along < 460.0) | (along > 540.0)]
+    xy = np.vstack(tracks)
+    xyz = np.column_stack([xy, np.ones(xy.shape[0])])
+    assert domain(generate_mesh(xyz)).contains(shapely.Point(500.0, 380.0))
+    from automesh.core.boundary import adaptive
+
+    monkeypatch.setattr(adaptive, "QUIET_NEAREST", 0.0)  # every node taken for a regular scatter's
+    assert not domain(generate_mesh(xyz)).contains(shapely.Point(500.0, 380.0))
