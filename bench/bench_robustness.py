@@ -45,6 +45,7 @@ from automesh.core.triangulate import triangulate  # noqa: E402
 
 BRIDGE_DETOUR = 3.0
 BIG_REPAIR = 3.0
+ON_RING = 0.01  # m: a node this close to a hole's ring is on it (the synthetic cases round to 1 mm)
 
 
 def truth_mesh(xy: np.ndarray, truth, triangles=None) -> np.ndarray:
@@ -107,15 +108,25 @@ def big_repairs(xyz: np.ndarray) -> int:
 
 
 def wide_islands(truth, xy: np.ndarray) -> list:
-    """The holes of ``truth`` wider than two local element sizes (the median distance between
-    the nodes on the hole's ring)."""
+    """The holes of ``truth`` wider than two local element sizes: the median distance along the
+    hole's ring between the nodes on it (within ON_RING of it). A human mesh's ring vertices are
+    its nodes; a synthetic polygon's vertices are denser than its shore nodes, and their distance
+    to the nearest nodes understated the element size (it stands in where fewer than three
+    nodes are on a ring)."""
     tree = cKDTree(xy)
     out = []
     for part in getattr(truth, "geoms", [truth]):
         for ring in part.interiors:
             hole = shapely.Polygon(ring.coords)
-            coords = np.asarray(ring.coords)
-            gap = float(np.median(tree.query(coords, k=2)[0][:, 1]))
+            west, south, east, north = hole.bounds
+            near = np.flatnonzero((xy[:, 0] >= west - ON_RING) & (xy[:, 0] <= east + ON_RING)
+                                  & (xy[:, 1] >= south - ON_RING) & (xy[:, 1] <= north + ON_RING))
+            on = near[shapely.distance(ring, shapely.points(xy[near])) < ON_RING]
+            if on.size >= 3:
+                where = np.sort(shapely.line_locate_point(ring, shapely.points(xy[on])))
+                gap = float(np.median(np.diff(np.append(where, where[0] + ring.length))))
+            else:
+                gap = float(np.median(tree.query(np.asarray(ring.coords), k=2)[0][:, 1]))
             if not hole.buffer(-gap).is_empty:
                 out.append(hole)
     return out
