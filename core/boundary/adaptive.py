@@ -50,8 +50,9 @@ with their meaning and how they were chosen, at the top of the module.
    (:func:`quiet_islands`): a group of too-big triangles the carving kept whose largest empty
    disk is wider than QUIET_ISLAND_RADIUS times the spacing just round it, where the nodes
    nearby are neither survey tracks nor a random scatter (whose voids look like islands
-   everywhere). There the water's triangles are all near their spacing, so an island two or
-   three elements wide stands out, though its fill triangles are too short to seed an island.
+   everywhere). There the water's triangles are all near their spacing, so an island three
+   elements wide stands out, though its fill triangles are too short to seed an island (one two
+   elements wide leaves the void of a node missing from a grid, and stays meshed).
 5. Repair. A lone removed triangle with water all round is kept again. A node left in no
    triangle gets back its best-shaped one, but never one larger (as an element: the side of
    the equilateral triangle of its area) than REPAIR_MAX times the spacing round its nodes: a
