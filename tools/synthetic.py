@@ -263,6 +263,27 @@ def levee(spacing: float = 60.0, width: float = 0.4):
     return np.column_stack([xy, np.full(xy.shape[0], 4.0)]), water
 
 
+def river_sections(section: float = 50.0, along: float = 2.0, width: float = 150.0, seed: int = 5):
+    """A river ``width`` m wide meandering 4 km (bends of 250 m radius on the centre line),
+    surveyed by cross-sections ``section`` m apart along it, bank to bank, a sounding every
+    ``along`` m (0.2 m position noise): a channel survey, with nothing along the banks between
+    the sections. The truth is the water the sections span: the polygon through their ends."""
+    rng = np.random.default_rng(seed)
+    s = np.arange(0.0, 4000.0, 5.0)
+    centre = shapely.LineString(np.column_stack([s, 400.0 * np.sin(2 * np.pi * s / 2000.0)]))
+    across = np.arange(-width / 2, width / 2 + 1e-9, along)
+    sections = []
+    for distance in np.arange(section / 2, centre.length - section / 2, section):
+        here = np.asarray(centre.interpolate(distance).coords[0])
+        ahead = np.asarray(centre.interpolate(distance + 1.0).coords[0])
+        tangent = (ahead - here) / np.hypot(*(ahead - here))
+        normal = np.array([-tangent[1], tangent[0]])
+        sections.append(here + across[:, None] * normal + rng.normal(0.0, 0.2, (across.size, 2)))
+    xy = np.vstack(sections)
+    banks = np.vstack([[line[0] for line in sections], [line[-1] for line in sections][::-1]])
+    return np.column_stack([xy, np.full(xy.shape[0], 3.0)]), shapely.Polygon(banks)
+
+
 ROBUSTNESS_CASES = {
     **{f"survey {angle} deg, tracks {track} m": (lambda angle=angle, track=track: oblique_survey(angle, track))
        for angle in (15, 30, 60) for track in (20, 40, 60)},
@@ -272,4 +293,7 @@ ROBUSTNESS_CASES = {
     "archipelago": archipelago,
     "barrier island": barrier_island,
     "levee 0.4 spacings wide": levee,
+    **{f"river sections {section} m apart, soundings {along} m":
+       (lambda section=section, along=along: river_sections(section, along))
+       for section, along in ((50, 2), (25, 10), (100, 1))},
 }
