@@ -25,18 +25,18 @@ with their meaning and how they were chosen, at the top of the module.
    guarantees) exceeds TOO_BIG_RADIUS times the spacing of its coarsest corner, or whose longest
    edge exceeds TOO_BIG_EDGE times it. The coarsest corner, so that an abrupt change of spacing
    (a fine channel survey beside a coarse model) does not look like land.
-3. Levee strips (:func:`levee_strips`). Two rows of nodes closer together than the element size
-   (the banks of a levee, a jetty, a breakwater) leave a strip of triangles that are thin for
-   their place, each corner with its other bank (the nearest node off its line, sine above
-   LEVEE_OFF_ROW_SINE) closer than LEVEE_BANK_DISTANCE of its element size, in strips of at
-   least LEVEE_STRIP_TRIANGLES. Where the banks' nodes are staggered, the nearest node across is
-   further than the banks are apart, so a strip is also a chain of caps: triangles thin for
-   their place (under LEVEE_CHAIN_THINNESS) whose one bank edge (at least LEVEE_BANK_EDGE of
-   their longest) faces water (a triangle neither thin nor too big), and whose two other edges
-   cross to the next caps of the chain; up to LEVEE_CHAIN_GAP thin triangles in a row between links (where a
-   bank faces a thin water triangle) join it. Between survey tracks the thin triangles are
-   needles whose long edges cross to the next track and face other needles, so they never form
-   such a chain.
+3. Levee strips (:func:`thin_triangles`, :func:`levee_strips`). Two rows of nodes closer
+   together than the element size (the banks of a levee, a jetty, a breakwater) leave a strip of
+   triangles that are thin for their place, each corner with its other bank (the nearest node
+   off its line, sine above LEVEE_OFF_ROW_SINE) closer than LEVEE_BANK_DISTANCE of its element
+   size, in strips of at least LEVEE_STRIP_TRIANGLES. Where the banks' nodes are staggered, the
+   nearest node across is further than the banks are apart, so a strip is also a chain of caps:
+   triangles thin for their place (under LEVEE_CHAIN_THINNESS) whose one bank edge (at least
+   LEVEE_BANK_EDGE of their longest) faces water (a triangle neither thin nor too big), and
+   whose two other edges cross to the next caps of the chain; up to LEVEE_CHAIN_GAP thin
+   triangles in a row between links (where a bank faces a thin water triangle) join it. Between
+   survey tracks the thin triangles are needles whose long edges cross to the next track and
+   face other needles, so they never form such a chain.
    Removal runs along a strip but not out of it: the triangles beside a levee are judged from
    the outside, as everywhere. After the carving (rule 4) the chains are looked for once more,
    with the triangles too big for their place that the carving kept counted as water (beside a
@@ -54,20 +54,21 @@ with their meaning and how they were chosen, at the top of the module.
    elements wide stands out, though its fill triangles are too short to seed an island (one two
    elements wide leaves the void of a node missing from a grid, and stays meshed).
 5. Repair. A lone removed triangle with water all round is kept again. A node left in no
-   triangle gets back its best-shaped one, but never one larger (as an element: the side of
-   the equilateral triangle of its area) than REPAIR_MAX times the spacing round its nodes: a
-   node that only such a wedge over land would mesh is left isolated, and reported. A node where two
-   parts of the mesh touch at one point (a bow-tie, which solvers reject) is mended by the change
-   of least area: keeping a gap (a run of removed triangles between two kept fans round the
-   node), or dropping a dangling fan of one or two; the triangles of a long levee strip (at
-   least LEVEE_LONG_STRIP) count LEVEE_REPAIR_WEIGHT times their area, so that at a bend or
-   fork of the strip the triangle at the elbow goes rather than the strip coming back. A pocket of removed triangles that such a
-   repair closed off, holding no island seed or levee strip, is kept again.
+   triangle gets back its best-shaped one, but never one larger (as an element: the side of the
+   equilateral triangle of its area) than REPAIR_MAX times the spacing round its nodes: a node
+   that only such a wedge over land would mesh is left isolated, and reported. A node where two
+   parts of the mesh touch at one point (a bow-tie, which solvers reject) is mended by the
+   change of least area: keeping a gap (a run of removed triangles between two kept fans round
+   the node), or dropping a dangling fan of one or two; the triangles of a long levee strip (at
+   least LEVEE_LONG_STRIP) count LEVEE_REPAIR_WEIGHT times their area, so that at a bend or fork
+   of the strip the triangle at the elbow goes rather than the strip coming back. A pocket of
+   removed triangles that such a repair closed off, holding no island seed or levee strip, is
+   kept again.
 
-``tightness`` (default 1) scales TOO_BIG_RADIUS, TOO_BIG_EDGE, ISLAND_EDGE and QUIET_ISLAND_RADIUS: the one knob.
-Below 1 the boundary hugs the nodes more tightly (more islands open, more risk of cutting narrow
-water), above 1 it is looser. Ties are broken by coordinates, so the result does not depend on
-the order of the nodes.
+``tightness`` (default 1) scales TOO_BIG_RADIUS, TOO_BIG_EDGE, ISLAND_EDGE and
+QUIET_ISLAND_RADIUS: the one knob. Below 1 the boundary hugs the nodes more tightly (more
+islands open, more risk of cutting narrow water), above 1 it is looser. Ties are broken by
+coordinates, so the result does not depend on the order of the nodes.
 """
 
 from __future__ import annotations
@@ -666,24 +667,29 @@ def quiet_islands(xy: np.ndarray, triangles: np.ndarray, neighbours: np.ndarray,
     return out
 
 
-def levee_strips(triangles: np.ndarray, height: np.ndarray, element: np.ndarray, across: np.ndarray,
-                 neighbours: np.ndarray, edges: np.ndarray, big: np.ndarray) -> np.ndarray:
-    """Rule 3, ``(m,) bool``: the triangles of levee strips. A triangle is thin for its place
-    (``height`` over its longest edge under LEVEE_THINNESS of its corners' median element size)
-    with every corner's other bank (``across``, ``(n,)``) closer than LEVEE_BANK_DISTANCE of its
-    ``element`` size, or it is a cap in a chain (:func:`_cap_chains`); it counts in strips of
-    at least LEVEE_STRIP_TRIANGLES (a lone thin triangle between two close nodes is common in
-    any scatter and means nothing). ``edges (m, 3)``: the length of the edge opposite each
-    corner, as ``neighbours`` is ordered; ``big (m,) bool``: the triangles a bank facing them
-    does not face water by: too big for their place (rule 2), or, on the second look after the
-    carving, those too big that it removed."""
+def thin_triangles(triangles: np.ndarray, height: np.ndarray, element: np.ndarray,
+                   across: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """``(strip, thin)``, each ``(m,) bool``, the shapes rule 3 looks for. ``thin``: ``height``
+    over the longest edge under LEVEE_CHAIN_THINNESS of the corners' median ``element`` size
+    (a cap of a chain may be); ``strip``: under LEVEE_THINNESS, with every corner's other bank
+    (``across``, ``(n,)``) closer than LEVEE_BANK_DISTANCE of its ``element`` size."""
     a, b, c = element[triangles[:, 0]], element[triangles[:, 1]], element[triangles[:, 2]]
     middle = np.maximum(np.minimum(a, b), np.minimum(np.maximum(a, b), c))  # the median of three, exactly, without a sort
     with np.errstate(divide="ignore", invalid="ignore"):
         thinness = height / middle
         banks_close = (across / element)[triangles].max(axis=1) < LEVEE_BANK_DISTANCE
-    strip = (thinness < LEVEE_THINNESS) & banks_close
-    thin = thinness < LEVEE_CHAIN_THINNESS
+    return (thinness < LEVEE_THINNESS) & banks_close, thinness < LEVEE_CHAIN_THINNESS
+
+
+def levee_strips(strip: np.ndarray, thin: np.ndarray, neighbours: np.ndarray, edges: np.ndarray,
+                 big: np.ndarray) -> np.ndarray:
+    """Rule 3, ``(m,) bool``: the triangles of levee strips. A triangle is a ``strip`` one (thin
+    for its place between close banks, :func:`thin_triangles`) or a cap in a chain of ``thin``
+    ones (:func:`_cap_chains`); it counts in strips of at least LEVEE_STRIP_TRIANGLES (a lone
+    thin triangle between two close nodes is common in any scatter and means nothing). ``edges
+    (m, 3)``: the length of the edge opposite each corner, as ``neighbours`` is ordered; ``big
+    (m,) bool``: the triangles a bank facing them does not face water by: too big for their
+    place (rule 2), or, on the second look after the carving, those too big that it removed."""
     chains = _cap_chains(thin, neighbours, edges, big)
     for _ in range(LEVEE_CHAIN_GAP):  # a thin triangle between a link of a chain and a strip is a link
         near = _reached(neighbours, chains) & thin & ~chains
@@ -746,7 +752,8 @@ def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
     islands = island_seeds(longest, coarsest, neighbours, tightness)
     big = too_big(radius, longest, coarsest, tightness)
     edges = found.pop("edges")
-    levees = levee_strips(triangles, height, element, across, neighbours, edges, big)
+    strip, thin = thin_triangles(triangles, height, element, across)
+    levees = levee_strips(strip, thin, neighbours, edges, big)
     removable = big | levees
     on_hull = (neighbours < 0).any(axis=1)
     front = removable & (on_hull | islands | levees)
@@ -758,7 +765,7 @@ def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
     # creek's banks the land was carved away, so a creek is still no levee. Only strips that
     # touch what was removed (a levee's end, or the part the first look found): the voids of a
     # random scatter also make such chains here and there, and would become holes.
-    second = levee_strips(triangles, height, element, across, neighbours, edges, big & ~keep) & keep & ~levees
+    second = levee_strips(strip, thin, neighbours, edges, big & ~keep) & keep & ~levees
     second = _touching(second, neighbours, ~keep)
     if second.any():
         levees = levees | second
