@@ -113,7 +113,7 @@ def wide_islands(truth, xy: np.ndarray) -> list:
     its nodes; a synthetic polygon's vertices are denser than its shore nodes, and their distance
     to the nearest nodes understated the element size (it stands in where fewer than three
     nodes are on a ring)."""
-    tree = cKDTree(xy)
+    tree = None  # only for rings with fewer than three nodes on them
     out = []
     for part in getattr(truth, "geoms", [truth]):
         for ring in part.interiors:
@@ -126,6 +126,8 @@ def wide_islands(truth, xy: np.ndarray) -> list:
                 where = np.sort(shapely.line_locate_point(ring, shapely.points(xy[on])))
                 gap = float(np.median(np.diff(np.append(where, where[0] + ring.length))))
             else:
+                if tree is None:
+                    tree = cKDTree(xy)
                 gap = float(np.median(tree.query(np.asarray(ring.coords), k=2)[0][:, 1]))
             if not hole.buffer(-gap).is_empty:
                 out.append(hole)
