@@ -4,7 +4,8 @@
 
 Cases: the human meshes in ../shared/data/real (their nodes are the scatter set; the truth is
 the union of the human mesh's triangles), the synthetic sets of bench/synthetic.py (truth: their
-water polygon), and the Coos Bay soundings (no truth: counts, time and a picture). Metrics:
+water polygon), and the Coos Bay soundings (no true outline: counts, time, a picture, and the
+mesh area over land, where it lies beyond the estuary's model grid). Metrics:
 
   iou      area(mesh domain & truth) / area(mesh domain | truth)
   web      area of the mesh outside the truth / truth area
@@ -13,6 +14,8 @@ water polygon), and the Coos Bay soundings (no truth: counts, time and a picture
   islands  islands left open / islands in the truth (open: less than half its area meshed)
   bowties  nodes where two parts of the mesh touch at one point
   s        seconds for the whole mesh (Delaunay included)
+  over land  (Coos Bay) km² of mesh further than 1.5 grid spacings from every node of the
+           model grid (tools/realdata.coos_bay_land_judge)
 
 Prints one Markdown table per case.
 """
@@ -126,8 +129,10 @@ def synthetic_cases():
 
 
 def coos_cases():
+    crs = {"Coos Bay model-grid bathymetry": realdata.COOS_GRID_CRS,
+           "Coos Bay 2018 single-beam survey": realdata.COOS_SURVEY_CRS}
     for label, xyz in realdata.coos_bay_sets():
-        yield label, xyz, None
+        yield label, xyz, None, realdata.coos_bay_land_judge(crs[label])
 
 
 def picture(path: Path, label: str, xy, triangles, truth, domain, what: str = "adaptive mesh") -> None:
@@ -168,7 +173,8 @@ def main() -> int:
     methods = {k: v for k, v in METHODS.items()
                if not args.methods or any(w.lower() in k.lower() for w in args.methods.split(","))}
     print(f"Machine: {machine_line()}")
-    for label, xyz, truth in (*real_cases(), *synthetic_cases(), *coos_cases()):
+    cases = ((*case, None) for case in (*real_cases(), *synthetic_cases()))
+    for label, xyz, truth, over_land in (*cases, *coos_cases()):
         if args.cases and not any(w.lower() in label.lower() for w in args.cases.split(",")):
             continue
         print(f"\n**{label}** ({xyz.shape[0]:,} nodes)\n")
@@ -176,8 +182,8 @@ def main() -> int:
             print("| method | iou | web | miss | dropped | islands open | bow-ties | s |")
             print("|---|---:|---:|---:|---:|---:|---:|---:|")
         else:
-            print("| method | elements | rings | dropped | bow-ties | s |")
-            print("|---|---:|---:|---:|---:|---:|")
+            print("| method | elements | rings | over land km² | dropped | bow-ties | s |")
+            print("|---|---:|---:|---:|---:|---:|---:|")
         for name, run in methods.items():
             started = time.perf_counter()
             triangles, dropped = run(xyz)
@@ -190,7 +196,9 @@ def main() -> int:
             else:
                 domain = domain_of(xyz[:, :2], triangles)
                 rings = sum(1 + len(part.interiors) for part in getattr(domain, "geoms", [domain]))
-                print(f"| {name} | {triangles.shape[0]:,} | {rings} | {dropped} | {ties} | {seconds:.2f} |", flush=True)
+                land = f"{over_land(xyz[:, :2], triangles) / 1e6:.4f}" if over_land else "n/a"
+                print(f"| {name} | {triangles.shape[0]:,} | {rings} | {land} | {dropped} | {ties} | {seconds:.2f} |",
+                      flush=True)
             if args.pictures and name.startswith("adaptive"):
                 slug = "".join(c if c.isalnum() else "_" for c in label.lower()).strip("_")
                 picture(args.pictures / f"{slug}.png", label, xyz[:, :2], triangles, truth, domain)

@@ -63,8 +63,11 @@ def read_2dm(path: Path) -> Tuple[np.ndarray, np.ndarray]:
     return np.array([nodes[i] for i in ids]), index[np.array(tris)]
 
 
+COOS_GRID_CRS, COOS_SURVEY_CRS = "EPSG:32127", "EPSG:32610"
+
+
 def read_coos_bay_grid(path: Path) -> np.ndarray:
-    """Coos Bay model-grid bathymetry: ``(n, 3)`` x, y (EPSG:32127 metres), depth positive down."""
+    """Coos Bay model-grid bathymetry: ``(n, 3)`` x, y (COOS_GRID_CRS metres), depth positive down."""
     return np.loadtxt(path)
 
 
@@ -130,7 +133,42 @@ def coos_bay_sets():
     survey = real_file("coos_bay", "SingleBeam_2018Survey_text_files.zip")
     if survey is not None:
         data = read_coos_bay_singlebeam(survey)
-        yield "Coos Bay 2018 single-beam survey", np.column_stack([project(data[:, :2], "EPSG:32610"), data[:, 2]])
+        yield "Coos Bay 2018 single-beam survey", np.column_stack([project(data[:, :2], COOS_SURVEY_CRS), data[:, 2]])
+
+
+BEYOND_GRID = 1.5  # grid spacings from the nearest model-grid node beyond which a point is land
+# (seven points per element: the centroid and six between it and the corners)
+JUDGE_POINTS = np.array([[1 / 3, 1 / 3, 1 / 3], [0.6, 0.2, 0.2], [0.2, 0.6, 0.2], [0.2, 0.2, 0.6],
+                         [0.45, 0.45, 0.1], [0.1, 0.45, 0.45], [0.45, 0.1, 0.45]])
+
+
+def coos_bay_land_judge(crs: str):
+    """``area_over_land(xy (n, 2) in crs, triangles (m, 3)) -> m²``, or None without the grid.
+    Coos Bay has no true outline, but its model grid covers the water of the estuary (and the
+    shelf): an element's part further than BEYOND_GRID times the local grid spacing (the median
+    distance of the nearest grid node to its 6 nearest) from every grid node is over land."""
+    from pyproj import Transformer
+    from scipy.spatial import cKDTree
+
+    path = real_file("coos_bay", "CoosBay_Bathy_ModelGrid_Conroy.dat")
+    if path is None:
+        return None
+    grid = read_coos_bay_grid(path)
+    x, y = Transformer.from_crs(COOS_GRID_CRS, crs, always_xy=True).transform(grid[:, 0], grid[:, 1])
+    tree = cKDTree(np.column_stack([x, y]))
+    distance, _ = tree.query(tree.data, k=7)
+    spacing = np.median(distance[:, 1:], axis=1)
+
+    def area_over_land(xy: np.ndarray, triangles: np.ndarray) -> float:
+        corners = xy[triangles]
+        points = np.einsum("sk,tkd->tsd", JUDGE_POINTS, corners)
+        far, nearest = tree.query(points.reshape(-1, 2))
+        land = (far > BEYOND_GRID * spacing[nearest]).reshape(points.shape[:2]).mean(axis=1)
+        a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
+        area = 0.5 * np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+        return float(np.sum(land * area))
+
+    return area_over_land
 
 
 LAND_DEPTH = -5.0  # the depth given to cells outside a mesh when it is rasterised: 5 m above the shoreline

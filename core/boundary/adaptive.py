@@ -20,7 +20,11 @@ with their meaning and how they were chosen, at the top of the module.
    TRACK_MAX_ANISOTROPY times the sounding spacing (tracks further apart are separate tracks,
    not a survey of the water between them). Never more than SPACING_CAP times the median
    spacing of its nearest nodes: at the head of a narrow inlet or cove a node has no small
-   well-shaped triangle, and its element would be one across the land.
+   well-shaped triangle, and its element would be one across the land. And where it is more
+   than TRACK_MAX_ANISOTROPY times the distance to its farthest nearest node, never more than
+   SPACING_CAP times the largest of theirs so capped: at the end of a lone track up a channel
+   most of the nearest nodes have such an element (a survey's only well-shaped triangles are
+   the zigzags of its noise, and one across the land), and their median is no guard.
 2. Too big (:func:`too_big`). A triangle whose circumradius (the empty disk Delaunay
    guarantees) exceeds TOO_BIG_RADIUS times the spacing of its coarsest corner, or whose longest
    edge exceeds TOO_BIG_EDGE times it. The coarsest corner, so that an abrupt change of spacing
@@ -54,16 +58,22 @@ with their meaning and how they were chosen, at the top of the module.
    elements wide stands out, though its fill triangles are too short to seed an island (one two
    elements wide leaves the void of a node missing from a grid, and stays meshed).
 5. Repair. A lone removed triangle with water all round is kept again. A node left in no
-   triangle gets back its best-shaped one, but never one larger (as an element: the side of the
-   equilateral triangle of its area) than REPAIR_MAX times the spacing round its nodes: a node
-   that only such a wedge over land would mesh is left isolated, and reported. A node where two
-   parts of the mesh touch at one point (a bow-tie, which solvers reject) is mended by the
-   change of least area: keeping a gap (a run of removed triangles between two kept fans round
-   the node), or dropping a dangling fan of one or two; the triangles of a long levee strip (at
-   least LEVEE_LONG_STRIP) count LEVEE_REPAIR_WEIGHT times their area, so that at a bend or fork
-   of the strip the triangle at the elbow goes rather than the strip coming back. A pocket of
-   removed triangles that such a repair closed off, holding no island seed or levee strip, is
-   kept again.
+   triangle gets back its best-shaped one, but never one too large for a repair: larger (as an
+   element: the side of the equilateral triangle of its area) than REPAIR_MAX times the median
+   spacing of its nodes' nearest nodes. A node that only such a wedge over land would mesh is
+   left isolated, and reported. A node where two parts of the mesh touch at one point (a
+   bow-tie, which solvers reject) is mended by the change of least area: keeping a gap (a run
+   of removed triangles between two kept fans round the node), or dropping a dangling fan of
+   one or two; the triangles of a long levee strip (at least LEVEE_LONG_STRIP) count
+   LEVEE_REPAIR_WEIGHT times their area, so that at a bend or fork of the strip the triangle at
+   the elbow goes rather than the strip coming back. A triangle changes once in that pass.
+   The bow-ties left are mended by keeping their smallest gap where it holds no triangle too
+   large for a repair; else by dropping the dangling fan of least area (never one dropped
+   before, so the pass ends) where that costs less area than keeping any gap, leaving at most
+   MAX_ISOLATED_BY_FAN nodes in no triangle (isolated, reported); else by keeping the cheapest
+   gap. A drop spares a wedge, and the drops it entails (where it made a bow-tie next door) may
+   together cost no more than that wedge's area. A pocket of removed triangles that such a
+   repair closed off, holding no island seed or levee strip, is kept again.
 
 ``tightness`` (default 1) scales TOO_BIG_RADIUS, TOO_BIG_EDGE, ISLAND_EDGE and
 QUIET_ISLAND_RADIUS: the one knob. Below 1 the boundary hugs the nodes more tightly (more
@@ -113,6 +123,8 @@ LEVEE_CHAIN_GAP = 3  # links missing in a row that a chain bridges (where a bank
 
 # 5. Repairs.
 REPAIR_MAX = 3.0  # element size / the spacing round its nodes above which a repair never keeps a triangle
+MAX_ISOLATED_BY_FAN = 2  # nodes a bow-tie repair may leave isolated rather than keep a wedge over land
+#   (on the Coos Bay survey such a fan is a track's last sliver or two, with a sounding or two)
 LEVEE_LONG_STRIP = 32  # triangles: a levee strip this long is no scatter quirk (those in random nodes have at most 15)
 LEVEE_REPAIR_WEIGHT = 10.0  # a long strip's triangles count this times their area when a bow-tie repair chooses
 
@@ -253,9 +265,11 @@ def _repair(triangles: np.ndarray, neighbours: np.ndarray, keep: np.ndarray, sco
 
     At a bow-tie the fix that changes the least area wins: keep a gap of removed triangles, or
     drop a dangling fan of one or two triangles (when no node is left without a triangle). A
-    triangle changes at most once in that pass; whatever remains is then mended by keeping gaps
-    only, so the repair always ends. Nodes are handled in the order of ``rank`` (their place in
-    the canonical spatial order), so the result does not depend on how the nodes are numbered.
+    triangle changes at most once in that pass. Whatever remains is then mended by keeping a gap
+    with no triangle ``too_large`` in it, else by :func:`_last_resort`; a triangle is dropped at
+    most once there, so the repair always ends. Nodes are handled in the order of ``rank`` (their
+    place in the canonical spatial order), so the result does not depend on how the nodes are
+    numbered.
     """
     n = corners.n
     star = _Star(triangles, neighbours, corners)
@@ -305,8 +319,9 @@ def _repair(triangles: np.ndarray, neighbours: np.ndarray, keep: np.ndarray, sco
         np.add.at(count, triangles[chosen].ravel(), 1 if kind == "fill" else -1)
         queue.push(v)
         queue.push_all(triangles[chosen].ravel())
-    # What is left (every option already used once) is mended by keeping more triangles only,
-    # which always ends with one fan per node.
+    # What is left (every option already used once): keep a gap with no wedge over land in it,
+    # else see _last_resort.
+    allowance = np.full(keep.size, np.nan)
     queue = _NodeQueue(rank, _bow_tie_nodes(triangles, neighbours, keep, n))
     while queue:
         v = queue.pop()
@@ -315,12 +330,47 @@ def _repair(triangles: np.ndarray, neighbours: np.ndarray, keep: np.ndarray, sco
         fans, gaps = _runs(keep[ring], closed)
         if len(fans) <= 1 or not gaps:
             continue
-        chosen = min((ring[g] for g in gaps), key=lambda g: (g.size, float(score[g].max()), int(g.min())))
-        keep[chosen] = True
+        gaps = [ring[g] for g in gaps]
+        clean = [g for g in gaps if not too_large[g].any() and np.isnan(allowance[g]).all()]
+        if clean:
+            chosen, fill = min(clean, key=lambda g: (g.size, float(score[g].max()), int(g.min()))), True
+        else:
+            chosen, fill, lonely = _last_resort(triangles, [ring[f] for f in fans], gaps, area, count, allowance)
+            isolated.extend(lonely)
+        keep[chosen] = fill
+        np.add.at(count, triangles[chosen].ravel(), 1 if fill else -1)
         queue.push(v)
         queue.push_all(triangles[chosen].ravel())
     isolated = np.asarray(isolated, dtype=np.int64)
     return keep, isolated[np.bincount(triangles[keep].ravel(), minlength=n)[isolated] == 0]
+
+
+def _last_resort(triangles: np.ndarray, fans: List[np.ndarray], gaps: List[np.ndarray], area: np.ndarray,
+                 count: np.ndarray, allowance: np.ndarray) -> Tuple[np.ndarray, bool, List[int]]:
+    """``(triangles, keep them?, nodes isolated)``: the mend of a bow-tie whose every gap holds a
+    triangle too large for a repair or one dropped here before. ``fans``, ``gaps``: triangle
+    indices; ``count (n,)``: kept triangles per node; ``allowance (m,)``: for a triangle dropped
+    here, the area further drops may still cost (it was dropped to spare a wedge of that much
+    more), NaN for the others; the chosen fan's is set.
+
+    Keeping a gap costs its area, or for a gap that would undo a drop, that drop's allowance. The
+    dangling fan of least area goes if it costs less than every gap (a fan never dropped before,
+    so the repair ends), and leaves at most MAX_ISOLATED_BY_FAN nodes in no triangle."""
+    costs = [float(np.nanmax(allowance[g])) if (allowance[g] == allowance[g]).any() else float(area[g].sum())
+             for g in gaps]
+    limit = min(costs)
+    options = []
+    for fan in fans:
+        if np.isnan(allowance[fan]).all():
+            nodes, lost = np.unique(triangles[fan].ravel(), return_counts=True)
+            lonely = nodes[count[nodes] == lost]
+            options.append((lonely.size, float(area[fan].sum()), int(fan.min()), fan, lonely))
+    if options:
+        lonely_count, fan_area, _, fan, lonely = min(options, key=lambda option: option[:3])
+        if fan_area < limit and lonely_count <= MAX_ISOLATED_BY_FAN:
+            allowance[fan] = limit - fan_area
+            return fan, False, [int(v) for v in lonely]
+    return gaps[int(np.argmin(costs))], True, []
 
 
 class _NodeQueue:
@@ -527,7 +577,7 @@ def node_spacings(xy: np.ndarray, triangles: np.ndarray, longest: np.ndarray, ra
     nearest node off its own line, and the spacing its triangles are judged by. ``nearest``: the
     :func:`nearest_nodes` of ``xy`` when ``xy`` is in the canonical spatial order (else they
     are found here, on that order). ``out``: a dict to receive ``around (n,)``, the median
-    spacing of each node's nearest nodes."""
+    spacing of each node's nearest nodes, and ``along (n,)``."""
     n = xy.shape[0]
     corners = corners if corners is not None else _Corners(triangles, n)
     well = np.where(radius <= WELL_SHAPED_RADIUS * longest, longest, np.inf)
@@ -561,11 +611,20 @@ def node_spacings(xy: np.ndarray, triangles: np.ndarray, longest: np.ndarray, ra
     spacing = np.where(on_track, np.minimum(next_track, TRACK_MAX_ANISOTROPY * along), density)
     # A node at the head of a narrow inlet or cove has no small well-shaped triangle: its element
     # is one spanning the land. Its nearest nodes (along the shore, on both sides) know better:
-    # a spacing is never more than SPACING_CAP times theirs.
+    # a spacing is never more than SPACING_CAP times theirs. At the end of a lone track most of
+    # them can be such nodes; once capped, the largest of theirs is a guard there too, for a
+    # spacing out of all proportion to the nodes round it (a track's next one, however noisy
+    # the soundings along it, is under TRACK_MAX_ANISOTROPY times their reach).
     around = np.empty(n)
     around[order] = _median_of_others(spacing, order, near)
     spacing = np.minimum(spacing, SPACING_CAP * around)
+    if near.shape[1] > 1:  # only a node over SPACING_CAP times its nearest one's can be over their largest
+        rows = np.flatnonzero((spacing[order] > SPACING_CAP * spacing[order[near[:, 1]]])
+                              & (spacing[order] > TRACK_MAX_ANISOTROPY * distance[:, -1]))
+        others = order[near[rows, 1:]]
+        spacing[order[rows]] = np.minimum(spacing[order[rows]], SPACING_CAP * spacing[others].max(axis=1))
     if out is not None:
+        around[order] = _median_of_others(spacing, order, near)
         out["around"] = around
         out["along"] = along
     return element, across, spacing

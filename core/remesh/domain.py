@@ -64,7 +64,7 @@ def open_domain(domain, min_size: float) -> Tuple[object, List[str]]:
         x, y = necks[0]
         notes.append(f"{len(necks)} neck{'s' if len(necks) > 1 else ''} of water narrower than {NECK_WIDTH * radius:g} m "
                      f"cut, where the opening left two parts touching (the first at {x:.0f}, {y:.0f})")
-    return shapely.intersection(opened, domain), notes
+    return polygonal(shapely.intersection(opened, domain)), notes  # where they touch, an overlay adds lines
 
 
 def _cut_necks(domain, radius: float) -> Tuple[object, List[Tuple[float, float]]]:

@@ -140,6 +140,42 @@ def test_a_stray_sounding_far_from_the_survey_is_dropped_as_isolated_not_joined_
     assert np.sqrt(4 * area.max() / np.sqrt(3)) < 30.0  # no element bigger than three spacings
 
 
+def _lone_track(start, heading, seed: int, length: float = 3000.0, along: float = 2.6) -> np.ndarray:
+    """``(k, 2)``: one survey line up a channel, a sounding every ``along`` metres from ``start``,
+    meandering 15 m either side, with 0.3 m of GPS noise."""
+    rng = np.random.default_rng(seed)
+    s = np.arange(0.0, length, along)
+    d = np.asarray(heading, float) / np.hypot(*heading)
+    normal = np.array([-d[1], d[0]])
+    offset = 15.0 * np.sin(s / 150.0) + rng.normal(0, 0.3, s.size)
+    return np.asarray(start) + s[:, None] * d + offset[:, None] * normal + rng.normal(0, 0.3, (s.size, 2))
+
+
+def test_lone_tracks_whose_ends_face_each_other_across_land_are_not_joined_by_a_wedge():
+    """Three channels, each surveyed by one line, ending 2.2 km apart (the Coos Bay survey): the
+    only well-shaped triangles of a line are the zigzags of its noise and the one joining the
+    ends, so most nodes near an end had an element across the land and it was kept (1.4 km²)."""
+    from automesh.core import scatter as sc
+    from automesh.core.topology import signed_areas
+
+    ends = [(0.0, 0.0), (2200.0, 0.0), (1100.0, -1900.0)]
+    headings = [(-1.0, 0.3), (1.0, 0.2), (0.1, -1.0)]
+    xy = np.vstack([_lone_track(end, heading, seed) for seed, (end, heading) in enumerate(zip(ends, headings))])
+    mesh = generate_mesh(np.column_stack([xy, np.full(len(xy), 3.0)]))
+    assert signed_areas(mesh.nodes[:, :2], mesh.triangles).max() < 500.0  # a line's slivers only
+    assert mesh.dropped_rows.size <= 3 and set(mesh.dropped_reasons) <= {sc.ISOLATED}
+    assert bow_ties(mesh) == 0
+
+
+def test_cross_sections_too_close_for_the_levee_rule_put_no_wedges_over_the_land():
+    """Sections 25 m apart with a sounding every 10 m (a known failure: the bank rows pass for a
+    levee) used to be mended with fans of slivers across the bends (web 0.53 of the water)."""
+    xyz, water = synthetic.river_sections(25.0, 10.0)
+    mesh = generate_mesh(xyz)
+    assert shapely.area(shapely.difference(domain(mesh), water)) < 0.1 * water.area
+    assert mesh.dropped_rows.size == 0 and bow_ties(mesh) == 0
+
+
 def test_a_river_one_node_spacing_wide_keeps_its_channel_and_webs_no_land():
     xyz, water = synthetic.narrow_river(1.0)
     mesh = generate_mesh(xyz)

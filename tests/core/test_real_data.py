@@ -84,3 +84,17 @@ def test_the_quality_mesh_of_shinnecock_is_graded_and_fits_its_boundary(mode):
     assert rp.size_report(mesh, 0.25)["graded_pairs"] >= 0.99
     assert rp.fit_report(mesh, soundings_mesh.boundary)["fit_max_elements"] <= 0.5
     assert rp.shape_report(mesh)["share_25"] >= 0.99
+
+
+def test_the_coos_bay_survey_mesh_puts_no_element_over_land():
+    """Single-beam lines up separate channels used to be joined across the land by wedges (1.1 km²
+    beyond the model grid of the same estuary, in one triangle of 1.2 km² and fans of slivers)."""
+    over_land = realdata.coos_bay_land_judge(realdata.COOS_SURVEY_CRS)
+    survey = dict(realdata.coos_bay_sets()).get("Coos Bay 2018 single-beam survey")
+    if over_land is None or survey is None:
+        pytest.skip(realdata.missing_reason("coos_bay"))
+    mesh = generate_mesh(survey)
+    assert over_land(mesh.nodes[:, :2], mesh.triangles) < 0.01e6
+    assert mesh.dropped_rows.size <= 18 + 5  # the 18 repeated soundings, and a few isolated ends
+    degree = np.bincount(boundary_edges(mesh.triangles).ravel(), minlength=mesh.nodes.shape[0])
+    assert (degree <= 2).all(), "no bow-tie node"

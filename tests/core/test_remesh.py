@@ -365,3 +365,15 @@ def test_a_stalled_gmsh_worker_is_stopped_with_advice(monkeypatch):
         gmsh_mesher._wait([stalled], Progress(), expected=100.0)
     assert time.perf_counter() - started < 10.0
     assert stalled.poll() is not None, "the worker was killed"
+
+
+def test_the_opened_domain_is_polygons_only_where_the_opening_touches_the_shore(monkeypatch):
+    """Where the opened water touches the detected shore along an edge (the Coos Bay survey), the
+    overlay of the two adds that edge as a line, which the size field cannot walk."""
+    from automesh.core.remesh import domain as dm
+
+    shore = shapely.box(0, 0, 10, 10)
+    touching = shapely.MultiPolygon([shapely.box(2, 2, 8, 8), shapely.box(10, 0, 12, 10)])
+    monkeypatch.setattr(dm, "_cut_necks", lambda opened, radius: (touching, []))
+    opened, _ = dm.open_domain(shore, 1.0)
+    assert opened.geom_type in ("Polygon", "MultiPolygon") and opened.equals(shapely.box(2, 2, 8, 8))
