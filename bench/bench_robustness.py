@@ -1,7 +1,11 @@
 """The adaptive boundary on what breaks nodes-only boundaries: survey lines oblique to a shore,
 narrow rivers, fjord inlets, archipelagos, a barrier island; and the real meshes.
 
-    .venv/bin/python bench/bench_robustness.py [--pictures docs/images] [--cases substring]
+    .venv/bin/python bench/bench_robustness.py [--pictures docs/images] [--cases substring] [--sweep]
+
+``--sweep``: only the sweep of river cross-section surveys instead (rivers 60, 150 and 300 m
+wide; sections 10 to 200 m apart; a sounding every 1 to 10 m; at least 2 soundings between
+sections and 6 across the river): iou, web, miss and dropped per configuration.
 
 Columns (one default setting for every case):
   iou, web, miss  against the true water (web and miss as shares of its area)
@@ -144,12 +148,39 @@ def cases(wanted: str):
             yield label, xyz, domain_of(xyz[:, :2], triangles), triangles
 
 
+SWEEP_WIDTHS, SWEEP_SECTIONS, SWEEP_SOUNDINGS = (60, 150, 300), (10, 25, 50, 100, 200), (1, 2, 5, 10)
+
+
+def sweep() -> None:
+    """The table of the river cross-section sweep (see the module docstring)."""
+    print("\n| width m | sections m | soundings m | soundings between sections | nodes | iou | web | miss | dropped |")
+    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    below = total = 0
+    for width in SWEEP_WIDTHS:
+        for section in SWEEP_SECTIONS:
+            for along in SWEEP_SOUNDINGS:
+                if section / along < 2 or width / along < 6:
+                    continue
+                xyz, truth = synthetic.river_sections(float(section), float(along), float(width))
+                mesh = generate_mesh(xyz)
+                metrics, _ = score(mesh.nodes[:, :2], mesh.triangles, truth)
+                total += 1
+                below += metrics["iou"] < 0.99
+                print(f"| {width} | {section} | {along} | {section / along:g} | {xyz.shape[0]:,} | {metrics['iou']:.4f} | "
+                      f"{metrics['web']:.4f} | {metrics['miss']:.4f} | {mesh.dropped_rows.size} |", flush=True)
+    print(f"\n{below} of {total} configurations under iou 0.99")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--pictures", type=Path)
     parser.add_argument("--cases", default="")
+    parser.add_argument("--sweep", action="store_true", help="only the sweep of river cross-section surveys")
     args = parser.parse_args()
     print(machine_line())
+    if args.sweep:
+        sweep()
+        return
     print("\n| case | nodes | iou | web | miss | bridges | big repairs | islands | dropped | s |")
     print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     for label, xyz, truth, human in cases(args.cases):

@@ -45,7 +45,11 @@ with their meaning and how they were chosen, at the top of the module.
    the outside, as everywhere. After the carving (rule 4) the chains are looked for once more,
    with the triangles too big for their place that the carving kept counted as water (beside a
    levee between two waters, a scatter often leaves such a gap along a bank); the strips found
-   then that touch a removed triangle are removed too.
+   then that touch a removed triangle are removed too. A levee has water on both banks: a strip
+   whose removal left more than LEVEE_STRANDED of its nodes in no triangle lies along a shore
+   (the first two rows of a survey of cross-sections, whose ends along a bank are closer to
+   their second soundings than to each other), and is water again but for its triangles too big
+   for their place.
 4. Carving (:func:`carve`). Removal starts at the convex hull, at island seeds
    (:func:`island_seeds`: at least ISLAND_SEED_TRIANGLES neighbouring triangles whose longest
    edge exceeds ISLAND_EDGE times their coarsest spacing) and at levee strips, and spreads to
@@ -120,6 +124,8 @@ LEVEE_STRIP_TRIANGLES = 8  # thin triangles side by side that make a strip (fewe
 LEVEE_CHAIN_THINNESS = 0.5  # height over the longest edge / median corner element size of a cap in a chain
 LEVEE_BANK_EDGE = 0.9  # of a triangle's longest edge: an edge this long can lie along a bank
 LEVEE_CHAIN_GAP = 3  # links missing in a row that a chain bridges (where a bank faces a thin water triangle)
+LEVEE_STRANDED = 0.25  # share of a removed strip's nodes left in no triangle above which it lies along a shore
+#   (a strip along a shore strands its outer row, about half its nodes; a levee between two waters none)
 
 # 5. Repairs.
 REPAIR_MAX = 3.0  # element size / the spacing round its nodes above which a repair never keeps a triangle
@@ -761,6 +767,23 @@ def levee_strips(strip: np.ndarray, thin: np.ndarray, neighbours: np.ndarray, ed
     return _in_groups(strip | chains, neighbours, LEVEE_STRIP_TRIANGLES)
 
 
+def _stranded(removed: np.ndarray, triangles: np.ndarray, keep: np.ndarray, neighbours: np.ndarray) -> np.ndarray:
+    """``(m,) bool``: the groups of ``removed`` levee triangles (edge-connected) more than
+    LEVEE_STRANDED of whose nodes are in no ``keep`` triangle."""
+    out = np.zeros(keep.size, dtype=bool)
+    members, label = _groups(removed, neighbours)
+    if members.size == 0:
+        return out
+    n = int(triangles.max()) + 1
+    count = np.bincount(triangles[keep].ravel(), minlength=n)
+    pairs = np.unique(np.repeat(label.astype(np.int64), 3) * n + triangles[members].ravel())
+    group, node = pairs // n, pairs % n
+    groups = int(label.max()) + 1
+    stranded = np.bincount(group, weights=count[node] == 0, minlength=groups)
+    out[members[(stranded > LEVEE_STRANDED * np.bincount(group, minlength=groups))[label]]] = True
+    return out
+
+
 def _cap_chains(thin: np.ndarray, neighbours: np.ndarray, edges: np.ndarray, big: np.ndarray) -> np.ndarray:
     """``(m,) bool``: ``thin`` triangles with exactly one bank edge (at least LEVEE_BANK_EDGE of
     their longest) facing water (a triangle neither thin nor ``big``), whose two other edges
@@ -832,6 +855,7 @@ def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
     quiet = quiet_islands(xy, triangles, neighbours, big & keep, radius, spacing, found["along"], tightness)
     if quiet.any():
         _remove_from(quiet, keep, neighbours, removable, levees, progress)
+    keep |= _stranded(levees & ~keep, triangles, keep, neighbours) & ~big
     progress.report(0.7)
     _refill_specks(neighbours, keep)
     carved = keep.copy()

@@ -5,7 +5,8 @@ keeps one core busy however many there are).
 The strips meet along cut lines ``x = c``. Each cut is placed at a quantile of the expected
 elements (not of the area: a fine part weighs more), the rings are given a vertex exactly where
 they cross it (the nearest vertex moved there when it is less than half an element away and
-not a corner, so no element is squeezed and no corner cut off), and each cut segment gets its
+not a corner, so no element is squeezed and no corner cut off; a cut that would cross a ring
+within half an element of a corner is moved aside a little), and each cut segment gets its
 vertices at the local element size from one function of its two ends: both strips then hold
 the very same seam nodes, and their meshes join into one conforming mesh by those coordinates.
 """
@@ -22,6 +23,8 @@ from .sizing import SizeField
 
 SNAP_TURN = 20.0  # degrees: a ring vertex turning more than this is a corner, never moved onto a cut
 SNAP = 0.5  # a ring vertex this many local elements from a cut is moved onto it
+SHIFT_STEP = 0.2  # of the local element size: how far a cut moves aside per try, when it would squeeze an element
+SHIFT_TRIES = 10  # tries each way before a cut stays where it was
 
 
 def cut_positions(size: SizeField, domain, parts: int) -> List[float]:
@@ -84,12 +87,61 @@ def _ring_with_cut_vertices(coords: np.ndarray, x: float, size: SizeField) -> np
     return np.asarray(out)
 
 
+def _crossings(ring: np.ndarray, x: float, size: SizeField) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(i, point (c, 2), h (c,))``: the edges ``i`` (from vertex i to i + 1) of the open ring
+    ``ring (k, 2)`` that cross the cut ``x`` strictly between their ends, where, and the local
+    element size there."""
+    following = np.roll(ring, -1, axis=0)
+    da, db = ring[:, 0] - x, following[:, 0] - x
+    i = np.flatnonzero((da != 0.0) & (db != 0.0) & ((da > 0) != (db > 0)))
+    t = da[i] / (da[i] - db[i])
+    point = ring[i] + t[:, None] * (following[i] - ring[i])
+    return i, point, size.at(point) if i.size else np.empty(0)
+
+
+def _turns(ring: np.ndarray, i: np.ndarray) -> np.ndarray:
+    """``(c,)`` degrees the open ring ``ring (k, 2)`` turns by at its vertices ``i``."""
+    before = ring[i] - ring[i - 1]
+    after = ring[(i + 1) % ring.shape[0]] - ring[i]
+    cross = np.abs(before[:, 0] * after[:, 1] - before[:, 1] * after[:, 0])
+    return np.degrees(np.arctan2(cross, (before * after).sum(axis=1)))
+
+
+def _squeezes(rings: Sequence[np.ndarray], x: float, size: SizeField) -> Tuple[bool, float]:
+    """``(squeezes, h)``: whether the cut ``x`` crosses a ring within SNAP elements of a corner
+    (a vertex that may not move onto it, so an edge far shorter than an element would be left
+    beside it), and the smallest element size where it crosses (inf where it crosses nothing)."""
+    smallest = np.inf
+    for ring in rings:
+        i, point, h = _crossings(ring, x, size)
+        if i.size == 0:
+            continue
+        smallest = min(smallest, float(h.min()))
+        ahead = (i + 1) % ring.shape[0]
+        near_start = np.hypot(*(point - ring[i]).T) < SNAP * h
+        near_end = np.hypot(*(point - ring[ahead]).T) < SNAP * h
+        if ((near_start & (_turns(ring, i) >= SNAP_TURN)) | (near_end & (_turns(ring, ahead) >= SNAP_TURN))).any():
+            return True, smallest
+    return False, smallest
+
+
+def _clear_of_corners(rings: Sequence[np.ndarray], x: float, size: SizeField) -> float:
+    """``x``, or the nearest cut SHIFT_STEP local elements apart (up to SHIFT_TRIES each way)
+    that crosses no ring beside a corner."""
+    squeezes, h = _squeezes(rings, x, size)
+    if not squeezes or not np.isfinite(h):
+        return x
+    for step in range(1, SHIFT_TRIES + 1):
+        for candidate in (x + step * SHIFT_STEP * h, x - step * SHIFT_STEP * h):
+            if not _squeezes(rings, candidate, size)[0]:
+                return float(candidate)
+    return x
+
+
 def _straight(ring: np.ndarray, i: int) -> bool:
     """Whether the ring turns by less than SNAP_TURN degrees at vertex ``i``: a corner (an
     island's, a land spike's tip) is never moved onto a cut, which would cut it off."""
-    before, after = ring[i] - ring[i - 1], ring[(i + 1) % ring.shape[0]] - ring[i]
-    turn = np.degrees(np.arctan2(abs(before[0] * after[1] - before[1] * after[0]), float(before @ after)))
-    return bool(turn < SNAP_TURN)
+    return bool(_turns(ring, np.array([i]))[0] < SNAP_TURN)
 
 
 def _with_seams(polygon, cuts: Sequence[float], size: SizeField):
@@ -123,6 +175,9 @@ def strips(domain, size: SizeField, parts: int) -> Optional[Tuple[List[list], Li
     cuts = sorted(set(cut_positions(size, domain, parts)))
     if not cuts:
         return None
+    every_ring = [np.asarray(ring.coords)[:-1, :2] for part in getattr(domain, "geoms", [domain])
+                  for ring in (part.exterior, *part.interiors)]
+    cuts = sorted(set(_clear_of_corners(every_ring, x, size) for x in cuts))
     polygons = []
     for part in getattr(domain, "geoms", [domain]):
         rings = [np.asarray(part.exterior.coords)[:-1, :2]] + [np.asarray(r.coords)[:-1, :2] for r in part.interiors]

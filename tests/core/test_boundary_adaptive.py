@@ -167,13 +167,16 @@ def test_lone_tracks_whose_ends_face_each_other_across_land_are_not_joined_by_a_
     assert bow_ties(mesh) == 0
 
 
-def test_cross_sections_too_close_for_the_levee_rule_put_no_wedges_over_the_land():
-    """Sections 25 m apart with a sounding every 10 m (a known failure: the bank rows pass for a
-    levee) used to be mended with fans of slivers across the bends (web 0.53 of the water)."""
-    xyz, water = synthetic.river_sections(25.0, 10.0)
+def test_cross_sections_too_far_apart_put_no_wedges_over_the_land():
+    """Sections 100 m apart with a sounding every metre (a known failure: the water between them
+    is carved away) used to be mended with fans of slivers across the bends (web 0.52 of the
+    water); the bank nodes left alone are now reported isolated instead."""
+    from automesh.core import scatter as sc
+
+    xyz, water = synthetic.river_sections(100.0, 1.0)
     mesh = generate_mesh(xyz)
-    assert shapely.area(shapely.difference(domain(mesh), water)) < 0.1 * water.area
-    assert mesh.dropped_rows.size == 0 and bow_ties(mesh) == 0
+    assert shapely.area(shapely.difference(domain(mesh), water)) < 0.01 * water.area
+    assert set(mesh.dropped_reasons) <= {sc.ISOLATED} and bow_ties(mesh) == 0
 
 
 def test_a_river_one_node_spacing_wide_keeps_its_channel_and_webs_no_land():
@@ -185,10 +188,13 @@ def test_a_river_one_node_spacing_wide_keeps_its_channel_and_webs_no_land():
 
 
 
-@pytest.mark.parametrize("section, along", [(50.0, 2.0), (100.0, 5.0)])
+@pytest.mark.parametrize("section, along", [(50.0, 2.0), (100.0, 5.0), (25.0, 10.0)])
 def test_a_river_surveyed_by_cross_sections_is_meshed_bank_to_bank(section, along):
-    """Sections 10 to 40 soundings apart (the range the README says the default handles; those
-    closer or further apart are a known failure) mesh the water between them, round the bends."""
+    """Sections 2.5 to 40 soundings apart (the range the README says the default handles; those
+    further apart are a known failure) mesh the water between them, round the bends. At 25 m
+    and 10 m the first two rows along each bank pass for a levee, and stay as water because
+    removing them strands the bank's nodes (iou 0.57 before the repairs' last resort, 0.83
+    before that rule)."""
     xyz, water = synthetic.river_sections(section, along)
     mesh = generate_mesh(xyz)
     assert fit(mesh, water) >= 0.999

@@ -377,3 +377,26 @@ def test_the_opened_domain_is_polygons_only_where_the_opening_touches_the_shore(
     monkeypatch.setattr(dm, "_cut_necks", lambda opened, radius: (touching, []))
     opened, _ = dm.open_domain(shore, 1.0)
     assert opened.geom_type in ("Polygon", "MultiPolygon") and opened.equals(shapely.box(2, 2, 8, 8))
+
+
+def test_a_strip_cut_beside_a_corner_of_the_shore_moves_aside_rather_than_squeeze_an_element():
+    """Where a cut between strips crossed a ring just beside a corner (which may not move onto
+    the cut), the vertex added there made an edge a seventh of an element long, and a sliver
+    (9.2 degrees, on the Coos Bay survey by depth)."""
+    from scipy.spatial import Delaunay
+
+    from automesh.core.remesh.sizing import SizeField
+    from automesh.core.remesh.strips import cut_positions, strips
+
+    gx, gy = np.meshgrid(np.arange(0.0, 210.0, 10.0), np.arange(-10.0, 130.0, 10.0))
+    points = np.column_stack([gx.ravel(), gy.ravel()])
+    size = SizeField(points=points, triangles=Delaunay(points).simplices, values=np.full(len(points), 10.0))
+    cut = cut_positions(size, shapely.box(0, 0, 200, 100), 2)[0]
+    top = cut + 1.5 + 10.0 * np.arange(-9, 10)
+    top = top[(top > 1.0) & (top < 199.0)]
+    shore = [(0.0, 0.0), (200.0, 0.0), (200.0, 100.0)] + [(x, 103.0 if abs(x - cut - 1.5) < 1e-9 else 100.0)
+                                                          for x in top[::-1]] + [(0.0, 100.0)]
+    pieces, cuts = strips(shapely.Polygon(shore), size, 2)
+    edges = [np.hypot(*np.diff(np.asarray(ring.coords), axis=0).T) for strip in pieces for polygon in strip
+             for ring in (polygon.exterior, *polygon.interiors)]
+    assert np.concatenate(edges).min() > 0.3 * 10.0 and cuts[0] != cut
