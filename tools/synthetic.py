@@ -287,6 +287,9 @@ def river_sections(section: float = 50.0, along: float = 2.0, width: float = 150
 ROBUSTNESS_CASES = {
     **{f"survey {angle} deg, tracks {track} m": (lambda angle=angle, track=track: oblique_survey(angle, track))
        for angle in (15, 30, 60) for track in (20, 40, 60)},
+    **{f"survey {angle} deg, tracks {track} m, soundings 2 m":
+       (lambda angle=angle, track=track: oblique_survey(angle, track, 2.0))
+       for angle in (15, 30, 60) for track in (20, 40, 60)},
     "river 1 element wide": lambda: narrow_river(1.0),
     "river 2 elements wide": lambda: narrow_river(2.0),
     "fjord coast": fjords,
