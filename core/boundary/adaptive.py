@@ -18,7 +18,11 @@ with their meaning and how they were chosen, at the top of the module.
    track: the nearest Delaunay neighbour off the line (sine above TRACK_OFF_LINE_SINE), edges
    shorter than TRACK_NEAR_DUPLICATE of the along-track spacing (GPS noise) ignored, and at most
    TRACK_MAX_ANISOTROPY times the sounding spacing (tracks further apart are separate tracks,
-   not a survey of the water between them). Never more than SPACING_CAP times the median
+   not a survey of the water between them). A sounding hidden in its track's noise (on a line,
+   with no Delaunay edge off it) takes the median spacing of the track soundings among its
+   nearest whose edge to the next track ends on a line too (:func:`_lend_track_spacing`: a
+   track faces a track, where a creek's bank faces the land's far shore). Never more than
+   SPACING_CAP times the median
    spacing of its nearest nodes: at the head of a narrow inlet or cove a node has no small
    well-shaped triangle, and its element would be one across the land. And where it is more
    than TRACK_MAX_ANISOTROPY times the distance to its farthest nearest node, never more than
@@ -546,14 +550,16 @@ def _line_axes(xy: np.ndarray, near: np.ndarray) -> Tuple[np.ndarray, np.ndarray
 
 
 def _off_line_edges(xy: np.ndarray, corners: _Corners, cos_axis: np.ndarray, sin_axis: np.ndarray,
-                    along: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
-    """``(across, next_track)``, each ``(n,)``: per node, its shortest edge more than
+                    along: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(across, next_track, next_node)``, each ``(n,)``: per node, its shortest edge more than
     LEVEE_OFF_ROW_SINE (and TRACK_OFF_LINE_SINE) off its own line, ignoring edges shorter than
     TRACK_NEAR_DUPLICATE of ``along`` (GPS noise along a track lies in any direction); inf
-    where none. Squared lengths and squared sines (cross product over length) spare a root per
-    edge; the edges are taken in blocks of nodes."""
+    where none; and the node at the far end of the second (-1 where none). Squared lengths and
+    squared sines (cross product over length) spare a root per edge; the edges are taken in
+    blocks of nodes."""
     x, y = np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1])
     across, next_track = np.full(corners.n, np.inf), np.full(corners.n, np.inf)
+    next_node = np.full(corners.n, -1, dtype=np.int64)
     present, first = corners.present, corners.first
     ends = np.append(first[1:], corners.node.size)
     for lo in range(0, present.size, CHUNK):
@@ -571,8 +577,11 @@ def _off_line_edges(xy: np.ndarray, corners: _Corners, cos_axis: np.ndarray, sin
         nodes = present[lo:hi]
         across[nodes] = np.minimum.reduceat(np.where(off_row, length2, np.inf), offsets)
         off_row &= cross > TRACK_OFF_LINE_SINE ** 2 * length2  # now off the line (a steeper angle)
-        next_track[nodes] = np.minimum.reduceat(np.where(off_row, length2, np.inf), offsets)
-    return np.sqrt(across), np.sqrt(next_track)
+        shortest = np.minimum.reduceat(np.where(off_row, length2, np.inf), offsets)
+        next_track[nodes] = shortest
+        at_shortest = off_row & (length2 == np.repeat(shortest, np.diff(np.append(offsets, c1 - c0))))
+        next_node[nodes] = np.maximum.reduceat(np.where(at_shortest, end, -1), offsets)
+    return np.sqrt(across), np.sqrt(next_track), next_node
 
 
 def node_spacings(xy: np.ndarray, triangles: np.ndarray, longest: np.ndarray, radius: np.ndarray,
@@ -604,9 +613,10 @@ def node_spacings(xy: np.ndarray, triangles: np.ndarray, longest: np.ndarray, ra
     cos_axis, sin_axis = np.cos(angle), np.sin(angle)
     along = np.empty(n)
     along[order] = distance[:, min(2, distance.shape[1] - 1)]  # the second nearest: one near-duplicate is ignored
-    across, next_track = _off_line_edges(xy, corners, cos_axis, sin_axis, along)
+    across, next_track, next_node = _off_line_edges(xy, corners, cos_axis, sin_axis, along)
     across = np.where(np.isfinite(across), across, element)
-    next_track = np.where(np.isfinite(next_track), next_track, element)
+    exposed = np.isfinite(next_track)
+    next_track = np.where(exposed, next_track, element)
     # Only on a survey track, where the next track is much further than the soundings are
     # apart, does the next track set the spacing; tracks further apart than TRACK_MAX_ANISOTROPY times
     # their sounding spacing are separate tracks, not a survey of the water between them. Land
@@ -615,6 +625,7 @@ def node_spacings(xy: np.ndarray, triangles: np.ndarray, longest: np.ndarray, ra
     density[order] = base_scale(distance, element[order])
     on_track = (flatness < TRACK_FLATNESS) & (next_track > TRACK_MIN_ANISOTROPY * density)
     spacing = np.where(on_track, np.minimum(next_track, TRACK_MAX_ANISOTROPY * along), density)
+    _lend_track_spacing(spacing, flatness, exposed, on_track, next_node, along, order, near)
     # A node at the head of a narrow inlet or cove has no small well-shaped triangle: its element
     # is one spanning the land. Its nearest nodes (along the shore, on both sides) know better:
     # a spacing is never more than SPACING_CAP times theirs. At the end of a lone track most of
@@ -634,6 +645,28 @@ def node_spacings(xy: np.ndarray, triangles: np.ndarray, longest: np.ndarray, ra
         out["around"] = around
         out["along"] = along
     return element, across, spacing
+
+
+def _lend_track_spacing(spacing: np.ndarray, flatness: np.ndarray, exposed: np.ndarray, on_track: np.ndarray,
+                        next_node: np.ndarray, along: np.ndarray, order: np.ndarray, near: np.ndarray) -> None:
+    """In place on ``spacing (n,)``: a sounding hidden in its track's noise (on a line, with no
+    Delaunay edge off it) takes the median spacing of the track soundings among its nearest
+    whose edge to the next track ends on a line too (a track faces a track; a creek's bank
+    faces the land's far shore), at most TRACK_MAX_ANISOTROPY times its sounding spacing."""
+    on_line = flatness < TRACK_FLATNESS
+    lender = on_track & exposed & (next_node >= 0) & on_line[np.maximum(next_node, 0)]
+    rows = np.flatnonzero((on_line & ~exposed)[order])
+    if rows.size == 0 or near.shape[1] < 2 or not lender.any():
+        return
+    others = order[near[rows, 1:]]
+    lent = np.where(lender[others], spacing[others], np.nan)
+    has = np.isfinite(lent).any(axis=1)
+    rows, lent = rows[has], lent[has]
+    count = np.isfinite(lent).sum(axis=1)
+    lent = np.sort(np.where(np.isfinite(lent), lent, np.inf), axis=1)
+    median = lent[np.arange(lent.shape[0]), count // 2]  # the upper median of the finite ones
+    nodes = order[rows]
+    spacing[nodes] = np.maximum(spacing[nodes], np.minimum(median, TRACK_MAX_ANISOTROPY * along[nodes]))
 
 
 def _median_of_others(values: np.ndarray, order: np.ndarray, near: np.ndarray) -> np.ndarray:

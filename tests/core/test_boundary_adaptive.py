@@ -167,6 +167,18 @@ def test_lone_tracks_whose_ends_face_each_other_across_land_are_not_joined_by_a_
     assert bow_ties(mesh) == 0
 
 
+def test_survey_lines_with_dense_soundings_mesh_the_water_between_them():
+    """Lines 40 m apart with a sounding every 2 m: most soundings hide in a line's noise (no
+    Delaunay edge to the next line) and kept a spacing of a few metres, so slits opened between
+    the lines and line ends were joined across capes (iou 0.9794, web 0.0071)."""
+    xyz, water = synthetic.oblique_survey(30.0, 40.0, 2.0)
+    mesh = generate_mesh(xyz)
+    area = domain(mesh)
+    assert fit(mesh, water) >= 0.99
+    assert shapely.area(shapely.difference(area, water)) <= 0.005 * water.area
+    assert bow_ties(mesh) == 0
+
+
 def test_cross_sections_too_far_apart_put_no_wedges_over_the_land():
     """Sections 100 m apart with a sounding every metre (a known failure: the water between them
     is carved away) used to be mended with fans of slivers across the bends (web 0.52 of the
