@@ -129,10 +129,8 @@ def synthetic_cases():
 
 
 def coos_cases():
-    crs = {"Coos Bay model-grid bathymetry": realdata.COOS_GRID_CRS,
-           "Coos Bay 2018 single-beam survey": realdata.COOS_SURVEY_CRS}
     for label, xyz in realdata.coos_bay_sets():
-        yield label, xyz, None, realdata.coos_bay_land_judge(crs[label])
+        yield label, xyz, None, realdata.coos_bay_land_judge(realdata.COOS_CRS[label])
 
 
 def picture(path: Path, label: str, xy, triangles, truth, domain, what: str = "adaptive mesh") -> None:

@@ -64,6 +64,8 @@ def read_2dm(path: Path) -> Tuple[np.ndarray, np.ndarray]:
 
 
 COOS_GRID_CRS, COOS_SURVEY_CRS = "EPSG:32127", "EPSG:32610"
+COOS_GRID, COOS_SURVEY = "Coos Bay model-grid bathymetry", "Coos Bay 2018 single-beam survey"
+COOS_CRS = {COOS_GRID: COOS_GRID_CRS, COOS_SURVEY: COOS_SURVEY_CRS}  # of each set of coos_bay_sets
 
 
 def read_coos_bay_grid(path: Path) -> np.ndarray:
@@ -129,11 +131,11 @@ def coos_bay_sets():
     """``(label, xyz (n, 3) in metres with depth)``: the Coos Bay grid and survey, where present."""
     grid = real_file("coos_bay", "CoosBay_Bathy_ModelGrid_Conroy.dat")
     if grid is not None:
-        yield "Coos Bay model-grid bathymetry", read_coos_bay_grid(grid)
+        yield COOS_GRID, read_coos_bay_grid(grid)
     survey = real_file("coos_bay", "SingleBeam_2018Survey_text_files.zip")
     if survey is not None:
         data = read_coos_bay_singlebeam(survey)
-        yield "Coos Bay 2018 single-beam survey", np.column_stack([project(data[:, :2], COOS_SURVEY_CRS), data[:, 2]])
+        yield COOS_SURVEY, np.column_stack([project(data[:, :2], COOS_SURVEY_CRS), data[:, 2]])
 
 
 BEYOND_GRID = 1.5  # grid spacings from the nearest model-grid node beyond which a point is land

@@ -366,7 +366,7 @@ def _last_resort(triangles: np.ndarray, fans: List[np.ndarray], gaps: List[np.nd
     Keeping a gap costs its area, or for a gap that would undo a drop, that drop's allowance. The
     dangling fan of least area goes if it costs less than every gap (a fan never dropped before,
     so the repair ends), and leaves at most MAX_ISOLATED_BY_FAN nodes in no triangle."""
-    costs = [float(np.nanmax(allowance[g])) if (allowance[g] == allowance[g]).any() else float(area[g].sum())
+    costs = [float(area[g].sum()) if np.isnan(allowance[g]).all() else float(np.nanmax(allowance[g]))
              for g in gaps]
     limit = min(costs)
     options = []
@@ -579,7 +579,7 @@ def _off_line_edges(xy: np.ndarray, corners: _Corners, cos_axis: np.ndarray, sin
         off_row &= cross > TRACK_OFF_LINE_SINE ** 2 * length2  # now off the line (a steeper angle)
         shortest = np.minimum.reduceat(np.where(off_row, length2, np.inf), offsets)
         next_track[nodes] = shortest
-        at_shortest = off_row & (length2 == np.repeat(shortest, np.diff(np.append(offsets, c1 - c0))))
+        at_shortest = off_row & (length2 == np.repeat(shortest, ends[lo:hi] - first[lo:hi]))
         next_node[nodes] = np.maximum.reduceat(np.where(at_shortest, end, -1), offsets)
     return np.sqrt(across), np.sqrt(next_track), next_node
 
@@ -737,8 +737,7 @@ def quiet_islands(xy: np.ndarray, triangles: np.ndarray, neighbours: np.ndarray,
         return out
     # Each chosen group's nodes, once: its centre, reach and node count.
     pick = np.isin(label, chosen)
-    pair = np.unique(label[pick].repeat(3) * xy.shape[0] + corners[pick].ravel())
-    node_group, node = pair // xy.shape[0], pair % xy.shape[0]
+    node_group, node = _group_nodes(label[pick], corners[pick], xy.shape[0])
     own = np.bincount(node_group, minlength=size.size)[chosen].astype(np.float64)
     centre = np.column_stack([np.bincount(node_group, weights=xy[node, k], minlength=size.size)[chosen]
                               for k in (0, 1)]) / own[:, None]
@@ -800,17 +799,23 @@ def levee_strips(strip: np.ndarray, thin: np.ndarray, neighbours: np.ndarray, ed
     return _in_groups(strip | chains, neighbours, LEVEE_STRIP_TRIANGLES)
 
 
-def _stranded(removed: np.ndarray, triangles: np.ndarray, keep: np.ndarray, neighbours: np.ndarray) -> np.ndarray:
+def _group_nodes(label: np.ndarray, corners: np.ndarray, n: int) -> Tuple[np.ndarray, np.ndarray]:
+    """``(group, node)``, each ``(p,)``: every pair of a group ``label (r,)`` and a node of its
+    triangles ``corners (r, 3)`` (of ``n`` nodes) once, sorted by group."""
+    pair = np.unique(np.repeat(label.astype(np.int64), 3) * n + corners.ravel())
+    return pair // n, pair % n
+
+
+def _stranded(removed: np.ndarray, triangles: np.ndarray, keep: np.ndarray, neighbours: np.ndarray,
+              n: int) -> np.ndarray:
     """``(m,) bool``: the groups of ``removed`` levee triangles (edge-connected) more than
-    LEVEE_STRANDED of whose nodes are in no ``keep`` triangle."""
+    LEVEE_STRANDED of whose nodes (of ``n``) are in no ``keep`` triangle."""
     out = np.zeros(keep.size, dtype=bool)
     members, label = _groups(removed, neighbours)
     if members.size == 0:
         return out
-    n = int(triangles.max()) + 1
     count = np.bincount(triangles[keep].ravel(), minlength=n)
-    pairs = np.unique(np.repeat(label.astype(np.int64), 3) * n + triangles[members].ravel())
-    group, node = pairs // n, pairs % n
+    group, node = _group_nodes(label, triangles[members], n)
     groups = int(label.max()) + 1
     stranded = np.bincount(group, weights=count[node] == 0, minlength=groups)
     out[members[(stranded > LEVEE_STRANDED * np.bincount(group, minlength=groups))[label]]] = True
@@ -888,7 +893,7 @@ def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
     quiet = quiet_islands(xy, triangles, neighbours, big & keep, radius, spacing, found["along"], tightness)
     if quiet.any():
         _remove_from(quiet, keep, neighbours, removable, levees, progress)
-    keep |= _stranded(levees & ~keep, triangles, keep, neighbours) & ~big
+    keep |= _stranded(levees & ~keep, triangles, keep, neighbours, n) & ~big
     progress.report(0.7)
     _refill_specks(neighbours, keep)
     carved = keep.copy()

@@ -180,9 +180,9 @@ def test_survey_lines_with_dense_soundings_mesh_the_water_between_them():
 
 
 def test_cross_sections_too_far_apart_put_no_wedges_over_the_land():
-    """Sections 100 m apart with a sounding every metre (a known failure: the water between them
-    is carved away) used to be mended with fans of slivers across the bends (web 0.52 of the
-    water); the bank nodes left alone are now reported isolated instead."""
+    """Sections 100 m apart with a sounding every metre (the 30-spacing cap carves some water
+    between them away) used to be mended with fans of slivers across the bends (web 0.52 of the
+    water); a bank node left alone is reported isolated instead."""
     from automesh.core import scatter as sc
 
     xyz, water = synthetic.river_sections(100.0, 1.0)

@@ -86,15 +86,13 @@ def test_the_quality_mesh_of_shinnecock_is_graded_and_fits_its_boundary(mode):
     assert rp.shape_report(mesh)["share_25"] >= 0.99
 
 
-@pytest.mark.parametrize("label, most_dropped", [("Coos Bay 2018 single-beam survey", 18 + 5),
-                                                ("Coos Bay model-grid bathymetry", 0)])
+@pytest.mark.parametrize("label, most_dropped", [(realdata.COOS_SURVEY, 18 + 5), (realdata.COOS_GRID, 0)])
 def test_the_coos_bay_meshes_put_no_element_over_land(label, most_dropped):
     """Single-beam lines up separate channels used to be joined across the land by wedges (1.1 km²
     beyond the model grid of the same estuary, in one triangle of 1.2 km² and fans of slivers);
     a creek of the model grid two rows of nodes wide must not pass for a survey track (0.36 km²
     of wedges when its nodes lent their spacing across the land)."""
-    crs = realdata.COOS_SURVEY_CRS if "survey" in label else realdata.COOS_GRID_CRS
-    over_land = realdata.coos_bay_land_judge(crs)
+    over_land = realdata.coos_bay_land_judge(realdata.COOS_CRS[label])
     xyz = dict(realdata.coos_bay_sets()).get(label)
     if over_land is None or xyz is None:
         pytest.skip(realdata.missing_reason("coos_bay"))
