@@ -68,11 +68,13 @@ with their meaning and how they were chosen, at the top of the module.
 5. Repair. A lone removed triangle with water all round is kept again. A node left in no
    triangle gets back its best-shaped one, but never one too large for a repair: larger (as an
    element: the side of the equilateral triangle of its area) than REPAIR_MAX times the median
-   spacing of its nodes' nearest nodes. A node that only such a wedge over land would mesh is
-   left isolated, and reported. A node where two parts of the mesh touch at one point (a
-   bow-tie, which solvers reject) is mended by the change of least area: keeping a gap (a run
-   of removed triangles between two kept fans round the node), or dropping a dangling fan of
-   one or two; the triangles of a long levee strip (at least LEVEE_LONG_STRIP) count
+   spacing of its nodes' nearest nodes, or longer than that with a point of its longest edge
+   further than REPAIR_VOID of that spacing from every node (a sliver from the ends of survey
+   lines across a cape to a track beyond it: small in area, but it spans the land). A node that
+   only such a wedge over land would mesh is left isolated, and reported. A node where two
+   parts of the mesh touch at one point (a bow-tie, which solvers reject) is mended by the
+   change of least area: keeping a gap (a run of removed triangles between two kept fans round
+   the node), or dropping a dangling fan of one or two; the triangles of a long levee strip (at least LEVEE_LONG_STRIP) count
    LEVEE_REPAIR_WEIGHT times their area, so that at a bend or fork of the strip the triangle at
    the elbow goes rather than the strip coming back. A triangle changes once in that pass.
    The bow-ties left are mended by keeping their smallest gap where it holds no triangle too
@@ -133,6 +135,8 @@ LEVEE_STRANDED = 0.25  # share of a removed strip's nodes left in no triangle ab
 
 # 5. Repairs.
 REPAIR_MAX = 3.0  # element size / the spacing round its nodes above which a repair never keeps a triangle
+REPAIR_VOID = 0.75  # of that spacing: a point of a repair's long edge this far from every node is over land
+#   (in water every point is nearer a node than that: the circumradius of a well-shaped element)
 MAX_ISOLATED_BY_FAN = 2  # nodes a bow-tie repair may leave isolated rather than keep a wedge over land
 #   (on the Coos Bay survey such a fan is a track's last sliver or two, with a sounding or two)
 LEVEE_LONG_STRIP = 32  # triangles: a levee strip this long is no scatter quirk (those in random nodes have at most 15)
@@ -409,6 +413,21 @@ class _NodeQueue:
 
     def __bool__(self) -> bool:
         return bool(self.heap)
+
+
+def _crosses_void(xy: np.ndarray, triangles: np.ndarray, edges: np.ndarray, around: np.ndarray) -> np.ndarray:
+    """``(k,) bool``: which ``triangles (k, 3)`` have a point of their longest edge (a quarter,
+    half or three quarters along it) further than REPAIR_VOID times ``around (k,)`` from every
+    node of ``xy``. ``edges (k, 3)``: the length of the edge opposite each corner. Along a survey
+    line a sliver's long edge passes its soundings; across land it passes none."""
+    if triangles.shape[0] == 0:
+        return np.zeros(0, dtype=bool)
+    corner = np.argmax(edges, axis=1)
+    ends = np.take_along_axis(triangles, (corner[:, None] + np.array([1, 2])) % 3, axis=1)
+    a, b = xy[ends[:, 0]], xy[ends[:, 1]]
+    tree = cKDTree(xy, balanced_tree=False, compact_nodes=False)  # built twice as fast
+    gap = np.max([tree.query(a + f * (b - a))[0] for f in (0.25, 0.5, 0.75)], axis=0)
+    return gap > REPAIR_VOID * around
 
 
 def _refill_specks(neighbours: np.ndarray, keep: np.ndarray) -> None:
@@ -903,9 +922,14 @@ def carve(xy: np.ndarray, triangles: np.ndarray, *, tightness: float = 1.0,
         long_size = longest / coarsest
     # A repair keeps no triangle much larger than the spacing round its nodes (a wedge over land):
     # larger by its size as an element (the side of the equilateral triangle of its area), so a
-    # sliver along a survey line, which covers nothing, is not one.
+    # sliver along a survey line, which covers nothing, is not one. Nor does it keep a long
+    # triangle whose longest edge crosses a void in the nodes (a sliver from the ends of survey
+    # lines across a cape to a track beyond it).
     size = np.sqrt(2.0 * height * longest / np.sqrt(3.0))
-    too_large = size > REPAIR_MAX * found["around"][triangles].max(axis=1)
+    around = found["around"][triangles].max(axis=1)
+    too_large = size > REPAIR_MAX * around
+    long = np.flatnonzero(~keep & ~too_large & (longest > REPAIR_MAX * around))
+    too_large[long[_crosses_void(xy, triangles[long], edges[long], around[long])]] = True
     # At a bend or fork of a long levee strip the repair would mend a bow-tie by keeping the
     # strip again (thin triangles, little area) rather than drop the triangle at the elbow.
     area = 0.5 * height * longest

@@ -179,6 +179,20 @@ def test_survey_lines_with_dense_soundings_mesh_the_water_between_them():
     assert bow_ties(mesh) == 0
 
 
+@pytest.mark.parametrize("angle, along", [(15.0, 5.0), (30.0, 2.0)])
+def test_no_repair_joins_line_ends_across_a_cape_with_slivers(angle, along):
+    """Lines 60 m apart meeting the shore: the nodes at the line ends beside a cape were given
+    back their best triangle, slivers 500-650 m long to a track beyond the cape, small enough in
+    area to pass as repairs (web 0.0018 and 0.0064 of the water)."""
+    from automesh.core import scatter as sc
+
+    xyz, water = synthetic.oblique_survey(angle, 60.0, along)
+    mesh = generate_mesh(xyz)
+    assert shapely.area(shapely.difference(domain(mesh), water)) <= 0.0005 * water.area
+    assert mesh.dropped_rows.size <= 2 and set(mesh.dropped_reasons) <= {sc.ISOLATED}
+    assert bow_ties(mesh) == 0
+
+
 def test_cross_sections_too_far_apart_put_no_wedges_over_the_land():
     """Sections 100 m apart with a sounding every metre (the 30-spacing cap carves some water
     between them away) used to be mended with fans of slivers across the bends (web 0.52 of the

@@ -86,7 +86,7 @@ def test_the_quality_mesh_of_shinnecock_is_graded_and_fits_its_boundary(mode):
     assert rp.shape_report(mesh)["share_25"] >= 0.99
 
 
-@pytest.mark.parametrize("label, most_dropped", [(realdata.COOS_SURVEY, 18 + 5), (realdata.COOS_GRID, 0)])
+@pytest.mark.parametrize("label, most_dropped", [(realdata.COOS_SURVEY, 18 + 10), (realdata.COOS_GRID, 0)])
 def test_the_coos_bay_meshes_put_no_element_over_land(label, most_dropped):
     """Single-beam lines up separate channels used to be joined across the land by wedges (1.1 km²
     beyond the model grid of the same estuary, in one triangle of 1.2 km² and fans of slivers);
