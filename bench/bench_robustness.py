@@ -11,7 +11,9 @@ Columns (one default setting for every case):
   iou, web, miss  against the true water (web and miss as shares of its area)
   bridges         webbed elements joining water that is far apart by water: two of its nodes
                   more than BRIDGE_DETOUR times further apart through the true water (along the
-                  edges of the truth's own mesh) than straight (barrier islands, spits, levees)
+                  edges of the truth's own mesh) than straight (barrier islands, spits, levees);
+                  a node on none of the truth's triangles (survey noise past a synthetic outline)
+                  has no distance through the water, and its pairs are not judged
   big repairs     elements the repairs kept again whose size (the side of the equilateral
                   triangle of their area) is over three times the spacing of their nodes' neighbours
   islands         islands wider than two local element sizes left open / all of them
@@ -65,7 +67,9 @@ def truth_mesh(xy: np.ndarray, truth, triangles=None) -> np.ndarray:
 
 def bridges(xy: np.ndarray, triangles: np.ndarray, truth, truth_triangles: np.ndarray) -> int:
     """Web elements (centroid outside the truth) two of whose nodes are more than BRIDGE_DETOUR
-    times further apart through the truth's mesh than straight."""
+    times further apart through the truth's mesh than straight. Only pairs of nodes on the
+    truth's mesh are judged: the others have no path through the water (the slivers between
+    the noisy soundings of a survey's end section, half outside its outline, are no bridges)."""
     centroid = xy[triangles].mean(axis=1)
     shapely.prepare(truth)
     web = triangles[~shapely.contains_xy(truth, centroid[:, 0], centroid[:, 1])]
@@ -78,6 +82,7 @@ def bridges(xy: np.ndarray, triangles: np.ndarray, truth, truth_triangles: np.nd
                        shape=(xy.shape[0], xy.shape[0])).tocsr()
     pairs = np.concatenate([web[:, [0, 1]], web[:, [1, 2]], web[:, [2, 0]]])
     straight = np.hypot(*(xy[pairs[:, 0]] - xy[pairs[:, 1]]).T)
+    on_truth = np.bincount(truth_triangles.ravel(), minlength=xy.shape[0]) > 0
     sources, inverse = np.unique(pairs[:, 0], return_inverse=True)
     far = np.zeros(pairs.shape[0], dtype=bool)
     for lo in range(0, sources.size, 256):
@@ -86,7 +91,7 @@ def bridges(xy: np.ndarray, triangles: np.ndarray, truth, truth_triangles: np.nd
         distance = dijkstra(graph, indices=chunk, limit=limit)
         rows = np.flatnonzero((inverse >= lo) & (inverse < lo + chunk.size))
         along = distance[inverse[rows] - lo, pairs[rows, 1]]
-        far[rows] = along > BRIDGE_DETOUR * straight[rows]
+        far[rows] = (along > BRIDGE_DETOUR * straight[rows]) & on_truth[pairs[rows, 0]] & on_truth[pairs[rows, 1]]
     per_element = far.reshape(3, -1).any(axis=0)
     return int(per_element.sum())
 

@@ -28,3 +28,21 @@ def test_a_human_mesh_island_is_wide_by_the_distance_between_its_ring_nodes():
         ring = np.column_stack([60.0 * np.cos(angle), 60.0 * np.sin(angle)])
         water = shapely.Polygon(outer, [ring[::-1]])
         assert len(bench_robustness.wide_islands(water, np.vstack([outer, ring]))) == wide
+
+
+def test_a_bridge_joins_nodes_far_apart_through_the_water_and_noise_past_the_outline_is_none():
+    # Two basins 100 m wide parted by a strip of land 20 m wide, joined at the far end: a web
+    # element across the strip is a bridge; one whose third node lies past the outline (survey
+    # noise) is judged on its two nodes in the water only.
+    water = shapely.union_all([shapely.box(0, 0, 1000, 100), shapely.box(0, 120, 1000, 220),
+                               shapely.box(900, 100, 1000, 120)])
+    xs = np.arange(0.0, 1001.0, 20.0)
+    xy = np.vstack([np.column_stack([xs, np.full(xs.size, y)]) for y in (0.0, 50.0, 100.0, 120.0, 170.0, 220.0)]
+                   + [[[500.0, -3.0]]])
+    truth = bench_robustness.truth_mesh(xy, water)
+    row = {y: np.flatnonzero(xy[:, 1] == y) for y in (0.0, 100.0, 120.0)}
+    across = np.array([[row[100.0][10], row[100.0][11], row[120.0][10]]])  # centroid on the land strip
+    assert bench_robustness.bridges(xy, across, water, truth) == 1
+    noise = xy.shape[0] - 1  # 3 m below the shore row at y = 0
+    sliver = np.array([[row[0.0][25], noise, row[0.0][24]]])
+    assert bench_robustness.bridges(xy, sliver, water, truth) == 0
