@@ -46,7 +46,7 @@ from machine import machine_line  # noqa: E402
 from automesh.core import generate_mesh  # noqa: E402
 from automesh.core.boundary.adaptive import carve  # noqa: E402
 from automesh.core.scatter import read_scatter_set  # noqa: E402
-from automesh.core.topology import unique_edges  # noqa: E402
+from automesh.core.topology import signed_areas, unique_edges  # noqa: E402
 from automesh.core.triangulate import triangulate  # noqa: E402
 
 BRIDGE_DETOUR = 3.0
@@ -110,9 +110,7 @@ def big_repairs(xyz: np.ndarray) -> int:
     repaired = tri.triangles[details["repaired"]]
     if repaired.shape[0] == 0:
         return 0
-    a, b, c = xy[repaired[:, 0]], xy[repaired[:, 1]], xy[repaired[:, 2]]
-    area = 0.5 * np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
-    size = np.sqrt(4.0 * area / np.sqrt(3.0))  # the side of the equilateral triangle of its area
+    size = np.sqrt(4.0 * np.abs(signed_areas(xy, repaired)) / np.sqrt(3.0))  # the side of the equilateral triangle of its area
     return int((size > BIG_REPAIR * around[repaired].max(axis=1)).sum())
 
 

@@ -152,6 +152,8 @@ def coos_bay_land_judge(crs: str):
     from pyproj import Transformer
     from scipy.spatial import cKDTree
 
+    from automesh.core.topology import signed_areas
+
     path = real_file("coos_bay", "CoosBay_Bathy_ModelGrid_Conroy.dat")
     if path is None:
         return None
@@ -162,13 +164,10 @@ def coos_bay_land_judge(crs: str):
     spacing = np.median(distance[:, 1:], axis=1)
 
     def area_over_land(xy: np.ndarray, triangles: np.ndarray) -> float:
-        corners = xy[triangles]
-        points = np.einsum("sk,tkd->tsd", JUDGE_POINTS, corners)
+        points = np.einsum("sk,tkd->tsd", JUDGE_POINTS, xy[triangles])
         far, nearest = tree.query(points.reshape(-1, 2))
         land = (far > BEYOND_GRID * spacing[nearest]).reshape(points.shape[:2]).mean(axis=1)
-        a, b, c = corners[:, 0], corners[:, 1], corners[:, 2]
-        area = 0.5 * np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
-        return float(np.sum(land * area))
+        return float(np.sum(land * np.abs(signed_areas(xy, triangles))))
 
     return area_over_land
 

@@ -74,9 +74,10 @@ with their meaning and how they were chosen, at the top of the module.
    only such a wedge over land would mesh is left isolated, and reported. A node where two
    parts of the mesh touch at one point (a bow-tie, which solvers reject) is mended by the
    change of least area: keeping a gap (a run of removed triangles between two kept fans round
-   the node), or dropping a dangling fan of one or two; the triangles of a long levee strip (at least LEVEE_LONG_STRIP) count
-   LEVEE_REPAIR_WEIGHT times their area, so that at a bend or fork of the strip the triangle at
-   the elbow goes rather than the strip coming back. A triangle changes once in that pass.
+   the node), or dropping a dangling fan of one or two; the triangles of a long levee strip (at
+   least LEVEE_LONG_STRIP) count LEVEE_REPAIR_WEIGHT times their area, so that at a bend or
+   fork of the strip the triangle at the elbow goes rather than the strip coming back. A
+   triangle changes once in that pass.
    The bow-ties left are mended by keeping their smallest gap where it holds no triangle too
    large for a repair; else by dropping the dangling fan of least area (never one dropped
    before, so the pass ends) where that costs less area than keeping any gap, leaving at most

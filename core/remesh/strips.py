@@ -175,12 +175,11 @@ def strips(domain, size: SizeField, parts: int) -> Optional[Tuple[List[list], Li
     cuts = sorted(set(cut_positions(size, domain, parts)))
     if not cuts:
         return None
-    every_ring = [np.asarray(ring.coords)[:-1, :2] for part in getattr(domain, "geoms", [domain])
-                  for ring in (part.exterior, *part.interiors)]
-    cuts = sorted(set(_clear_of_corners(every_ring, x, size) for x in cuts))
+    part_rings = [[np.asarray(ring.coords)[:-1, :2] for ring in (part.exterior, *part.interiors)]
+                  for part in getattr(domain, "geoms", [domain])]
+    cuts = sorted(set(_clear_of_corners([r for rings in part_rings for r in rings], x, size) for x in cuts))
     polygons = []
-    for part in getattr(domain, "geoms", [domain]):
-        rings = [np.asarray(part.exterior.coords)[:-1, :2]] + [np.asarray(r.coords)[:-1, :2] for r in part.interiors]
+    for rings in part_rings:
         for x in cuts:
             rings = [_ring_with_cut_vertices(ring, x, size) for ring in rings]
         polygons.append(shapely.Polygon(rings[0], rings[1:]))

@@ -213,7 +213,6 @@ def test_a_river_one_node_spacing_wide_keeps_its_channel_and_webs_no_land():
     assert shapely.area(shapely.difference(water, domain)) < 0.001 * water.area
 
 
-
 @pytest.mark.parametrize("section, along", [(50.0, 2.0), (100.0, 5.0), (25.0, 10.0)])
 def test_a_river_surveyed_by_cross_sections_is_meshed_bank_to_bank(section, along):
     """Sections 2.5 to 40 soundings apart (the range the README says the default handles; those
@@ -225,6 +224,7 @@ def test_a_river_surveyed_by_cross_sections_is_meshed_bank_to_bank(section, alon
     mesh = generate_mesh(xyz)
     assert fit(mesh, water) >= 0.999
     assert mesh.dropped_rows.size == 0 and bow_ties(mesh) == 0
+
 
 def _levee_between_two_waters(stagger: float):
     """Two rows of nodes 24 m apart, 60 m along each (the banks of a levee), ``stagger`` of the
