@@ -102,12 +102,11 @@ def big_repairs(xyz: np.ndarray) -> int:
     scatter = read_scatter_set(xyz)
     xy = scatter.usable_xy
     tri = triangulate(xy)
-    details = {}
-    carve(xy - xy.mean(axis=0), tri.triangles, neighbours=tri.neighbours, details=details)
-    spacing = details["spacing"]
+    carving = carve(xy - xy.mean(axis=0), tri.triangles, neighbours=tri.neighbours)
+    spacing = carving.spacing.spacing
     _, near = cKDTree(xy).query(xy, k=9)
     around = np.median(spacing[near[:, 1:]], axis=1)
-    repaired = tri.triangles[details["repaired"]]
+    repaired = tri.triangles[carving.repaired]
     if repaired.shape[0] == 0:
         return 0
     size = np.sqrt(4.0 * np.abs(signed_areas(xy, repaired)) / np.sqrt(3.0))  # the side of the equilateral triangle of its area

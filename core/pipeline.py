@@ -15,12 +15,12 @@ from scipy.spatial import cKDTree
 from . import engine as engines
 from . import scatter as sc
 from .boundary import BOUNDARY_METHODS, Boundary, detect_boundary
-from .boundary.adaptive import nearest_nodes
 from .filtering import FILTERS, filter_elements
 from .memory import reusing_freed_memory
 from .mesh import NO_ROW, NUMBERINGS, Mesh
 from .progress import Progress, as_progress
 from .shoreline import Shoreline, breakline_segments, check_lines, densified, lines_within, noded_lines
+from .spacing import nearest_nodes
 from .topology import bandwidth_order, boundary_edges_of, boundary_rings, canonical_rings, spatial_order
 from .triangulate import Triangulation, centre_of, triangulate, triangulate_constrained
 

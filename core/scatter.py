@@ -13,6 +13,8 @@ from typing import Optional, Sequence
 
 import numpy as np
 
+from .boundary.adaptive.repair import RepairThresholds
+
 # The one vocabulary of reasons a node can be dropped for. Messages name the fix where one exists.
 DUPLICATE = "duplicate position (an earlier node has exactly the same x and y)"
 NO_DEPTH = "no depth (z is missing or not a finite number)"
@@ -22,7 +24,8 @@ DEGENERATE = "only in zero-area elements (nodes on one line)"
 NO_ELEMENT = "in no element after filtering (every element it belonged to was outside the boundary)"
 OUTSIDE_BOUNDARY = "outside the boundary polygon"
 ON_LAND = "on land (inside LAND or outside WATER)"
-ISOLATED = "isolated: its only elements would cross land (each is over 3 times the spacing round it)"
+ISOLATED = (f"isolated: its only elements would cross land (each is over {RepairThresholds.max_size:g} times the "
+            "spacing round it)")
 DROP_REASONS = (
     DUPLICATE,
     NO_DEPTH,

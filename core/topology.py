@@ -17,6 +17,38 @@ def signed_areas(xy: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     return 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
 
 
+class Corners:
+    """Triangle corners grouped by node, computed once: per-node reductions, the directed edges
+    out of each node (corner ``c`` of triangle ``c // 3`` starts the edge to the next corner),
+    and each node's triangles, for ``triangles (m, 3)`` over ``n`` nodes."""
+
+    def __init__(self, triangles: np.ndarray, n: int) -> None:
+        nodes = triangles.ravel()
+        # Stable, so each node's corners keep their triangle order (timsort is near linear on
+        # the runs a spatially ordered mesh has).
+        self.order = np.argsort(nodes, kind="stable")
+        self.node = nodes[self.order]
+        self.starts = np.searchsorted(self.node, np.arange(n + 1))
+        self.present = np.flatnonzero(np.diff(self.starts) > 0)
+        self.first = self.starts[self.present]
+        self.n = n
+        self.edge_end = triangles[:, [1, 2, 0]].ravel()[self.order]
+
+    def reduce(self, per_corner: np.ndarray, ufunc, empty: float) -> np.ndarray:
+        """``(n,)``: ``ufunc.reduceat`` of ``per_corner`` (in corner order) over each node."""
+        out = np.full(self.n, empty)
+        out[self.present] = ufunc.reduceat(per_corner, self.first)
+        return out
+
+    def per_node(self, per_triangle: np.ndarray, ufunc, empty: float = np.nan) -> np.ndarray:
+        """``(n,)``: ``ufunc`` reduced over each node's triangles of ``per_triangle (m,)``."""
+        return self.reduce(per_triangle[self.order // 3], ufunc, empty)
+
+    def incident(self, v: int) -> np.ndarray:
+        """The triangles of node ``v``."""
+        return self.order[self.starts[v]:self.starts[v + 1]] // 3
+
+
 def _spread_bits(v: np.ndarray) -> np.ndarray:
     """Interleave zeros between the 32 low bits of ``v (n,) uint64`` (bit i goes to bit 2i)."""
     v = v & np.uint64(0xFFFFFFFF)

@@ -13,6 +13,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from ..progress import Progress, as_progress
+from ..spacing import NodeSpacing
 from ..topology import boundary_edges_of, boundary_rings, rings_polygon
 from .adaptive import carve
 from .chetn import chetn_boundary
@@ -25,12 +26,14 @@ class Boundary:
     """``rings``: tuple of ``(k,) int64`` node-index arrays; ``polygon``: the shapely
     Polygon or MultiPolygon they bound (coordinates as given, not shifted). ``kept``: for a
     method that carves a triangulation, ``(m,) bool`` over its triangles (the water), else None.
-    ``isolated``: nodes such a method left in no triangle, since each of theirs crossed land."""
+    ``isolated``: nodes such a method left in no triangle, since each of theirs crossed land;
+    ``spacing``: the :class:`..spacing.NodeSpacing` it judged the triangles by, where it did."""
 
     rings: tuple
     polygon: object
     kept: Optional[np.ndarray] = None
     isolated: Optional[np.ndarray] = None
+    spacing: Optional[NodeSpacing] = None
 
     @property
     def nodes(self) -> np.ndarray:
@@ -59,7 +62,7 @@ def detect_boundary(xy: np.ndarray, method: str = "chetn", progress: Optional[Pr
     ``"chetn"``: the paper's tracing (one ring). ``"adaptive"``: carved from the Delaunay
     ``triangulation`` of ``xy`` (made here when not given), with islands and separate water
     bodies; ``tightness`` is its one knob; ``nearest``: the nearest nodes of ``xy`` in the
-    canonical spatial order, where already found (see :func:`adaptive.nearest_nodes`). The
+    canonical spatial order, where already found (see :func:`..spacing.nearest_nodes`). The
     polygon is built on ``polygon_xyz (n, 2 or 3)`` (default ``xy``): the same points in other
     coordinates, such as unshifted and with their z.
     """
@@ -77,9 +80,9 @@ def detect_boundary(xy: np.ndarray, method: str = "chetn", progress: Optional[Pr
 
         triangulation = triangulate(xy)
     triangles, neighbours = triangulation.triangles, triangulation.neighbours
-    details: dict = {}
-    kept = carve(xy, triangles, tightness=tightness, progress=progress, neighbours=neighbours, nearest=nearest,
-                 details=details)
+    carving = carve(xy, triangles, tightness=tightness, progress=progress, neighbours=neighbours, nearest=nearest)
+    kept = carving.keep
     rings = boundary_rings(xy, triangles[kept], boundary_edges_of(triangles, neighbours, kept))
     boundary = boundary_from_rings(polygon_xyz, rings)
-    return Boundary(rings=boundary.rings, polygon=boundary.polygon, kept=kept, isolated=details["isolated"])
+    return Boundary(rings=boundary.rings, polygon=boundary.polygon, kept=kept, isolated=carving.isolated,
+                    spacing=carving.spacing)

@@ -18,6 +18,7 @@ import shapely
 
 from ..mesh import NO_ROW, Mesh, element_materials, quality_summary, triangle_quality
 from ..progress import Progress, as_progress
+from ..spacing import data_spacing
 from ..topology import boundary_rings, orient_counter_clockwise
 from .depths import DEPTH_METHODS, node_depths
 from .domain import drop_small_parts, embedded_lines, open_domain, resample_domain
@@ -70,18 +71,6 @@ class QualityOptions:
         if not (0 <= self.channel_elements <= 20) or int(self.channel_elements) != self.channel_elements:
             raise ValueError(f"CHANNEL_ELEMENTS must be a whole number from 0 (off) to 20, not "
                              f"{self.channel_elements!r}")
-
-
-def data_spacing(xy: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-    """``(n,)``: the local spacing of the soundings ``xy (n, 2)`` with their TIN ``triangles``:
-    the node spacing of the adaptive boundary (the distance to the next track on a survey
-    line, the local node spacing elsewhere)."""
-    from ..boundary.adaptive import node_spacings, triangle_shape
-
-    local = xy - 0.5 * (xy.min(axis=0) + xy.max(axis=0))
-    longest, radius, _ = triangle_shape(local, triangles)
-    _, _, spacing = node_spacings(local, triangles, longest, radius)
-    return spacing
 
 
 def _two_digits(value: float) -> float:

@@ -1,6 +1,8 @@
 """The adaptive boundary: islands, separate water bodies, narrow water, survey lines, no bow-ties,
 no dropped nodes."""
 
+from dataclasses import replace
+
 import numpy as np
 import pytest
 import shapely
@@ -8,7 +10,7 @@ import synthetic
 
 from automesh.core import find_boundary, generate_mesh
 from automesh.core.boundary import detect_boundary
-from automesh.core.boundary.adaptive import carve
+from automesh.core.boundary.adaptive import DEFAULT_THRESHOLDS, carve
 from automesh.core.topology import boundary_edges
 from automesh.core.triangulate import triangulate
 
@@ -107,7 +109,7 @@ def test_tightness_moves_the_boundary_and_is_checked(sample_xyz):
 def test_carve_keeps_a_node_in_every_triangle_set():
     xy = random_xyz(3000, seed=5)[:, :2]
     triangulation = triangulate(xy)
-    keep = carve(xy, triangulation.triangles, neighbours=triangulation.neighbours)
+    keep = carve(xy, triangulation.triangles, neighbours=triangulation.neighbours).keep
     used = np.unique(triangulation.triangles[keep])
     assert used.size == np.unique(triangulation.triangles).size
 
@@ -245,7 +247,7 @@ def test_a_levee_between_two_waters_is_opened_as_land(stagger):
     # across is 30-40 m away, more than the banks' 24 m, so only the chain of caps finds it.
     xy = _levee_between_two_waters(stagger)
     tri = triangulate(xy)
-    keep = carve(xy, tri.triangles, neighbours=tri.neighbours)
+    keep = carve(xy, tri.triangles, neighbours=tri.neighbours).keep
     centroid = xy[tri.triangles].mean(axis=1)
     on_levee = (centroid[:, 1] > 0) & (centroid[:, 1] < 24) & (centroid[:, 0] > 200) & (centroid[:, 0] < 2800)
     off = np.abs(centroid[:, 1] - 12)
@@ -262,7 +264,7 @@ def test_a_survey_of_close_tracks_is_no_levee():
     x, y = np.meshgrid(np.arange(0.0, 2000.0, 5.0), np.arange(0.0, 800.0, 40.0))
     xy = np.column_stack([x.ravel(), y.ravel()]) + rng.normal(0, 0.8, (x.size, 2))
     tri = triangulate(xy)
-    keep = carve(xy, tri.triangles, neighbours=tri.neighbours)
+    keep = carve(xy, tri.triangles, neighbours=tri.neighbours).keep
     centroid = xy[tri.triangles].mean(axis=1)
     inner = (centroid[:, 0] > 100) & (centroid[:, 0] < 1900) & (centroid[:, 1] > 60) & (centroid[:, 1] < 700)
     assert keep[inner].all()
@@ -330,7 +332,7 @@ def test_a_void_four_spacings_wide_in_a_regular_grid_is_an_island(jitter):
     assert mesh.dropped_rows.size == 0 and bow_ties(mesh) == 0
 
 
-def test_a_gap_in_survey_tracks_is_not_taken_for_an_island(monkeypatch):
+def test_a_gap_in_survey_tracks_is_not_taken_for_an_island():
     # Tracks 40 m apart, a sounding every 5 m, two neighbouring tracks broken for 80 m: between
     # survey tracks a void that size is no sign of land (the regular-scatter rule stays out).
     along = np.arange(0.0, 1000.0, 5.0)
@@ -338,9 +340,13 @@ def test_a_gap_in_survey_tracks_is_not_taken_for_an_island(monkeypatch):
     for k in (9, 10):
         tracks[k] = tracks[k][(along < 460.0) | (along > 540.0)]
     xy = np.vstack(tracks)
-    xyz = np.column_stack([xy, np.ones(xy.shape[0])])
-    assert domain(generate_mesh(xyz)).contains(shapely.Point(500.0, 380.0))
-    from automesh.core.boundary import adaptive
+    tri = triangulate(xy)
+    centre = xy.mean(axis=0)
 
-    monkeypatch.setattr(adaptive, "QUIET_NEAREST", 0.0)  # every node taken for a regular scatter's
-    assert not domain(generate_mesh(xyz)).contains(shapely.Point(500.0, 380.0))
+    def gap_is_water(thresholds) -> bool:
+        keep = carve(xy - centre, tri.triangles, neighbours=tri.neighbours, thresholds=thresholds).keep
+        return shapely.union_all(shapely.polygons(xy[tri.triangles[keep]])).contains(shapely.Point(500.0, 380.0))
+
+    assert gap_is_water(DEFAULT_THRESHOLDS)
+    every_node_regular = replace(DEFAULT_THRESHOLDS, islands=replace(DEFAULT_THRESHOLDS.islands, quiet_nearest=0.0))
+    assert not gap_is_water(every_node_regular)
