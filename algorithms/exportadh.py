@@ -18,6 +18,7 @@ from .base import AutoMeshAlgorithm
 from .layers import crs_for_core, read_open_boundaries, read_triangle_layer
 from .parameters import (
     MESH_FILE_FILTER,
+    OPEN_BOUNDARIES_HELP,
     add_adh_parameters,
     add_numbering_parameter,
     add_open_boundary_parameters,
@@ -58,9 +59,9 @@ class ExportAdh(AutoMeshAlgorithm):
         "elevation.</li><li>WATER_SURFACE: still-water elevation for the hotstart.</li>"
         "<li>NUMBERING: 0 = renumber the nodes for a small bandwidth (reverse Cuthill-McKee, default; "
         "the AdH ids then differ from the layer's n1, n2, n3), 1 = keep the layer's order.</li>"
-        "<li>OPEN_BOUNDARIES, SNAP_TOLERANCE, DURATION, TIME_STEP: the open boundaries (lines along the "
-        "mesh edge with a field <code>kind</code>: tide or inflow) and the run, as in <i>Generate mesh "
-        "from scatter set</i>.</li></ul>"
+        + OPEN_BOUNDARIES_HELP +
+        "<li>SNAP_TOLERANCE, DURATION, TIME_STEP: the snap tolerance of the lines and the run, as in "
+        "<i>Generate mesh from scatter set</i>.</li></ul>"
         "<h3>Outputs</h3><ul><li>OUTPUT: the mesh file, loaded as a mesh layer; HOTSTART, "
         "BOUNDARY_CONDITIONS and PRJ: the other files.</li></ul>"
     )

@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 
 from ..core import generate_mesh
-from ..core.open_boundaries import make_open_boundaries
+from ..core.open_boundaries import SNAP_EDGES, make_open_boundaries
 from ..core.remesh import quality_mesh
 from .adh_output import export_adh_files
 from .base import AutoMeshAlgorithm
@@ -20,6 +20,7 @@ from .layers import (
 )
 from .mesh_outputs import add_mesh_outputs, write_mesh_outputs
 from .parameters import (
+    OPEN_BOUNDARIES_HELP,
     QUALITY_HELP,
     SHORELINE_HELP,
     QualityParameterNames,
@@ -68,15 +69,9 @@ for dry nodes).</li>
 <li><b>Node numbering</b> (NUMBERING): 0 = small bandwidth for AdH's solver (reverse
 Cuthill-McKee; default: AdH does not renumber, and its run time follows the bandwidth); 1 = the
 input order of the points.</li>
-<li><b>Open boundaries</b> (OPEN_BOUNDARIES, optional): lines drawn along the mesh edge, each
-snapped to the run of boundary nodes it covers, with a text field <code>kind</code>:
-<code>tide</code> (fields <code>amplitude</code> m, <code>period</code> hours, default 12.42,
-<code>phase</code> degrees, <code>level</code> m, default WATER_SURFACE; or <code>series</code>, a
-CSV of time s, level m) written as NB OVH; <code>inflow</code> (field <code>discharge</code> m3/s,
-positive into the mesh, or <code>series</code>) written as NB VEL, the discharge over the string's
-length. Every other edge is a closed wall.</li>
-<li><b>Snap tolerance</b> (SNAP_TOLERANCE): how far from a line a boundary node may lie (m);
-0 = one boundary edge, which follows a graded boundary.</li>
+""" + OPEN_BOUNDARIES_HELP + """
+<li><b>Snap tolerance</b> (SNAP_TOLERANCE): how far from a line's ends a boundary node may lie (m);
+0 = """ + f"{SNAP_EDGES}" + """ boundary edges there, which follows a graded boundary.</li>
 <li><b>Duration</b> (DURATION, hours) and <b>time step</b> (TIME_STEP, seconds) of the AdH run.</li>
 </ul>
 """

@@ -25,6 +25,7 @@ from qgis.core import (
 )
 
 from ..core import crs as core_crs
+from ..core import open_boundaries
 from ..core.bulk import collector_paused
 from ..core.mesh import Mesh
 from ..core.progress import Cancelled, Progress
@@ -409,12 +410,9 @@ def read_breaklines(alg, parameters, target: QgsCoordinateReferenceSystem, conte
     return lines
 
 
-OPEN_BOUNDARY_FIELDS = ("kind", "name", "amplitude", "period", "phase", "level", "discharge", "series")
-
-
 def read_open_boundaries(alg, parameters, name: str, target: QgsCoordinateReferenceSystem, context):
     """``(lines, specs)`` of the open-boundary line layer ``name`` in ``target``: each line part
-    ``(p, 2)`` and a dict of its fields in OPEN_BOUNDARY_FIELDS (a relative ``series`` path is
+    ``(p, 2)`` and a dict of its fields in open_boundaries.FIELDS (a relative ``series`` path is
     taken from the layer's folder); ``([], [])`` when the parameter is empty."""
     source = alg.parameterAsSource(parameters, name, context)
     if source is None:
@@ -423,12 +421,11 @@ def read_open_boundaries(alg, parameters, name: str, target: QgsCoordinateRefere
         raise QgsProcessingException(f"the {name} layer must hold lines drawn along the mesh edge, "
                                      "not points or polygons (use 'Polygons to lines' on a polygon layer)")
     fields = source.fields()
-    present = {key: fields.lookupField(key) for key in OPEN_BOUNDARY_FIELDS if fields.lookupField(key) >= 0}
+    present = {key: fields.lookupField(key) for key in open_boundaries.FIELDS if fields.lookupField(key) >= 0}
     if "kind" not in present:
         raise QgsProcessingException(
-            f"the {name} layer needs a text field 'kind' (tide or inflow) and, for a tide, 'amplitude' (m) with "
-            "'period' (hours) and 'phase' (degrees), or 'series' (a CSV of time, level); for an inflow, "
-            "'discharge' (m3/s) or 'series'")
+            f"the {name} layer needs a text field 'kind' ({', '.join(open_boundaries.KINDS)}) and the fields "
+            "of each kind: " + "; ".join(open_boundaries.kinds_help().splitlines()))
     folder = None
     layer = alg.parameterAsVectorLayer(parameters, name, context)
     if layer is not None and layer.providerType() == "ogr":

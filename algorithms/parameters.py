@@ -14,6 +14,7 @@ from qgis.core import (
     QgsProcessingParameterNumber,
 )
 
+from ..core.open_boundaries import KINDS, SNAP_EDGES, kinds_help
 from . import compat
 
 # (core value, label) pairs; the index is the enum value scripts and models use: append, never renumber.
@@ -119,13 +120,24 @@ def numbering_choice(alg, parameters, context) -> str:
     return NUMBERING_OPTIONS[alg.parameterAsEnum(parameters, alg.NUMBERING, context)][0]
 
 
+def _open_boundaries_help() -> str:
+    kinds = "".join(f"<li><code>{line.split(':', 1)[0]}</code>:{line.split(':', 1)[1]}</li>"
+                    for line in kinds_help().splitlines())
+    return ("<li><b>Open boundaries</b> (OPEN_BOUNDARIES, optional): lines drawn along the mesh edge, each "
+            f"snapped to the run of boundary nodes it covers, with a text field <code>kind</code> ("
+            f"{', '.join(KINDS)}):<ul>{kinds}</ul>Every edge no line opens is a closed wall.</li>")
+
+
+OPEN_BOUNDARIES_HELP = _open_boundaries_help()
+
+
 def add_open_boundary_parameters(alg) -> None:
     """OPEN_BOUNDARIES (optional lines along the mesh edge), SNAP_TOLERANCE, DURATION, TIME_STEP."""
     alg.addParameter(QgsProcessingParameterFeatureSource(
-        alg.OPEN_BOUNDARIES, alg.tr("Open boundaries for AdH (lines along the mesh edge: tide, inflow)"),
+        alg.OPEN_BOUNDARIES, alg.tr("Open boundaries for AdH (lines along the mesh edge, field 'kind')"),
         [compat.SOURCE_LINE], optional=True))
     snap = QgsProcessingParameterNumber(
-        alg.SNAP_TOLERANCE, alg.tr("Snap tolerance of the open boundary lines (m; 0: one boundary edge)"),
+        alg.SNAP_TOLERANCE, alg.tr(f"Snap tolerance of the open boundary lines (m; 0: {SNAP_EDGES} boundary edges)"),
         type=compat.NUMBER_DOUBLE, defaultValue=0.0, minValue=0.0)
     duration = QgsProcessingParameterNumber(
         alg.DURATION, alg.tr("Duration of the AdH run (hours)"), type=compat.NUMBER_DOUBLE, defaultValue=1.0,

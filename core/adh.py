@@ -22,7 +22,7 @@ import numpy as np
 
 from .bulk import collector_paused, text_rows
 from .mesh import Mesh
-from .open_boundaries import OpenBoundary
+from .open_boundaries import KINDS, Kind, OpenBoundary
 from .topology import boundary_rings, signed_areas
 
 MIN_ELEMENT_AREA = 1e-6  # AdH: "Improperly numbered triangle" below this (coordinate units squared)
@@ -187,6 +187,7 @@ def write(path, mesh: Mesh, *, water_surface: float = 0.0, name: Optional[str] =
     if not (duration_s > 0 and time_step > 0 and np.isfinite(duration_s) and np.isfinite(time_step)):
         raise ValueError("the run duration and the time step must be positive numbers of seconds")
     for boundary in open_boundaries:
+        _opening(boundary)
         if boundary.nodes.size < 2 or boundary.nodes.min() < 0 or boundary.nodes.max() >= mesh.nodes.shape[0]:
             raise ValueError(f"open boundary {boundary.name!r} must list at least two nodes of the mesh")
     paths = adh_paths(path)
@@ -312,6 +313,17 @@ def hotstart_lines(mesh: Mesh, water_surface: float = 0.0) -> Iterable[str]:
     yield "ENDDS\n"
 
 
+def _opening(boundary: OpenBoundary) -> Kind:
+    """The kind of an open boundary, which must open its edge string: a string no card uses
+    stops AdH at the first time step."""
+    kind = KINDS.get(boundary.kind)
+    if kind is None or not kind.opens:
+        opening = ", ".join(name for name, k in KINDS.items() if k.opens)
+        raise ValueError(f"open boundary {boundary.name!r} is of kind {boundary.kind!r}, which opens no edge; "
+                         f"an open boundary is one of {opening} (every other edge is a wall without a string)")
+    return kind
+
+
 def bc_lines(mesh: Mesh, open_boundaries: Sequence[OpenBoundary] = (), *, duration_s: float = 3600.0,
              time_step: float = 10.0, manning: float = 0.025, title: str = "AutoMesh") -> List[str]:
     """The ``.bc`` file by AdH 4.31's rules (docs/adh-format.md): every material id from 1 to the
@@ -331,28 +343,23 @@ def bc_lines(mesh: Mesh, open_boundaries: Sequence[OpenBoundary] = (), *, durati
         f"! Material strings: AdH makes every id from 1 to {top} a material; material first, then its string.\n",
     ]
     out += [f"MTS {m} {m}\n" for m in range(1, top + 1)]
-    # Series ids: 1 output times, 2 time steps, then a zero series for tide velocities and one
-    # per open boundary.
+    # Series ids: 1 output times, 2 time steps, then a zero series for the velocities of the
+    # kinds that set a level, and one per open boundary.
+    kinds = [_opening(boundary) for boundary in open_boundaries]
     cards, series = [], []
     next_series = 3
     zero_series = None
-    if any(b.kind == "tide" for b in open_boundaries):
+    if any(kind.zero_velocities for kind in kinds):
         zero_series, next_series = next_series, next_series + 1
         series.append((zero_series, "zero velocity for the tides", np.array([[0.0, 0.0], [end, 0.0]])))
-    for k, boundary in enumerate(open_boundaries):
+    for k, (boundary, kind) in enumerate(zip(open_boundaries, kinds)):
         string = top + 1 + k
         ids = (boundary.nodes + 1).tolist()
         out.append(f"! string {string}: {boundary.kind} '{_safe_name(boundary.name)}', {len(ids)} nodes\n")
         out += [f"EGS {a} {b} {string}\n" for a, b in zip(ids[:-1], ids[1:])]
-        if boundary.kind == "tide":
-            cards.append(f"NB OVH {string} {zero_series} {zero_series} {next_series}\n")
-            series.append((next_series, f"water level (m) of the tide on string {string}", boundary.series))
-        else:
-            length = boundary.length(mesh)
-            cards.append(f"NB VEL {string} {next_series}\n")
-            unit = np.column_stack([boundary.series[:, 0], boundary.series[:, 1] / length])
-            series.append((next_series, f"unit discharge (m^2/s, + into the mesh) on string {string}: "
-                                        f"the discharge over its {length:.1f} m", unit))
+        card, (label, values) = kind.card(boundary, mesh, string, next_series, zero_series)
+        cards.append(card)
+        series.append((next_series, label, values))
         next_series += 1
     out.append("! Material properties, per material id.\n")
     for m in range(1, top + 1):

@@ -1,10 +1,11 @@
 """Open boundaries of an AdH run: lines the user draws along the mesh edge, snapped to a run of
 boundary-ring nodes, with the kind of condition and its time series.
 
-Two kinds, as they ran in AdH 4.31 (see the project's docs/adh-format.md): a ``tide`` (a water
-level series on the edge, written ``NB OVH`` with zero-velocity series) and an ``inflow`` (a
-discharge, written ``NB VEL`` as unit discharge: the total over the string's length). Every other
-edge is a wall, which AdH closes without any card.
+Every kind lives in one table, :data:`KINDS`: the fields a line of it reads, how its series is
+made, and how the ``.bc`` writer opens its edge string (see the project's docs/adh-format.md:
+each way was run in AdH 4.31). The adapter's field list (:data:`FIELDS`) and the help text
+(:func:`kinds_help`) are read from it; a kind not in it is refused. Every edge no line opens is
+a wall, which AdH closes without any card.
 """
 
 from __future__ import annotations
@@ -13,24 +14,25 @@ import csv
 import math
 from dataclasses import dataclass
 from pathlib import Path
-from typing import List, Optional, Sequence
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 import shapely
 
 from .mesh import Mesh
 
-KINDS = ("tide", "inflow")
 M2_PERIOD_HOURS = 12.4206  # the principal lunar semi-diurnal tide
 TIDE_SAMPLES_PER_PERIOD = 48  # a tide series point every period / 48 (15.5 minutes for M2)
+SNAP_EDGES = 2  # without a snap tolerance, a line's ends snap to a ring node within this many of its boundary edges
 
 
 @dataclass(frozen=True)
 class OpenBoundary:
-    """``kind`` (``"tide"`` or ``"inflow"``); ``nodes (k,) int64``: mesh nodes along the boundary,
-    k >= 2, consecutive ones joined by a boundary edge, in the direction the elements run their
-    edges (the mesh on the left); ``series (s, 2)``: time (s) and value: the water level (m) of
-    a tide, the total discharge (m^3/s, positive into the mesh) of an inflow; ``name``."""
+    """``kind`` (a key of :data:`KINDS` that opens its edges); ``nodes (k,) int64``: mesh nodes
+    along the boundary, k >= 2, consecutive ones joined by a boundary edge, in the direction the
+    elements run their edges (the mesh on the left); ``series (s, 2)``: time (s) and the value
+    its kind states (the water level (m) of a tide, the total discharge (m^3/s, positive into
+    the mesh) of an inflow); ``name``."""
 
     kind: str
     nodes: np.ndarray
@@ -102,7 +104,7 @@ def snap_to_boundary(mesh: Mesh, line: np.ndarray, tolerance: float = 0.0) -> np
 
     The run goes from the ring node nearest the line's first vertex to the one nearest its last,
     the way round the ring that stays closer to the line. The two ends must lie within
-    ``tolerance`` of a ring node, or, for 0, within two boundary edges there (so a line drawn by
+    ``tolerance`` of a ring node, or, for 0, within SNAP_EDGES boundary edges there (so a line drawn by
     eye along a graded boundary snaps to it); of several rings, the nearest one is taken.
     """
     line = np.asarray(line, dtype=np.float64)[:, :2]
@@ -111,7 +113,7 @@ def snap_to_boundary(mesh: Mesh, line: np.ndarray, tolerance: float = 0.0) -> np
     for ring in mesh.rings:
         xy = mesh.nodes[ring, :2]
         edges = np.hypot(*(np.roll(xy, -1, axis=0) - xy).T)  # edge i runs from node i to i + 1
-        reach = np.full(ring.size, float(tolerance)) if tolerance > 0 else 2.0 * np.maximum(edges, np.roll(edges, 1))
+        reach = np.full(ring.size, float(tolerance)) if tolerance > 0 else SNAP_EDGES * np.maximum(edges, np.roll(edges, 1))
         ends = []
         for vertex in (line[0], line[-1]):
             distance = np.hypot(*(xy - vertex).T)
@@ -129,64 +131,141 @@ def snap_to_boundary(mesh: Mesh, line: np.ndarray, tolerance: float = 0.0) -> np
         if best is None or score < best[0]:
             best = (score, ring[run], run is forward)
     if best is None:
-        raise ValueError("an OPEN_BOUNDARIES line does not start and end near the mesh boundary (within two boundary "
-                         "edges of different boundary nodes); draw it along the mesh edge, or give a larger snap "
-                         "tolerance")
+        raise ValueError(f"an OPEN_BOUNDARIES line does not start and end near the mesh boundary (within {SNAP_EDGES} "
+                         "boundary edges of different boundary nodes); draw it along the mesh edge, or give a larger "
+                         "snap tolerance")
     _, nodes, with_ring = best
     # Rings run clockwise round the mesh; its elements run their boundary edges the other way.
     return nodes[::-1].copy() if with_ring else nodes.copy()
+
+
+class _Numbers:
+    """The numeric fields of one line's ``spec``, read with errors that name the line."""
+
+    def __init__(self, spec: dict, number: int, kind: str) -> None:
+        self.spec, self.where = spec, f"line {number} ({kind})"
+
+    def get(self, key: str, default=None):
+        value = self.spec.get(key)
+        if value is None or (isinstance(value, str) and not value.strip()):
+            return default
+        try:
+            return float(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"{self.where}: the {key} {value!r} is not a number") from None
+
+
+def _tide(numbers: _Numbers, duration_s: float, water_surface: float) -> np.ndarray:
+    amplitude = numbers.get("amplitude")
+    if amplitude is None:
+        raise ValueError(f"{numbers.where} has neither an amplitude nor a series; give the tide's amplitude in "
+                         "metres (field 'amplitude') or a CSV series of time, level (field 'series')")
+    return tide_series(amplitude, numbers.get("period", M2_PERIOD_HOURS), numbers.get("phase", 0.0),
+                       numbers.get("level", water_surface), duration_s)
+
+
+def _inflow(numbers: _Numbers, duration_s: float, water_surface: float) -> np.ndarray:
+    discharge = numbers.get("discharge")
+    if discharge is None:
+        raise ValueError(f"{numbers.where} has neither a discharge nor a series; give the inflow in m3/s "
+                         "(field 'discharge') or a CSV series of time, discharge (field 'series')")
+    return constant_series(discharge, duration_s)
+
+
+def _tide_card(boundary: OpenBoundary, mesh: Mesh, string: int, series: int, zero: Optional[int]):
+    return (f"NB OVH {string} {zero} {zero} {series}\n",
+            (f"water level (m) of the tide on string {string}", boundary.series))
+
+
+def _inflow_card(boundary: OpenBoundary, mesh: Mesh, string: int, series: int, zero: Optional[int]):
+    length = boundary.length(mesh)
+    unit = np.column_stack([boundary.series[:, 0], boundary.series[:, 1] / length])
+    return (f"NB VEL {string} {series}\n",
+            (f"unit discharge (m^2/s, + into the mesh) on string {string}: the discharge over its {length:.1f} m", unit))
+
+
+@dataclass(frozen=True)
+class Kind:
+    """One kind of open boundary. ``fields``: (field, what it holds) of a line of it, besides
+    ``kind``, ``name`` and ``series`` (a CSV of time in s and the value); ``value``: what its
+    series holds; ``written_as``: its ``.bc`` card, for the help text. ``series(numbers,
+    duration_s, water_surface)`` makes its series from the fields (a line with ``series``
+    reads the CSV instead); ``card(boundary, mesh, string, series id, zero-velocity series id)``
+    gives its card line and its series entry ``(label, (s, 2) values)``. A wall has neither: it
+    is what every edge no line opens is."""
+
+    name: str
+    value: str
+    fields: Tuple[Tuple[str, str], ...]
+    written_as: str
+    series: Optional[Callable[[_Numbers, float, float], np.ndarray]] = None
+    card: Optional[Callable] = None
+    zero_velocities: bool = False
+
+    @property
+    def opens(self) -> bool:
+        return self.card is not None
+
+
+KINDS: Dict[str, Kind] = {kind.name: kind for kind in (
+    Kind("tide", "water level (m)",
+         (("amplitude", "m"), ("period", f"hours, default {round(M2_PERIOD_HOURS, 2):g}: M2"),
+          ("phase", "degrees, default 0"), ("level", "m, default WATER_SURFACE")),
+         "NB OVH <string> <zero> <zero> <level series>: the water level, zero velocities; a sine is sampled every "
+         f"period / {TIDE_SAMPLES_PER_PERIOD}", _tide, _tide_card, zero_velocities=True),
+    Kind("inflow", "discharge (m3/s, positive into the mesh)", (("discharge", "m3/s, positive into the mesh"),),
+         "NB VEL <string> <series>: unit discharge, the discharge over the string's length (m2/s)", _inflow,
+         _inflow_card),
+    Kind("wall", "", (), "nothing: a closed wall, as every edge no line covers"),
+)}
+FIELDS = ("kind", "name", *dict.fromkeys(f for kind in KINDS.values() for f, _ in kind.fields), "series")
+
+
+def kinds_help() -> str:
+    """One line per kind: its fields and how it is written, for help texts."""
+    lines = []
+    for kind in KINDS.values():
+        fields = ", ".join(f"'{name}' ({what})" for name, what in kind.fields)
+        reads = f"{fields}, or 'series' (a CSV of time s, {kind.value})" if kind.fields else "no field"
+        lines.append(f"{kind.name}: {reads}; written as {kind.written_as}")
+    return "\n".join(lines)
+
+
+def kind_of(spec: dict, number: int) -> Kind:
+    """The :class:`Kind` of line ``number``'s ``spec``; a clear error for a missing or unknown one."""
+    name = str(spec.get("kind") or "").strip().lower()
+    if name not in KINDS:
+        given = f"the kind {spec.get('kind')!r}" if name else "no kind"
+        raise ValueError(f"line {number} of OPEN_BOUNDARIES has {given}; set its field 'kind' to one of "
+                         f"{', '.join(KINDS)}")
+    return KINDS[name]
 
 
 def make_open_boundaries(mesh: Mesh, lines: Sequence[np.ndarray], specs: Sequence[dict], *,
                          tolerance: float = 0.0, duration_s: float = 3600.0,
                          water_surface: float = 0.0) -> List[OpenBoundary]:
     """The open boundaries of ``lines`` (``(p, 2)`` each, in the mesh's CRS) with their ``specs``
-    (one dict per line: ``kind`` and, for a tide, ``amplitude`` (m), ``period`` (h, default M2),
-    ``phase`` (degrees), ``level`` (m, default ``water_surface``) or ``series`` (a CSV path); for
-    an inflow ``discharge`` (m^3/s) or ``series``). Lines of another kind are walls and are left
-    out. Two lines may not cover the same boundary edge."""
+    (one dict per line: ``kind``, a key of :data:`KINDS`, and the fields that kind reads, or
+    ``series`` (a CSV path); ``name``). Walls are left out: AdH closes every edge no card opens.
+    Two lines may not cover the same boundary edge."""
     boundaries: List[OpenBoundary] = []
     taken = {}
     for number, (line, spec) in enumerate(zip(lines, specs), start=1):
-        kind = str(spec.get("kind") or "").strip().lower()
-        if kind not in KINDS:
+        kind = kind_of(spec, number)
+        if not kind.opens:
             continue
-        label = spec.get("name") or f"{kind}_{number}"
+        label = spec.get("name") or f"{kind.name}_{number}"
         try:
             nodes = snap_to_boundary(mesh, line, tolerance)
         except ValueError as error:
-            raise ValueError(f"line {number} ({kind}): {error}") from None
+            raise ValueError(f"line {number} ({kind.name}): {error}") from None
         for a, b in zip(nodes[:-1].tolist(), nodes[1:].tolist()):
             edge = (min(a, b), max(a, b))
             if edge in taken:
                 raise ValueError(f"lines {taken[edge]} and {number} of OPEN_BOUNDARIES both cover the boundary edge "
                                  f"between nodes {a + 1} and {b + 1}; an edge takes one condition: shorten one line")
             taken[edge] = number
-        boundaries.append(OpenBoundary(kind, nodes, _series(kind, spec, number, duration_s, water_surface), label))
+        series = read_series(spec["series"], duration_s) if spec.get("series") else \
+            kind.series(_Numbers(spec, number, kind.name), duration_s, water_surface)
+        boundaries.append(OpenBoundary(kind.name, nodes, series, label))
     return boundaries
-
-
-def _series(kind: str, spec: dict, number: int, duration_s: float, water_surface: float) -> np.ndarray:
-    def number_of(key: str, default=None):
-        value = spec.get(key)
-        if value is None or (isinstance(value, str) and not value.strip()):
-            return default
-        try:
-            return float(value)
-        except (TypeError, ValueError):
-            raise ValueError(f"line {number} ({kind}): the {key} {value!r} is not a number") from None
-
-    if spec.get("series"):
-        return read_series(spec["series"], duration_s)
-    if kind == "tide":
-        amplitude = number_of("amplitude")
-        if amplitude is None:
-            raise ValueError(f"line {number} (tide) has neither an amplitude nor a series; give the tide's "
-                             "amplitude in metres (field 'amplitude') or a CSV series of time, level (field 'series')")
-        return tide_series(amplitude, number_of("period", M2_PERIOD_HOURS), number_of("phase", 0.0),
-                           number_of("level", water_surface), duration_s)
-    discharge = number_of("discharge")
-    if discharge is None:
-        raise ValueError(f"line {number} (inflow) has neither a discharge nor a series; give the inflow in m3/s "
-                         "(field 'discharge') or a CSV series of time, discharge (field 'series')")
-    return constant_series(discharge, duration_s)

@@ -110,7 +110,31 @@ def test_bad_open_boundaries_say_what_to_do(harbour):
         make_open_boundaries(harbour, [sea], [{"kind": "inflow"}])
     with pytest.raises(ValueError, match="both cover the boundary edge"):
         make_open_boundaries(harbour, [sea, sea], [{"kind": "tide", "amplitude": 1.0}] * 2)
-    assert make_open_boundaries(harbour, [sea], [{"kind": "wall"}]) == [], "any other kind is a wall"
+    assert make_open_boundaries(harbour, [sea], [{"kind": "wall"}]) == [], "a wall opens no edge"
+    for kind in ("tidee", None, ""):
+        with pytest.raises(ValueError, match="line 1 of OPEN_BOUNDARIES has .*; set its field 'kind' to one of "
+                                             "tide, inflow, wall"):
+            make_open_boundaries(harbour, [sea], [{"kind": kind, "amplitude": 1.0}])
+
+
+def test_an_open_boundary_of_a_kind_that_opens_nothing_is_refused_before_any_file(harbour, tmp_path):
+    from automesh.core.open_boundaries import OpenBoundary
+
+    ring = harbour.rings[0]
+    for kind in ("wall", "outflow"):
+        boundary = OpenBoundary(kind, ring[:5], np.array([[0.0, 1.0], [3600.0, 1.0]]), "x")
+        with pytest.raises(ValueError, match=f"of kind '{kind}', which opens no edge"):
+            adh.write(tmp_path / "run.2dm", harbour, open_boundaries=[boundary])
+        assert not list(tmp_path.iterdir())
+
+
+def test_every_kind_of_the_table_reaches_the_help_and_the_adapter_fields():
+    from automesh.core.open_boundaries import FIELDS, KINDS, kinds_help
+
+    text = kinds_help()
+    for kind in KINDS.values():
+        assert kind.name in text and kind.written_as in text
+        assert all(name in FIELDS for name, _ in kind.fields)
 
 
 def test_a_series_file_is_read_and_checked(tmp_path):
