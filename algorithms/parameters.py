@@ -313,9 +313,6 @@ def check_breaklines_engine(alg, parameters, context):
     """``(ok, message)``: breaklines with NODES=0 need PythonCDT."""
     if not parameters.get(alg.BREAKLINES) or quality_choice(alg, parameters, context) is not None:
         return True, ""
-    from ..core.engine import INSTALL_HINT, pythoncdt_version
+    from ..core.engine import BREAKLINES_NEED_PYTHONCDT, pythoncdt_version
 
-    if pythoncdt_version():
-        return True, ""
-    return False, (f"BREAKLINES with NODES=0 need PythonCDT, which is not installed: {INSTALL_HINT} "
-                   "(into QGIS's Python), or use NODES=1 (Gmsh)")
+    return (True, "") if pythoncdt_version() else (False, BREAKLINES_NEED_PYTHONCDT)

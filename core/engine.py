@@ -16,6 +16,8 @@ import numpy as np
 
 ENGINES = ("auto", "pythoncdt", "qhull")
 INSTALL_HINT = "pip install pythoncdt"  # into QGIS's Python (OSGeo4W shell, or the QGIS Python console's pip)
+BREAKLINES_NEED_PYTHONCDT = ("BREAKLINES in a soundings-as-nodes mesh (NODES=0) need PythonCDT, which is not "
+                             f"installed: {INSTALL_HINT} (into QGIS's Python), or use NODES=1 (Gmsh)")
 
 
 def pythoncdt_version() -> Optional[str]:
@@ -36,6 +38,12 @@ def resolve(engine: str = "auto") -> str:
     if engine == "pythoncdt" and not pythoncdt_version():
         raise ValueError(f"the PythonCDT engine is not installed; install it with: {INSTALL_HINT}")
     return engine
+
+
+def require_constraints(engine: str) -> None:
+    """A ``ValueError`` saying how to get PythonCDT when ``engine`` cannot constrain edges."""
+    if resolve(engine) != "pythoncdt":
+        raise ValueError(BREAKLINES_NEED_PYTHONCDT)
 
 
 def describe(engine: str) -> str:
@@ -62,46 +70,54 @@ def delaunay(points: np.ndarray, engine: str) -> Tuple[np.ndarray, np.ndarray]:
 
 
 def _pythoncdt(points: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    try:
+        triangles, neighbours, _ = _cdt(points)
+    except RuntimeError as error:
+        raise ValueError(f"the triangulation failed ({str(error).splitlines()[0]}); check the coordinates") from None
+    return triangles, neighbours
+
+
+def _cdt(points: np.ndarray, edges: Optional[np.ndarray] = None, inside_rings: bool = False):
+    """``(triangles, neighbours, the CDT triangulation)``: PythonCDT's (constrained, where
+    ``edges`` are given) Delaunay triangulation of ``points``, its outside erased (with
+    ``inside_rings``: all but what the edges enclose). Raises CDT's ``RuntimeError``."""
     import pythoncdt as cdt
 
     # AUTO reorders the points by a KD-tree of their positions: deterministic for the canonical
     # order the caller gives, and faster than inserting them as given (1.3 s against 2.2 s at 1M).
-    triangulation = cdt.Triangulation(cdt.VertexInsertionOrder.AUTO,
-                                      cdt.IntersectingConstraintEdges.NOT_ALLOWED, 0.0)
-    try:
-        triangulation.insert_vertices(np.ascontiguousarray(points, dtype=np.float64))
+    crossing = cdt.IntersectingConstraintEdges.NOT_ALLOWED if edges is None else \
+        cdt.IntersectingConstraintEdges.TRY_RESOLVE
+    triangulation = cdt.Triangulation(cdt.VertexInsertionOrder.AUTO, crossing, 0.0)
+    triangulation.insert_vertices(np.ascontiguousarray(points, dtype=np.float64))
+    if edges is not None:
+        triangulation.insert_edges(np.ascontiguousarray(edges, dtype=np.uint32))
+    if inside_rings:
+        triangulation.erase_outer_triangles_and_holes()
+    else:
         triangulation.erase_super_triangle()
-    except RuntimeError as error:
-        raise ValueError(f"the triangulation failed ({str(error).splitlines()[0]}); check the coordinates") from None
     table = triangulation.triangles_array(copy=False)
-    triangles = table["vertices"].astype(np.int64)
+    triangles = table["vertices"].astype(np.int64)  # counter-clockwise
     # Read as int32, CDT's NO_NEIGHBOR (the largest uint32) is -1 already; CDT's neighbour k lies
     # across edge (k, k+1), which is opposite corner k+2.
     neighbours = table["neighbors"].view(np.int32)[:, [1, 2, 0]].astype(np.int64)
-    return triangles, neighbours
+    return triangles, neighbours, triangulation
 
 
-def constrained_delaunay(points: np.ndarray, edges: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+def constrained_delaunay(points: np.ndarray, edges: np.ndarray, *, inside_rings: bool = False,
+                         what: str = "the breaklines") -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(triangles (m, 3), neighbours (m, 3), points (n', 2))``: PythonCDT's constrained
     Delaunay triangulation of ``points (n, 2)`` (distinct, centred) in which every edge of
-    ``edges (e, 2)`` (indices) is a chain of triangle edges. Where constrained edges cross, or
-    one runs through a point, CDT splits them: the points it adds follow the given ones."""
+    ``edges (e, 2)`` (indices) is a chain of triangle edges (``inside_rings``: only the
+    triangles the edges enclose, the edges being closed rings). Where constrained edges cross,
+    or one runs through a point, CDT splits them: the points it adds follow the given ones.
+    ``what`` the edges are, for the error message."""
     if not pythoncdt_version():
-        raise ValueError(f"breaklines in a soundings-as-nodes mesh (NODES=0) need PythonCDT, which is not "
-                         f"installed; install it with: {INSTALL_HINT} (or use NODES=1 with Gmsh)")
-    import pythoncdt as cdt
-
-    triangulation = cdt.Triangulation(cdt.VertexInsertionOrder.AUTO, cdt.IntersectingConstraintEdges.TRY_RESOLVE, 0.0)
+        raise ValueError(BREAKLINES_NEED_PYTHONCDT)
     try:
-        triangulation.insert_vertices(np.ascontiguousarray(points, dtype=np.float64))
-        triangulation.insert_edges(np.ascontiguousarray(edges, dtype=np.uint32))
-        triangulation.erase_super_triangle()
+        triangles, neighbours, triangulation = _cdt(points, edges, inside_rings)
     except RuntimeError as error:
-        raise ValueError(f"the constrained triangulation failed ({str(error).splitlines()[0]}); check the "
-                         "breaklines for vertices that (nearly) coincide") from None
-    table = triangulation.triangles_array(copy=False)
-    triangles = table["vertices"].astype(np.int64)
-    neighbours = table["neighbors"].view(np.int32)[:, [1, 2, 0]].astype(np.int64)
+        raise ValueError(f"the constrained triangulation failed ({str(error).splitlines()[0]}); check "
+                         f"{what} for vertices that (nearly) coincide") from None
     table = triangulation.vertices_array(copy=True)
     vertices = np.column_stack([table["x"], table["y"]]).astype(np.float64)
     return triangles, neighbours, vertices

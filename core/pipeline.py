@@ -113,13 +113,6 @@ def _set_aside_on_land(scatter: sc.ScatterSet, shoreline: Optional[Shoreline]) -
                          dropped_reasons=scatter.dropped_reasons + (sc.ON_LAND,) * int(dry.sum()), crs=scatter.crs)
 
 
-def _require_constraints(engine: str) -> None:
-    """A ``ValueError`` saying how to get PythonCDT when the engine cannot constrain edges."""
-    if engines.resolve(engine) != "pythoncdt":
-        raise ValueError(f"breaklines in a soundings-as-nodes mesh (NODES=0) need PythonCDT; install it with: "
-                         f"{engines.INSTALL_HINT} (or use NODES=1 with Gmsh)")
-
-
 def _with_breaklines(scatter: sc.ScatterSet, meshed: np.ndarray, breaklines, engine: str) -> tuple:
     """``(scatter, meshed, edges (e, 2) or None)``: the breaklines' vertices added to the scatter
     set after its input rows (a vertex within 1e-6 of the extent of a node is that node), their
@@ -128,7 +121,7 @@ def _with_breaklines(scatter: sc.ScatterSet, meshed: np.ndarray, breaklines, eng
     lines = noded_lines(check_lines(breaklines))
     if not lines:
         return scatter, meshed, None
-    _require_constraints(engine)
+    engines.require_constraints(engine)
     xy = scatter.xyz[meshed, :2]
     tree = cKDTree(xy)
     typical = float(np.median(tree.query(xy, k=2, workers=-1)[0][:, 1]))
@@ -259,7 +252,7 @@ def generate_mesh(xyz, *, boundary_method: str = "adaptive", filter: str = "cent
     meshed = _in_spatial_order(scatter)
     with_shoreline = shoreline is not None and shoreline.given
     if breaklines:
-        _require_constraints(engine)  # before the long steps
+        engines.require_constraints(engine)  # before the long steps
     if boundary_method == "chetn":
         found = _detect(scatter.xyz[meshed], boundary_method, tightness, progress.step(0.02, 0.7))
         progress.report(0.7, f"boundary: {found.nodes.size} boundary nodes")

@@ -313,7 +313,7 @@ def _cell_mesh(grid: Grid, mask: WetMask, polygon, stride: int, cell: float, tra
                progress: Progress) -> Mesh:
     """The wet cell centres (every ``stride``-th) and the rings' vertices as nodes, triangulated
     inside the rings."""
-    from .engine import pythoncdt_version, resolve
+    from .engine import constrained_delaunay, pythoncdt_version, resolve
     from .triangulate import centre_of, triangulate
 
     forward, back = transforms
@@ -329,21 +329,12 @@ def _cell_mesh(grid: Grid, mask: WetMask, polygon, stride: int, cell: float, tra
     z = np.concatenate([ring_z, mask.values[r, c]])
     progress.report(0.1, f"{centres.shape[0]} cell centres and {ring_xy.shape[0]} ring vertices")
     if resolve(engine) == "pythoncdt":
-        import pythoncdt as cdt
-
         centre = centre_of(xy)
-        triangulation = cdt.Triangulation(cdt.VertexInsertionOrder.AUTO, cdt.IntersectingConstraintEdges.TRY_RESOLVE, 0.0)
-        triangulation.insert_vertices(np.ascontiguousarray(xy - centre))
-        triangulation.insert_edges(np.ascontiguousarray(ring_edges, dtype=np.uint32))
-        triangulation.erase_outer_triangles_and_holes()
-        table = triangulation.triangles_array(copy=False)
-        triangles = table["vertices"].astype(np.int64)  # counter-clockwise
-        # CDT's neighbour k lies across edge (k, k+1), opposite corner k+2; none is -1 as int32.
-        neighbours = table["neighbors"].view(np.int32)[:, [1, 2, 0]].astype(np.int64)
+        triangles, neighbours, vertices = constrained_delaunay(xy - centre, ring_edges, inside_rings=True,
+                                                               what="the raster's wet cells")
         keep = np.ones(triangles.shape[0], dtype=bool)
-        vertices = triangulation.vertices_array(copy=True)
-        if len(vertices) > xy.shape[0]:  # rings never cross; a split would only come from rounding
-            extra = np.column_stack([vertices["x"], vertices["y"]])[xy.shape[0]:] + centre
+        if vertices.shape[0] > xy.shape[0]:  # rings never cross; a split would only come from rounding
+            extra = vertices[xy.shape[0]:] + centre
             xy = np.vstack([xy, extra])
             z = np.concatenate([z, grid.sample(back(extra), mask.wet)])
         how = f"PythonCDT {pythoncdt_version()}, constrained by the rings"

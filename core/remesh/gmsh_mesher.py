@@ -23,7 +23,6 @@ import numpy as np
 import shapely
 
 from ..progress import Cancelled, Progress, as_progress
-from ..topology import signed_areas
 from .sizing import SizeField
 from .strips import joined, strips
 
@@ -94,13 +93,7 @@ def require_gmsh() -> str:
 def estimated_elements(size: SizeField, domain) -> float:
     """How many triangles ``size`` asks for over ``domain``: each background triangle whose
     centroid is in the water holds its area over that of an equilateral triangle of its size."""
-    corners = size.points[size.triangles]
-    centroid = corners.mean(axis=1)
-    shapely.prepare(domain)
-    wet = shapely.contains_xy(domain, centroid[:, 0], centroid[:, 1])
-    area = np.abs(signed_areas(size.points, size.triangles[wet]))
-    h = size.values[size.triangles[wet]].mean(axis=1)
-    return float((area / (0.25 * np.sqrt(3.0) * h * h)).sum())
+    return float(size.element_density(domain)[1].sum() / (0.25 * np.sqrt(3.0)))
 
 
 def _rings(domain, centre: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:

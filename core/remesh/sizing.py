@@ -62,6 +62,19 @@ class SizeField:
             out[~inside] = self.values[nearest]
         return out
 
+    def element_density(self, domain) -> Tuple[np.ndarray, np.ndarray]:
+        """``(centroid x (w,), weight (w,))`` of the background triangles whose centroid is in
+        ``domain``: each one's area over its mean size squared, which is proportional to the
+        elements it asks for (an equilateral triangle of size h has an area of sqrt(3)/4 h^2)."""
+        corners = self.points[self.triangles]
+        centroid = corners.mean(axis=1)
+        shapely.prepare(domain)
+        wet = shapely.contains_xy(domain, centroid[:, 0], centroid[:, 1])
+        a, b, c = corners[wet, 0], corners[wet, 1], corners[wet, 2]
+        area = 0.5 * np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+        h = self.values[self.triangles[wet]].mean(axis=1)
+        return centroid[wet, 0], area / (h * h)
+
 
 def ring_arrays(domain):
     """Every ring of ``domain`` as a closed ``(p + 1, 2)`` array (shells and holes)."""

@@ -30,15 +30,7 @@ SHIFT_TRIES = 10  # tries each way before a cut stays where it was
 def cut_positions(size: SizeField, domain, parts: int) -> List[float]:
     """The x of ``parts - 1`` cuts that share out the expected elements of ``domain`` evenly
     (the background triangles' centroids, weighted by area over the size squared)."""
-    corners = size.points[size.triangles]
-    centroid = corners.mean(axis=1)
-    shapely.prepare(domain)
-    wet = shapely.contains_xy(domain, centroid[:, 0], centroid[:, 1])
-    a, b, c = corners[wet, 0], corners[wet, 1], corners[wet, 2]
-    area = 0.5 * np.abs((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
-    h = size.values[size.triangles[wet]].mean(axis=1)
-    weight = area / (h * h)
-    x = centroid[wet, 0]
+    x, weight = size.element_density(domain)
     order = np.argsort(x)
     cumulative = np.cumsum(weight[order])
     if cumulative.size == 0 or cumulative[-1] <= 0:
