@@ -14,7 +14,10 @@ from qgis.core import (
     QgsProcessingParameterNumber,
 )
 
+from ..core import remesh
+from ..core.boundary.adaptive import TIGHTNESS_RANGE
 from ..core.open_boundaries import KINDS, SNAP_EDGES, kinds_help
+from ..core.remesh.domain import MIN_PART_ELEMENTS, OPENING_RADIUS
 from . import compat
 
 # (core value, label) pairs; the index is the enum value scripts and models use: append, never renumber.
@@ -56,7 +59,7 @@ def add_boundary_parameters(alg) -> None:
         defaultValue=DEFAULT_BOUNDARY_METHOD))
     tightness = QgsProcessingParameterNumber(
         alg.TIGHTNESS, alg.tr("Boundary tightness (adaptive method; below 1 tighter, above 1 looser)"),
-        type=compat.NUMBER_DOUBLE, defaultValue=1.0, minValue=0.2, maxValue=5.0)
+        type=compat.NUMBER_DOUBLE, defaultValue=1.0, minValue=TIGHTNESS_RANGE[0], maxValue=TIGHTNESS_RANGE[1])
     tightness.setFlags(tightness.flags() | compat.PARAMETER_ADVANCED)
     alg.addParameter(tightness)
 
@@ -173,7 +176,8 @@ DEPTH_METHOD_OPTIONS = (
 )
 
 
-QUALITY_HELP = """
+QUALITY_DEFAULTS = remesh.QualityOptions()
+QUALITY_HELP = f"""
 <li><b>Mesh nodes</b> (NODES): 0 = the soundings are the nodes (CHETN-VI-47, default); 1 = a quality
 mesh of the water domain at the element size asked for, each node's depth from the soundings
 (linear on their TIN where the mesh is finer than the data, the mean of the soundings round the
@@ -181,12 +185,14 @@ node where it is coarser). Needs Gmsh (<code>python3 -m pip install gmsh</code>)
 water feed the depths and are not dropped; the log says how many did.</li>
 <li><b>Element size</b> (ELEMENT_SIZE, m): 0 = the size that gives about as many nodes as soundings.</li>
 <li>Advanced, NODES=1 only: SIZE_MODE 0 = constant, 1 = the local spacing of the data, 2 = growing
-with the square root of depth; MIN_SIZE and MAX_SIZE (m; 0 = a fifth and ten times the element
-size, or the data's 1st and 99th percentile spacing); SHORE_SIZE (m; 0 = none); GRADING (0.25:
-neighbouring elements differ by at most about 25%); CHANNEL_ELEMENTS (3: at least three elements
-across every channel wider than three minimum sizes; 0 = off); DEPTH_METHOD 0 = automatic,
-1 = linear, 2 = mean. Water narrower than 0.7 MIN_SIZE and islands or water bodies smaller than
-four elements are left out and reported in the log.</li>
+with the square root of depth; MIN_SIZE and MAX_SIZE (m; 0 = {remesh.MIN_SIZE_FRACTION:g} and
+{remesh.MAX_SIZE_FACTOR:g} times the element size, or the data's 1st and 99th percentile spacing);
+SHORE_SIZE (m; 0 = none); GRADING ({QUALITY_DEFAULTS.grading:g}: neighbouring elements differ by at most
+about {100 * QUALITY_DEFAULTS.grading:.0f}%); CHANNEL_ELEMENTS ({QUALITY_DEFAULTS.channel_elements}: at
+least that many elements across every channel wider than that many minimum sizes; 0 = off);
+DEPTH_METHOD 0 = automatic, 1 = linear, 2 = mean. Water narrower than {2 * OPENING_RADIUS:g} MIN_SIZE
+and islands or water bodies smaller than {MIN_PART_ELEMENTS:g} elements are left out and reported in
+the log.</li>
 """
 
 
@@ -222,9 +228,11 @@ def add_quality_parameters(alg) -> None:
         QgsProcessingParameterNumber(alg.SHORE_SIZE, alg.tr("Element size at the shore (m; 0: no shore refinement)"),
                                      type=compat.NUMBER_DOUBLE, defaultValue=0.0, minValue=0.0),
         QgsProcessingParameterNumber(alg.GRADING, alg.tr("Grading: how much neighbouring elements may differ in size"),
-                                     type=compat.NUMBER_DOUBLE, defaultValue=0.25, minValue=0.05, maxValue=2.0),
+                                     type=compat.NUMBER_DOUBLE, defaultValue=QUALITY_DEFAULTS.grading,
+                                     minValue=remesh.GRADING_RANGE[0], maxValue=remesh.GRADING_RANGE[1]),
         QgsProcessingParameterNumber(alg.CHANNEL_ELEMENTS, alg.tr("Elements across channels (0: off)"),
-                                     type=compat.NUMBER_INTEGER, defaultValue=3, minValue=0, maxValue=20),
+                                     type=compat.NUMBER_INTEGER, defaultValue=QUALITY_DEFAULTS.channel_elements,
+                                     minValue=remesh.CHANNEL_ELEMENTS_RANGE[0], maxValue=remesh.CHANNEL_ELEMENTS_RANGE[1]),
         QgsProcessingParameterEnum(alg.DEPTH_METHOD, alg.tr("Depths of the quality mesh's nodes"),
                                    [label for _, label in DEPTH_METHOD_OPTIONS], defaultValue=0),
     ]

@@ -29,6 +29,8 @@ from .smoothing import odt_smoothed
 MIN_SIZE_FRACTION = 0.2  # MIN_SIZE 0: a fifth of the element size
 MAX_SIZE_FACTOR = 10.0  # MAX_SIZE 0: ten times the element size
 NODE_AREA = 0.5 * math.sqrt(3.0)  # water per node of a mesh of equilateral triangles of edge 1
+GRADING_RANGE = (0.05, 2.0)
+CHANNEL_ELEMENTS_RANGE = (0, 20)
 
 __all__ = ["DEPTH_METHODS", "INSTALL_HINT", "SIZE_MODES", "Bed", "QualityOptions", "bed_mesh", "chosen_sizes",
            "data_spacing", "gmsh_version", "quality_mesh", "require_gmsh", "soundings_bed"]
@@ -65,11 +67,14 @@ class QualityOptions:
         if self.min_size and self.max_size and self.min_size > self.max_size:
             raise ValueError(f"MIN_SIZE ({self.min_size:g} m) is larger than MAX_SIZE ({self.max_size:g} m); "
                              "swap them or leave one at 0")
-        if not (0.05 <= self.grading <= 2.0):
-            raise ValueError(f"GRADING must be between 0.05 and 2 (0.25: neighbouring elements differ by at "
-                             f"most about 25%), not {self.grading!r}")
-        if not (0 <= self.channel_elements <= 20) or int(self.channel_elements) != self.channel_elements:
-            raise ValueError(f"CHANNEL_ELEMENTS must be a whole number from 0 (off) to 20, not "
+        low, high = GRADING_RANGE
+        if not (low <= self.grading <= high):
+            default = QualityOptions.grading
+            raise ValueError(f"GRADING must be between {low:g} and {high:g} ({default:g}: neighbouring elements differ "
+                             f"by at most about {100 * default:.0f}%), not {self.grading!r}")
+        low, high = CHANNEL_ELEMENTS_RANGE
+        if not (low <= self.channel_elements <= high) or int(self.channel_elements) != self.channel_elements:
+            raise ValueError(f"CHANNEL_ELEMENTS must be a whole number from {low} (off) to {high}, not "
                              f"{self.channel_elements!r}")
 
 
