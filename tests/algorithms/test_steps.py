@@ -6,28 +6,14 @@ from qgis.core import (
     QgsFeature,
     QgsGeometry,
     QgsMeshLayer,
-    QgsProcessingContext,
     QgsProcessingException,
-    QgsProcessingFeedback,
-    QgsProject,
     QgsVectorLayer,
 )
 
 from automesh.core import adh, generate_mesh
 
 from ..conftest import memory_points, random_xyz
-
-
-def run(algorithm, parameters):
-    import processing
-
-    context = QgsProcessingContext()
-    context.setProject(QgsProject.instance())
-    return processing.run(algorithm, parameters, context=context, feedback=QgsProcessingFeedback()), context
-
-
-def as_layer(value, context):
-    return value if isinstance(value, QgsVectorLayer) else context.getMapLayer(value)
+from .helpers import as_layer, run
 
 
 def mesh_table(layer):

@@ -9,8 +9,6 @@ from qgis.core import (
     QgsProcessingContext,
     QgsProcessingException,
     QgsProcessingFeedback,
-    QgsProject,
-    QgsRasterLayer,
     QgsVectorLayer,
 )
 
@@ -20,23 +18,11 @@ from automesh.core.remesh import gmsh_version
 
 from ..adh_rules import check_bc
 from ..conftest import memory_points
+from .helpers import layer_of, run
 
 needs_gmsh = pytest.mark.skipif(gmsh_version()[0] is None, reason=f"Gmsh cannot run here ({gmsh_version()[1]})")
 needs_cdt = pytest.mark.skipif(pythoncdt_version() is None, reason="PythonCDT is not installed (tools/setup.sh does)")
 X0, Y0 = 583000.0, 4508000.0
-
-
-def run(algorithm, parameters, feedback=None):
-    import processing
-
-    context = QgsProcessingContext()
-    context.setProject(QgsProject.instance())
-    return processing.run(algorithm, parameters, context=context, feedback=feedback or QgsProcessingFeedback()), context
-
-
-def layer_of(result, key, context):
-    value = result[key]
-    return value if isinstance(value, (QgsVectorLayer, QgsRasterLayer)) else context.getMapLayer(value)
 
 
 def write_tiff(path, values, x0=X0, y0=Y0, cell=10.0, epsg=32618, nodata=-9999.0):

@@ -8,7 +8,8 @@ from automesh.core import adh
 from automesh.core.route import vessel_route
 
 from ..conftest import ROOT
-from .test_generatemesh import LogRecorder, layer_of, run, sample_layer
+from .helpers import LogRecorder, layer_of, sample_layer
+from .helpers import generate as run
 
 SEA_LONLAT = "-75.8,36.8865 [EPSG:4326]"      # 1.5 km offshore of the inlet
 BASIN_LONLAT = "-75.8112,36.9090 [EPSG:4326]"  # in the harbour basin
