@@ -21,8 +21,9 @@ from ..progress import Progress, as_progress
 from ..spacing import data_spacing
 from ..topology import boundary_rings, orient_counter_clockwise
 from .depths import DEPTH_METHODS, node_depths
-from .domain import drop_small_parts, embedded_lines, open_domain, resample_domain
+from .domain import drop_small_parts, embedded_lines, open_domain
 from .gmsh_mesher import INSTALL_HINT, gmsh_version, mesh_domain, require_gmsh
+from .rings import resample_domain
 from .sizing import SIZE_MODES, size_field
 from .smoothing import odt_smoothed
 

@@ -334,7 +334,7 @@ def test_the_blunt_end_of_a_levee_keeps_both_its_corners_on_the_ring():
 
 
 def test_a_land_corner_gets_a_ring_vertex_only_where_its_edges_stay_long_enough():
-    from automesh.core.remesh.domain import LAND_CORNER_SHORTEST, resample_polygon
+    from automesh.core.remesh.rings import LAND_CORNER_SHORTEST, resample_polygon
     from automesh.core.remesh.sizing import SizeField
 
     box = [(0.0, 0.0), (2000.0, 0.0), (2000.0, 2000.0), (0.0, 2000.0)]
