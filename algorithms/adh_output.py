@@ -8,7 +8,7 @@ from qgis.core import QgsProcessingContext, QgsProcessingUtils
 
 from ..core import adh
 from ..core.mesh import Mesh
-from .layers import qgis_crs
+from .adapter.crs import qgis_crs
 from .styles import StylePostProcessor, kept_alive, style_mesh_layer
 
 

@@ -6,8 +6,11 @@ from qgis.core import QgsProcessingOutputNumber, QgsProcessingParameterFeatureSi
 
 from ..core import find_boundary
 from . import compat
+from .adapter.feedback import core_progress, multi_step
+from .adapter.points import read_scatter
+from .adapter.readers import read_shoreline
+from .adapter.writers import BOUNDARY_FIELDS, fields_of, write_boundary
 from .base import AutoMeshAlgorithm
-from .layers import BOUNDARY_FIELDS, core_progress, fields_of, multi_step, read_scatter, read_shoreline, write_boundary
 from .parameters import (
     SHORELINE_HELP,
     ShorelineParameterNames,

@@ -13,9 +13,10 @@ from qgis.core import (
 from ..core import mesh_from_corners
 from ..core.open_boundaries import make_open_boundaries
 from . import compat
+from .adapter.crs import crs_for_core
+from .adapter.readers import read_open_boundaries, read_triangle_layer
 from .adh_output import export_adh_files
 from .base import AutoMeshAlgorithm
-from .layers import crs_for_core, read_open_boundaries, read_triangle_layer
 from .parameters import (
     MESH_FILE_FILTER,
     OPEN_BOUNDARIES_HELP,

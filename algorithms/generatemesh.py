@@ -7,17 +7,12 @@ import time
 from ..core import generate_mesh
 from ..core.open_boundaries import SNAP_EDGES, make_open_boundaries
 from ..core.remesh import quality_mesh
+from .adapter.crs import crs_for_core
+from .adapter.feedback import core_progress, multi_step
+from .adapter.points import read_scatter
+from .adapter.readers import read_breaklines, read_open_boundaries, read_shoreline
 from .adh_output import export_adh_files
 from .base import AutoMeshAlgorithm
-from .layers import (
-    core_progress,
-    crs_for_core,
-    multi_step,
-    read_breaklines,
-    read_open_boundaries,
-    read_scatter,
-    read_shoreline,
-)
 from .mesh_outputs import add_mesh_outputs, write_mesh_outputs
 from .parameters import (
     OPEN_BOUNDARIES_HELP,

@@ -13,8 +13,9 @@ from qgis.core import (
 
 from ..core import adh
 from . import compat
+from .adapter.crs import crs_for_core, qgis_crs
+from .adapter.writers import NODE_FIELDS, fields_of, triangle_output, write_nodes
 from .base import AutoMeshAlgorithm
-from .layers import NODE_FIELDS, crs_for_core, fields_of, qgis_crs, triangle_output, write_nodes
 from .styles import style_mesh_triangles, style_on_load
 
 

@@ -11,7 +11,7 @@ from qgis.core import (
 )
 
 from . import compat
-from .layers import (
+from .adapter.writers import (
     BOUNDARY_FIELDS,
     DROPPED_FIELDS,
     NODE_FIELDS,

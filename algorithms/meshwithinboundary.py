@@ -12,21 +12,12 @@ from qgis.core import (
 from ..core import mesh_within_boundary
 from ..core.remesh import quality_mesh
 from . import compat
+from .adapter.crs import crs_for_core
+from .adapter.feedback import core_progress, multi_step
+from .adapter.points import read_scatter
+from .adapter.readers import read_breaklines, read_polygons, read_shoreline
+from .adapter.writers import DROPPED_FIELDS, dropped_count, fields_of, triangle_output, write_dropped
 from .base import AutoMeshAlgorithm
-from .layers import (
-    DROPPED_FIELDS,
-    core_progress,
-    crs_for_core,
-    dropped_count,
-    fields_of,
-    multi_step,
-    read_breaklines,
-    read_polygons,
-    read_scatter,
-    read_shoreline,
-    triangle_output,
-    write_dropped,
-)
 from .parameters import (
     QUALITY_HELP,
     SHORELINE_HELP,

@@ -15,17 +15,13 @@ from qgis.core import (
 
 from ..core.raster import Grid, raster_mesh
 from . import compat
+from .adapter.crs import crs_for_core
+from .adapter.feedback import core_progress, multi_step
+from .adapter.points import PointSet
+from .adapter.raster import raster_target_crs, read_raster
+from .adapter.readers import read_breaklines
 from .adh_output import export_adh_files
 from .base import AutoMeshAlgorithm
-from .layers import (
-    PointSet,
-    core_progress,
-    crs_for_core,
-    multi_step,
-    raster_target_crs,
-    read_breaklines,
-    read_raster,
-)
 from .mesh_outputs import add_mesh_outputs, write_mesh_outputs
 from .parameters import (
     QUALITY_HELP,

@@ -15,8 +15,10 @@ from qgis.core import (
 
 from ..core.route import vessel_route
 from . import compat
+from .adapter.crs import qgis_crs
+from .adapter.readers import mesh_vertex_values, read_mesh_layer
+from .adapter.writers import ROUTE_FIELDS, fields_of, write_route
 from .base import AutoMeshAlgorithm
-from .layers import ROUTE_FIELDS, fields_of, mesh_vertex_values, qgis_crs, read_mesh_layer, write_route
 from .styles import style_on_load, style_route_layer
 
 

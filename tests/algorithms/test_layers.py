@@ -6,7 +6,9 @@ import pytest
 import shapely
 from qgis.core import QgsCoordinateReferenceSystem, QgsProcessingContext, QgsProcessingFeedback, QgsVectorLayer
 
-from automesh.algorithms import layers
+from automesh.algorithms.adapter import crs as adapter_crs
+from automesh.algorithms.adapter import points as adapter_points
+from automesh.algorithms.adapter import readers, writers
 from automesh.core import find_boundary, generate_mesh
 from automesh.core.crs import transform_xy
 
@@ -22,17 +24,18 @@ def lonlat_points(n=300):
 
 def test_the_target_crs_is_chosen_from_the_arrays_already_read(qgis_app):
     xyz = lonlat_points()
-    points = layers.read_points(memory_points(xyz, crs="EPSG:4326"), -1, QgsProcessingFeedback())
+    points = adapter_points.read_points(memory_points(xyz, crs="EPSG:4326"), -1, QgsProcessingFeedback())
     np.testing.assert_array_equal(points.xyz, xyz)
     # choose_target_crs sees only the arrays: the layer is read once, in its own CRS
-    target = layers.choose_target_crs(points, QgsCoordinateReferenceSystem(), QgsProcessingFeedback())
+    target = adapter_crs.choose_target_crs(points.crs, points.xyz[:, :2], QgsCoordinateReferenceSystem(),
+                                           QgsProcessingFeedback())
     assert target.authid() == "EPSG:32618"
 
 
 def test_read_scatter_transforms_the_arrays(automesh_provider):
     xyz = lonlat_points()
     alg = automesh_provider.algorithm("generatemesh")
-    points = layers.read_scatter(alg, {"INPUT": memory_points(xyz, crs="EPSG:4326")}, QgsProcessingContext(),
+    points = adapter_points.read_scatter(alg, {"INPUT": memory_points(xyz, crs="EPSG:4326")}, QgsProcessingContext(),
                                  QgsProcessingFeedback())
     assert points.crs.authid() == "EPSG:32618"
     np.testing.assert_allclose(points.xyz[:, :2], transform_xy(xyz[:, :2], "EPSG:4326", "EPSG:32618"), atol=1e-6)
@@ -68,15 +71,15 @@ def test_ogr_columns_read_the_same_as_qgis_features(automesh_provider, tmp_path,
     path = file_layer(tmp_path, driver, suffix, with_z)
     alg = automesh_provider.algorithm("generatemesh")
     context = QgsProcessingContext()
-    location = layers.ogr_location(alg, {"INPUT": path}, "INPUT", context)
+    location = adapter_points.ogr_location(alg, {"INPUT": path}, "INPUT", context)
     assert location is not None and location[0] == path
     source = alg.parameterAsSource({"INPUT": path}, "INPUT", context)
     for field in ("depth", None):
         index = source.fields().lookupField(field) if field else -1
         if field is None and not with_z:
             continue
-        slow = layers.read_points(source, index, QgsProcessingFeedback())
-        fast = layers.read_points_ogr(location, field, source.sourceCrs(), QgsProcessingFeedback())
+        slow = adapter_points.read_points(source, index, QgsProcessingFeedback())
+        fast = adapter_points.read_points_ogr(location, field, source.sourceCrs(), QgsProcessingFeedback())
         assert fast is not None
         np.testing.assert_array_equal(fast.xyz, slow.xyz)
         np.testing.assert_array_equal(fast.fids, slow.fids)
@@ -92,13 +95,13 @@ def test_a_selection_or_a_memory_layer_is_read_feature_by_feature(automesh_provi
     alg = automesh_provider.algorithm("generatemesh")
     context = QgsProcessingContext()
     limited = QgsProcessingFeatureSourceDefinition(path, False, 10)
-    assert layers.ogr_location(alg, {"INPUT": limited}, "INPUT", context) is None
-    assert layers.ogr_location(alg, {"INPUT": memory_points(random_xyz(10))}, "INPUT", context) is None
+    assert adapter_points.ogr_location(alg, {"INPUT": limited}, "INPUT", context) is None
+    assert adapter_points.ogr_location(alg, {"INPUT": memory_points(random_xyz(10))}, "INPUT", context) is None
 
 
 def memory_sink(geometry: str, spec):
     layer = QgsVectorLayer(f"{geometry}?crs=EPSG:32618", "out", "memory")
-    layer.dataProvider().addAttributes(list(layers.fields_of(spec)))
+    layer.dataProvider().addAttributes(list(writers.fields_of(spec)))
     layer.updateFields()
     return layer
 
@@ -107,12 +110,12 @@ def test_writers_take_a_mesh_and_leave_it_as_it_is(qgis_app):
     xyz = random_xyz(400, seed=5, offset=(583000.0, 4507000.0))
     mesh = generate_mesh(xyz, crs="EPSG:32618")
     nodes, triangles, materials = mesh.nodes.copy(), mesh.triangles.copy(), mesh.materials.copy()
-    triangle_layer = memory_sink("PolygonZ", layers.MESH_FIELDS)
-    assert layers.write_triangles(triangle_layer.dataProvider(), mesh, QgsProcessingFeedback()) == triangles.shape[0]
-    boundary_layer = memory_sink("PolygonZ", layers.BOUNDARY_FIELDS)
-    layers.write_boundary(boundary_layer.dataProvider(), mesh.boundary)
-    node_layer = memory_sink("PointZ", layers.NODE_FIELDS)
-    layers.write_nodes(node_layer.dataProvider(), mesh)
+    triangle_layer = memory_sink("PolygonZ", writers.MESH_FIELDS)
+    assert writers.write_triangles(triangle_layer.dataProvider(), mesh, QgsProcessingFeedback()) == triangles.shape[0]
+    boundary_layer = memory_sink("PolygonZ", writers.BOUNDARY_FIELDS)
+    writers.write_boundary(boundary_layer.dataProvider(), mesh.boundary)
+    node_layer = memory_sink("PointZ", writers.NODE_FIELDS)
+    writers.write_nodes(node_layer.dataProvider(), mesh)
     np.testing.assert_array_equal(mesh.nodes, nodes)
     np.testing.assert_array_equal(mesh.triangles, triangles)
     np.testing.assert_array_equal(mesh.materials, materials)
@@ -127,8 +130,8 @@ def test_writers_take_a_mesh_and_leave_it_as_it_is(qgis_app):
 
 def test_the_boundary_keeps_the_z_of_its_ring_nodes(qgis_app, sample_xyz):
     found = find_boundary(sample_xyz)
-    layer = memory_sink("PolygonZ", layers.BOUNDARY_FIELDS)
-    layers.write_boundary(layer.dataProvider(), found.polygon)
+    layer = memory_sink("PolygonZ", writers.BOUNDARY_FIELDS)
+    writers.write_boundary(layer.dataProvider(), found.polygon)
     feature = next(layer.getFeatures())
     outer = feature.geometry().constGet().exteriorRing()
     z = [outer.zAt(i) for i in range(outer.numPoints())]
@@ -140,9 +143,9 @@ def test_the_boundary_keeps_the_z_of_its_ring_nodes(qgis_app, sample_xyz):
 
 def test_a_triangle_layer_reads_to_corner_arrays(qgis_app):
     mesh = generate_mesh(random_xyz(200, seed=8, offset=(583000.0, 4507000.0)), material=3)
-    layer = memory_sink("PolygonZ", layers.MESH_FIELDS)
-    layers.write_triangles(layer.dataProvider(), mesh, QgsProcessingFeedback())
-    corners, ids, materials = layers.read_triangle_layer(layer, QgsProcessingFeedback())
+    layer = memory_sink("PolygonZ", writers.MESH_FIELDS)
+    writers.write_triangles(layer.dataProvider(), mesh, QgsProcessingFeedback())
+    corners, ids, materials = readers.read_triangle_layer(layer, QgsProcessingFeedback())
     np.testing.assert_array_equal(corners, mesh.nodes[mesh.triangles])
     np.testing.assert_array_equal(ids, mesh.triangles + 1)
     assert set(materials.tolist()) == {3.0}
