@@ -1,80 +1,43 @@
 """Enum and type names that moved between QGIS 3.22 and QGIS 4: the new spelling where this QGIS
 has it, else the 3.22 one (which newer releases deprecate and QGIS 4 removes)."""
 
-from qgis.core import (
-    Qgis,
-    QgsProcessing,
-    QgsProcessingParameterField,
-    QgsProcessingParameterFile,
-    QgsProcessingParameterNumber,
-    QgsWkbTypes,
-)
+import qgis.core
+from qgis.core import Qgis, QgsFeatureSink, QgsWkbTypes
 from qgis.PyQt.QtCore import QMetaType, QVariant
 
-if hasattr(Qgis, "ProcessingSourceType"):  # QGIS >= 3.36
-    SOURCE_POINT = Qgis.ProcessingSourceType.VectorPoint
-    SOURCE_POLYGON = Qgis.ProcessingSourceType.VectorPolygon
-    SOURCE_LINE = Qgis.ProcessingSourceType.VectorLine
-    NUMBER_INTEGER = Qgis.ProcessingNumberParameterType.Integer
-    NUMBER_DOUBLE = Qgis.ProcessingNumberParameterType.Double
-    FIELD_NUMERIC = Qgis.ProcessingFieldParameterDataType.Numeric
-    FILE_BEHAVIOUR_FILE = Qgis.ProcessingFileParameterBehavior.File
-else:
-    SOURCE_POINT = QgsProcessing.TypeVectorPoint
-    SOURCE_POLYGON = QgsProcessing.TypeVectorPolygon
-    SOURCE_LINE = QgsProcessing.TypeVectorLine
-    NUMBER_INTEGER = QgsProcessingParameterNumber.Integer
-    NUMBER_DOUBLE = QgsProcessingParameterNumber.Double
-    FIELD_NUMERIC = QgsProcessingParameterField.Numeric
-    FILE_BEHAVIOUR_FILE = QgsProcessingParameterFile.File
 
-if hasattr(Qgis, "WkbType"):  # QGIS >= 3.30
-    WKB_POINT_Z = Qgis.WkbType.PointZ
-    WKB_POLYGON_Z = Qgis.WkbType.PolygonZ
-    WKB_LINESTRING = Qgis.WkbType.LineString
-else:
-    WKB_POINT_Z = QgsWkbTypes.PointZ
-    WKB_POLYGON_Z = QgsWkbTypes.PolygonZ
-    WKB_LINESTRING = QgsWkbTypes.LineString
+def _members(enum: str, names: tuple, owner: str, old_names: tuple) -> tuple:
+    """``names`` of the enum ``Qgis.<enum>`` where this QGIS has it, else ``old_names`` of the
+    class ``owner`` of qgis.core (QGIS 3.22's spelling, which newer releases deprecate and QGIS 4
+    removes; looked up only where it is needed)."""
+    new = getattr(Qgis, enum, None)
+    if new is not None:
+        return tuple(getattr(new, name) for name in names)
+    old = getattr(qgis.core, owner)
+    return tuple(getattr(old, name) for name in old_names)
 
-if hasattr(Qgis, "ProcessingParameterFlag"):  # QGIS >= 3.36
-    PARAMETER_ADVANCED = Qgis.ProcessingParameterFlag.Advanced
-    PARAMETER_OPTIONAL = Qgis.ProcessingParameterFlag.Optional
-else:
-    from qgis.core import QgsProcessingParameterDefinition
 
-    PARAMETER_ADVANCED = QgsProcessingParameterDefinition.FlagAdvanced
-    PARAMETER_OPTIONAL = QgsProcessingParameterDefinition.FlagOptional
-
-if hasattr(Qgis, "DistanceUnit"):  # QGIS >= 3.30
-    METRES = Qgis.DistanceUnit.Meters
-else:
-    from qgis.core import QgsUnitTypes
-
-    METRES = QgsUnitTypes.DistanceMeters
-
-from qgis.core import QgsFeatureSink  # noqa: E402
-
+# The new spellings came with QGIS 3.36, WkbType and DistanceUnit with 3.30.
+SOURCE_POINT, SOURCE_POLYGON, SOURCE_LINE = _members(
+    "ProcessingSourceType", ("VectorPoint", "VectorPolygon", "VectorLine"),
+    "QgsProcessing", ("TypeVectorPoint", "TypeVectorPolygon", "TypeVectorLine"))
+NUMBER_INTEGER, NUMBER_DOUBLE = _members("ProcessingNumberParameterType", ("Integer", "Double"),
+                                         "QgsProcessingParameterNumber", ("Integer", "Double"))
+(FIELD_NUMERIC,) = _members("ProcessingFieldParameterDataType", ("Numeric",), "QgsProcessingParameterField",
+                            ("Numeric",))
+(FILE_BEHAVIOUR_FILE,) = _members("ProcessingFileParameterBehavior", ("File",), "QgsProcessingParameterFile", ("File",))
+WKB_POINT_Z, WKB_POLYGON_Z, WKB_LINESTRING = _members(
+    "WkbType", ("PointZ", "PolygonZ", "LineString"), "QgsWkbTypes", ("PointZ", "PolygonZ", "LineString"))
+PARAMETER_ADVANCED, PARAMETER_OPTIONAL = _members("ProcessingParameterFlag", ("Advanced", "Optional"),
+                                                  "QgsProcessingParameterDefinition", ("FlagAdvanced", "FlagOptional"))
+(METRES,) = _members("DistanceUnit", ("Meters",), "QgsUnitTypes", ("DistanceMeters",))
+(WKT2,) = _members("CrsWktVariant", ("Wkt2_2019",), "QgsCoordinateReferenceSystem", ("WKT2_2019",))
 FAST_INSERT = getattr(QgsFeatureSink, "FastInsert", None) or QgsFeatureSink.Flag.FastInsert
 
-if hasattr(Qgis, "CrsWktVariant"):  # QGIS >= 3.36
-    WKT2 = Qgis.CrsWktVariant.Wkt2_2019
-else:
-    from qgis.core import QgsCoordinateReferenceSystem
-
-    WKT2 = QgsCoordinateReferenceSystem.WKT2_2019
-
-if Qgis.QGIS_VERSION_INT >= 33800:  # QgsField takes QMetaType from 3.38; QVariant types go in Qt 6
-    _types = getattr(QMetaType, "Type", QMetaType)
-    FIELD_INT = _types.Int
-    FIELD_LONG = _types.LongLong
-    FIELD_DOUBLE = _types.Double
-    FIELD_STRING = _types.QString
-else:
-    FIELD_INT = QVariant.Int
-    FIELD_LONG = QVariant.LongLong
-    FIELD_DOUBLE = QVariant.Double
-    FIELD_STRING = QVariant.String
+# QgsField takes QMetaType from 3.38; QVariant types go in Qt 6.
+_FIELD_TYPES = getattr(QMetaType, "Type", QMetaType) if Qgis.QGIS_VERSION_INT >= 33800 else QVariant
+FIELD_INT, FIELD_LONG, FIELD_DOUBLE = _FIELD_TYPES.Int, _FIELD_TYPES.LongLong, _FIELD_TYPES.Double
+FIELD_STRING = _FIELD_TYPES.QString if _FIELD_TYPES is not QVariant else QVariant.String
 
 
 def has_z(wkb_type) -> bool:

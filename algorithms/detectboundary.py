@@ -13,6 +13,8 @@ from .adapter.writers import BOUNDARY_FIELDS, fields_of, write_boundary
 from .base import AutoMeshAlgorithm
 from .parameters import (
     SHORELINE_HELP,
+    BoundaryParameterNames,
+    ScatterParameterNames,
     ShorelineParameterNames,
     add_boundary_parameters,
     add_scatter_parameters,
@@ -22,12 +24,7 @@ from .parameters import (
 from .styles import style_boundary_layer, style_on_load
 
 
-class DetectBoundary(ShorelineParameterNames, AutoMeshAlgorithm):
-    INPUT = "INPUT"
-    Z_FIELD = "Z_FIELD"
-    TARGET_CRS = "TARGET_CRS"
-    BOUNDARY_METHOD = "BOUNDARY_METHOD"
-    TIGHTNESS = "TIGHTNESS"
+class DetectBoundary(ScatterParameterNames, BoundaryParameterNames, ShorelineParameterNames, AutoMeshAlgorithm):
     OUTPUT = "OUTPUT"
 
     NAME = "detectboundary"

@@ -20,6 +20,8 @@ from .base import AutoMeshAlgorithm
 from .parameters import (
     MESH_FILE_FILTER,
     OPEN_BOUNDARIES_HELP,
+    AdhParameterNames,
+    OpenBoundaryParameterNames,
     add_adh_parameters,
     add_numbering_parameter,
     add_open_boundary_parameters,
@@ -29,16 +31,9 @@ from .parameters import (
 )
 
 
-class ExportAdh(AutoMeshAlgorithm):
+class ExportAdh(AdhParameterNames, OpenBoundaryParameterNames, AutoMeshAlgorithm):
     INPUT = "INPUT"
     MATERIAL = "MATERIAL"
-    DEPTH_CONVENTION = "DEPTH_CONVENTION"
-    WATER_SURFACE = "WATER_SURFACE"
-    NUMBERING = "NUMBERING"
-    OPEN_BOUNDARIES = "OPEN_BOUNDARIES"
-    SNAP_TOLERANCE = "SNAP_TOLERANCE"
-    DURATION = "DURATION"
-    TIME_STEP = "TIME_STEP"
     OUTPUT = "OUTPUT"
 
     NAME = "exportadh"

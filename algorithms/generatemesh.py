@@ -13,12 +13,17 @@ from .adapter.points import read_scatter
 from .adapter.readers import read_breaklines, read_open_boundaries, read_shoreline
 from .adh_output import export_adh_files
 from .base import AutoMeshAlgorithm
-from .mesh_outputs import add_mesh_outputs, write_mesh_outputs
+from .mesh_outputs import MeshOutputNames, add_mesh_outputs, write_mesh_outputs
 from .parameters import (
     OPEN_BOUNDARIES_HELP,
     QUALITY_HELP,
     SHORELINE_HELP,
+    AdhParameterNames,
+    BoundaryParameterNames,
+    FilterParameterNames,
+    OpenBoundaryParameterNames,
     QualityParameterNames,
+    ScatterParameterNames,
     ShorelineParameterNames,
     add_adh_parameters,
     add_boundary_parameters,
@@ -91,26 +96,9 @@ without which AdH 4.31 reads it as 3D). The mesh is loaded as a QGIS mesh layer.
 """
 
 
-class GenerateMesh(QualityParameterNames, ShorelineParameterNames, AutoMeshAlgorithm):
-    INPUT = "INPUT"
-    Z_FIELD = "Z_FIELD"
-    TARGET_CRS = "TARGET_CRS"
-    BOUNDARY_METHOD = "BOUNDARY_METHOD"
-    TIGHTNESS = "TIGHTNESS"
-    FILTER = "FILTER"
-    MATERIAL = "MATERIAL"
-    DEPTH_CONVENTION = "DEPTH_CONVENTION"
-    WATER_SURFACE = "WATER_SURFACE"
-    OUTPUT_BOUNDARY = "OUTPUT_BOUNDARY"
-    OUTPUT_MESH = "OUTPUT_MESH"
-    OUTPUT_DROPPED = "OUTPUT_DROPPED"
-    OUTPUT_ADH = "OUTPUT_ADH"
-    OUTPUT_NODES = "OUTPUT_NODES"
-    NUMBERING = "NUMBERING"
-    OPEN_BOUNDARIES = "OPEN_BOUNDARIES"
-    SNAP_TOLERANCE = "SNAP_TOLERANCE"
-    DURATION = "DURATION"
-    TIME_STEP = "TIME_STEP"
+class GenerateMesh(ScatterParameterNames, BoundaryParameterNames, FilterParameterNames, ShorelineParameterNames,
+                   QualityParameterNames, AdhParameterNames, OpenBoundaryParameterNames, MeshOutputNames,
+                   AutoMeshAlgorithm):
 
     NAME = "generatemesh"
     DISPLAY_NAME = "Generate mesh from scatter set"

@@ -26,6 +26,16 @@ from .parameters import MESH_FILE_FILTER
 from .styles import style_boundary_layer, style_dropped_layer, style_mesh_triangles, style_on_load
 
 
+class MeshOutputNames:
+    """The outputs of every meshing algorithm (:func:`add_mesh_outputs`)."""
+
+    OUTPUT_BOUNDARY = "OUTPUT_BOUNDARY"
+    OUTPUT_MESH = "OUTPUT_MESH"
+    OUTPUT_DROPPED = "OUTPUT_DROPPED"
+    OUTPUT_NODES = "OUTPUT_NODES"
+    OUTPUT_ADH = "OUTPUT_ADH"
+
+
 def add_mesh_outputs(alg, dropped: str = "Dropped nodes", nodes: str = "Mesh nodes (AdH id and input row)") -> None:
     """OUTPUT_BOUNDARY, OUTPUT_MESH, OUTPUT_DROPPED, OUTPUT_NODES, OUTPUT_ADH and the counts."""
     alg.addParameter(QgsProcessingParameterFeatureSink(

@@ -21,7 +21,9 @@ from .base import AutoMeshAlgorithm
 from .parameters import (
     QUALITY_HELP,
     SHORELINE_HELP,
+    FilterParameterNames,
     QualityParameterNames,
+    ScatterParameterNames,
     ShorelineParameterNames,
     add_filter_parameters,
     add_numbering_parameter,
@@ -36,13 +38,9 @@ from .parameters import (
 from .styles import style_dropped_layer, style_mesh_triangles, style_on_load
 
 
-class MeshWithinBoundary(QualityParameterNames, ShorelineParameterNames, AutoMeshAlgorithm):
-    INPUT = "INPUT"
-    Z_FIELD = "Z_FIELD"
-    TARGET_CRS = "TARGET_CRS"
+class MeshWithinBoundary(ScatterParameterNames, FilterParameterNames, ShorelineParameterNames, QualityParameterNames,
+                         AutoMeshAlgorithm):
     BOUNDARY = "BOUNDARY"
-    FILTER = "FILTER"
-    MATERIAL = "MATERIAL"
     NUMBERING = "NUMBERING"
     OUTPUT_MESH = "OUTPUT_MESH"
     OUTPUT_DROPPED = "OUTPUT_DROPPED"

@@ -41,6 +41,46 @@ MESH_FILE_FILTER = (
 )
 
 
+class ScatterParameterNames:
+    """The names of the depth-node parameters (:func:`add_scatter_parameters`)."""
+
+    INPUT = "INPUT"
+    Z_FIELD = "Z_FIELD"
+    TARGET_CRS = "TARGET_CRS"
+
+
+class BoundaryParameterNames:
+    """BOUNDARY_METHOD and TIGHTNESS (:func:`add_boundary_parameters`)."""
+
+    BOUNDARY_METHOD = "BOUNDARY_METHOD"
+    TIGHTNESS = "TIGHTNESS"
+
+
+class FilterParameterNames:
+    """FILTER and MATERIAL (:func:`add_filter_parameters`)."""
+
+    FILTER = "FILTER"
+    MATERIAL = "MATERIAL"
+
+
+class AdhParameterNames:
+    """DEPTH_CONVENTION, WATER_SURFACE (:func:`add_adh_parameters`) and NUMBERING
+    (:func:`add_numbering_parameter`)."""
+
+    DEPTH_CONVENTION = "DEPTH_CONVENTION"
+    WATER_SURFACE = "WATER_SURFACE"
+    NUMBERING = "NUMBERING"
+
+
+class OpenBoundaryParameterNames:
+    """The open boundaries and the run (:func:`add_open_boundary_parameters`)."""
+
+    OPEN_BOUNDARIES = "OPEN_BOUNDARIES"
+    SNAP_TOLERANCE = "SNAP_TOLERANCE"
+    DURATION = "DURATION"
+    TIME_STEP = "TIME_STEP"
+
+
 def add_scatter_parameters(alg) -> None:
     """INPUT, Z_FIELD and TARGET_CRS: the same three for every algorithm reading depth nodes."""
     alg.addParameter(QgsProcessingParameterFeatureSource(

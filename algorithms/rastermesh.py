@@ -22,9 +22,10 @@ from .adapter.raster import raster_target_crs, read_raster
 from .adapter.readers import read_breaklines
 from .adh_output import export_adh_files
 from .base import AutoMeshAlgorithm
-from .mesh_outputs import add_mesh_outputs, write_mesh_outputs
+from .mesh_outputs import MeshOutputNames, add_mesh_outputs, write_mesh_outputs
 from .parameters import (
     QUALITY_HELP,
+    AdhParameterNames,
     QualityParameterNames,
     ShorelineParameterNames,
     add_adh_parameters,
@@ -69,22 +70,14 @@ left out; node_id is the cell's 1-based number, row by row), OUTPUT_NODES, OUTPU
 """
 
 
-class RasterMesh(QualityParameterNames, ShorelineParameterNames, AutoMeshAlgorithm):
+class RasterMesh(QualityParameterNames, ShorelineParameterNames, AdhParameterNames, MeshOutputNames, AutoMeshAlgorithm):
     INPUT = "INPUT"
     BAND = "BAND"
-    DEPTH_CONVENTION = "DEPTH_CONVENTION"
-    WATER_SURFACE = "WATER_SURFACE"
     SHORELINE_LEVEL = "SHORELINE_LEVEL"
     MIN_AREA = "MIN_AREA"
     STRIDE = "STRIDE"
     TARGET_CRS = "TARGET_CRS"
     MATERIAL = "MATERIAL"
-    NUMBERING = "NUMBERING"
-    OUTPUT_BOUNDARY = "OUTPUT_BOUNDARY"
-    OUTPUT_MESH = "OUTPUT_MESH"
-    OUTPUT_DROPPED = "OUTPUT_DROPPED"
-    OUTPUT_NODES = "OUTPUT_NODES"
-    OUTPUT_ADH = "OUTPUT_ADH"
 
     NAME = "rastermesh"
     DISPLAY_NAME = "Generate mesh from bathymetry raster"

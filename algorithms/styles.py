@@ -18,11 +18,15 @@ def kept_alive(processor):
     return processor
 
 
-def style_boundary_layer(layer) -> None:
-    symbol = QgsFillSymbol.createSimple({"color": "0,0,0,0", "outline_color": "31,120,180,255",
-                                         "outline_width": "0.6", "style": "no"})
-    layer.setRenderer(QgsSingleSymbolRenderer(symbol))
+def _render(layer, renderer) -> None:
+    layer.setRenderer(renderer)
     layer.triggerRepaint()
+
+
+def style_boundary_layer(layer) -> None:
+    outline = QgsFillSymbol.createSimple({"color": "0,0,0,0", "outline_color": "31,120,180,255",
+                                          "outline_width": "0.6", "style": "no"})
+    _render(layer, QgsSingleSymbolRenderer(outline))
 
 
 def style_mesh_triangles(layer) -> None:
@@ -41,15 +45,13 @@ def style_mesh_triangles(layer) -> None:
         ("element", "ELSE", "0,0,0,0"),
     ):
         root.appendChild(QgsRuleBasedRenderer.Rule(fill(colour), 0, 0, expression, label))
-    layer.setRenderer(QgsRuleBasedRenderer(root))
-    layer.triggerRepaint()
+    _render(layer, QgsRuleBasedRenderer(root))
 
 
 def style_dropped_layer(layer) -> None:
-    symbol = QgsMarkerSymbol.createSimple({"name": "circle", "color": "227,26,28,255",
-                                           "outline_color": "255,255,255,255", "size": "2.4"})
-    layer.setRenderer(QgsSingleSymbolRenderer(symbol))
-    layer.triggerRepaint()
+    red = QgsMarkerSymbol.createSimple({"name": "circle", "color": "227,26,28,255",
+                                        "outline_color": "255,255,255,255", "size": "2.4"})
+    _render(layer, QgsSingleSymbolRenderer(red))
 
 
 def style_route_layer(layer) -> None:
@@ -64,8 +66,7 @@ def style_route_layer(layer) -> None:
                                                          "outline_style": "no", "size": "4" if placement == "lastvertex"
                                                          else "2.6"}))
         symbol.appendSymbolLayer(heads)
-    layer.setRenderer(QgsSingleSymbolRenderer(symbol))
-    layer.triggerRepaint()
+    _render(layer, QgsSingleSymbolRenderer(symbol))
 
 
 def style_mesh_layer(layer) -> None:
