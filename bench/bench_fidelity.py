@@ -17,7 +17,8 @@ mesh area over land, where it lies beyond the estuary's model grid). Metrics:
   over land  (Coos Bay) km² of mesh further than 1.5 grid spacings from every node of the
            model grid (tools/realdata.coos_bay_land_judge)
 
-Prints one Markdown table per case.
+Prints one Markdown table per case and writes it into docs/benchmarks.md (``--no-write``: print
+only; with ``--methods`` nothing is written).
 """
 
 from __future__ import annotations
@@ -38,6 +39,7 @@ sys.path.insert(0, str(ROOT / "tools"))
 import realdata  # noqa: E402
 import synthetic  # noqa: E402
 from machine import machine_line  # noqa: E402
+from report import Table, add_write_option  # noqa: E402
 
 from automesh.core import generate_mesh, mesh_within_boundary  # noqa: E402
 from automesh.core.scatter import read_scatter_set  # noqa: E402
@@ -162,11 +164,40 @@ def picture(path: Path, label: str, xy, triangles, truth, domain, what: str = "a
     plt.close(fig)
 
 
+def case_table(out, label: str, xyz, truth, over_land, methods: dict, pictures) -> None:
+    """One case's table: a row per method."""
+    out(f"**{label}** ({xyz.shape[0]:,} nodes)\n")
+    if truth is not None:
+        out("| method | iou | web | miss | dropped | islands open | bow-ties | s |")
+        out("|---|---:|---:|---:|---:|---:|---:|---:|")
+    else:
+        out("| method | elements | rings | over land km² | dropped | bow-ties | s |")
+        out("|---|---:|---:|---:|---:|---:|---:|")
+    for name, run in methods.items():
+        started = time.perf_counter()
+        triangles, dropped = run(xyz)
+        seconds = time.perf_counter() - started
+        ties = bow_ties(triangles, xyz.shape[0])
+        if truth is not None:
+            metrics, domain = score(xyz[:, :2], triangles, truth)
+            out(f"| {name} | {metrics['iou']:.4f} | {metrics['web']:.4f} | {metrics['miss']:.4f} | {dropped} | "
+                f"{metrics['islands']} | {ties} | {seconds:.2f} |")
+        else:
+            domain = domain_of(xyz[:, :2], triangles)
+            rings = sum(1 + len(part.interiors) for part in getattr(domain, "geoms", [domain]))
+            land = f"{over_land(xyz[:, :2], triangles) / 1e6:.4f}" if over_land else "n/a"
+            out(f"| {name} | {triangles.shape[0]:,} | {rings} | {land} | {dropped} | {ties} | {seconds:.2f} |")
+        if pictures and name.startswith("adaptive"):
+            slug = "".join(c if c.isalnum() else "_" for c in label.lower()).strip("_")
+            picture(pictures / f"{slug}.png", label, xyz[:, :2], triangles, truth, domain)
+
+
 def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--pictures", type=Path, help="folder for a PNG of the default mesh of each case")
     parser.add_argument("--cases", help="comma-separated words that case labels must contain")
     parser.add_argument("--methods", help="comma-separated words that method names must contain")
+    add_write_option(parser)
     args = parser.parse_args()
     methods = {k: v for k, v in METHODS.items()
                if not args.methods or any(w.lower() in k.lower() for w in args.methods.split(","))}
@@ -175,31 +206,8 @@ def main() -> int:
     for label, xyz, truth, over_land in (*cases, *coos_cases()):
         if args.cases and not any(w.lower() in label.lower() for w in args.cases.split(",")):
             continue
-        print(f"\n**{label}** ({xyz.shape[0]:,} nodes)\n")
-        if truth is not None:
-            print("| method | iou | web | miss | dropped | islands open | bow-ties | s |")
-            print("|---|---:|---:|---:|---:|---:|---:|---:|")
-        else:
-            print("| method | elements | rings | over land km² | dropped | bow-ties | s |")
-            print("|---|---:|---:|---:|---:|---:|---:|")
-        for name, run in methods.items():
-            started = time.perf_counter()
-            triangles, dropped = run(xyz)
-            seconds = time.perf_counter() - started
-            ties = bow_ties(triangles, xyz.shape[0])
-            if truth is not None:
-                metrics, domain = score(xyz[:, :2], triangles, truth)
-                print(f"| {name} | {metrics['iou']:.4f} | {metrics['web']:.4f} | {metrics['miss']:.4f} | {dropped} | "
-                      f"{metrics['islands']} | {ties} | {seconds:.2f} |", flush=True)
-            else:
-                domain = domain_of(xyz[:, :2], triangles)
-                rings = sum(1 + len(part.interiors) for part in getattr(domain, "geoms", [domain]))
-                land = f"{over_land(xyz[:, :2], triangles) / 1e6:.4f}" if over_land else "n/a"
-                print(f"| {name} | {triangles.shape[0]:,} | {rings} | {land} | {dropped} | {ties} | {seconds:.2f} |",
-                      flush=True)
-            if args.pictures and name.startswith("adaptive"):
-                slug = "".join(c if c.isalnum() else "_" for c in label.lower()).strip("_")
-                picture(args.pictures / f"{slug}.png", label, xyz[:, :2], triangles, truth, domain)
+        with Table(f"fidelity/{label}", write=args.write and not args.methods) as out:
+            case_table(out, label, xyz, truth, over_land, methods, args.pictures)
     return 0
 
 

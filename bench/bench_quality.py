@@ -46,6 +46,7 @@ sys.path.insert(0, str(HERE.parent / "tools"))
 
 import realdata  # noqa: E402
 from machine import machine_line  # noqa: E402
+from report import Table, add_write_option  # noqa: E402
 
 from automesh.core import generate_mesh  # noqa: E402
 from automesh.core.remesh import QualityOptions, chosen_sizes, data_spacing, quality_mesh  # noqa: E402
@@ -74,7 +75,7 @@ def peak_mb() -> float:
     return max(own, worker) / 1024.0
 
 
-def measure(label: str, xyz: np.ndarray, mode: str, soundings_mesh, options: QualityOptions):
+def measure(out, label: str, xyz: np.ndarray, mode: str, soundings_mesh, options: QualityOptions):
     started = time.perf_counter()
     mesh = quality_mesh(soundings_mesh, options=options)
     seconds = time.perf_counter() - started
@@ -86,22 +87,22 @@ def measure(label: str, xyz: np.ndarray, mode: str, soundings_mesh, options: Qua
     channels = rp.channel_report(mesh, domain, min_size)
     fit = rp.fit_report(mesh, domain)
     depths = rp.depth_report(mesh, xyz, thinned_tin(xyz, mesh.nodes.shape[0]))
-    print(f"| {mode} | {int(shape['elements']):,} | {100 * shape['share_25']:.2f}% | "
+    out(f"| {mode} | {int(shape['elements']):,} | {100 * shape['share_25']:.2f}% | "
           f"{int(shape['under_10'])} ({int(shape['under_10_at_sharp_corners'])}) | {shape['median_angle']:.1f} | "
           f"{size['median_edge']:.1f} | {100 * size['graded_pairs']:.1f}% | {100 * channels['share_across']:.1f}% "
           f"({channels['p1_across']:.1f}) | "
           f"{fit['fit_max_elements']:.3f} | {100 * fit['area_outside']:.2f}% ({int(fit['elements_outside'])}, "
           f"{fit['outside_max_elements']:.2f}; {int(fit['elements_in_small_islands'])}) | "
           f"{depths['rmse']:.3f} / {depths['p99']:.3f} | "
-          f"{depths['compare_rmse']:.3f} / {depths['compare_p99']:.3f} | {seconds:.1f} |", flush=True)
+          f"{depths['compare_rmse']:.3f} / {depths['compare_p99']:.3f} | {seconds:.1f} |")
     return mesh
 
 
-def human_row(xyz: np.ndarray, triangles: np.ndarray) -> None:
+def human_row(out, xyz: np.ndarray, triangles: np.ndarray) -> None:
     human = SimpleNamespace(nodes=xyz, triangles=triangles, rings=[])
     angles = rp.triangle_quality(xyz[:, :2], triangles)["min_angle"]
     edge = np.median(rp.edge_lengths(xyz[:, :2], triangles))
-    print(f"| (human mesh) | {triangles.shape[0]:,} | {100 * (angles >= 25).mean():.2f}% | "
+    out(f"| (human mesh) | {triangles.shape[0]:,} | {100 * (angles >= 25).mean():.2f}% | "
           f"{int((angles < 10).sum())} | "
           f"{np.median(angles):.1f} | {edge:.1f} | {100 * rp.size_report(human, 0.25)['graded_pairs']:.1f}% | | | | | | |")
 
@@ -130,7 +131,7 @@ def picture(path: Path, title: str, panels, window=None) -> None:
     plt.close(fig)
 
 
-def speed(elements: int) -> int:
+def speed(elements: int, write: bool) -> int:
     label, xyz, _ = max(cases(), key=lambda case: case[1].shape[0])
     soundings_mesh = generate_mesh(xyz)
     area = float(shapely.area(soundings_mesh.boundary))
@@ -140,11 +141,11 @@ def speed(elements: int) -> int:
     started = time.perf_counter()
     mesh = quality_mesh(soundings_mesh, options=options)
     seconds = time.perf_counter() - started
-    print(f"Machine: {machine_line()}\n")
-    print("| case | element size | elements | nodes | s | peak MB (process, before) |")
-    print("|---|---:|---:|---:|---:|---:|")
-    print(f"| {label} | {size:.1f} m | {mesh.triangles.shape[0]:,} | {mesh.nodes.shape[0]:,} | {seconds:.1f} | "
-          f"{peak_mb():,.0f} ({before:,.0f}) |")
+    with Table(f"quality/speed-{elements}", write=write) as out:
+        out("| case | element size | elements | nodes | s | peak MB (process, before) |")
+        out("|---|---:|---:|---:|---:|---:|")
+        out(f"| {label} | {size:.1f} m | {mesh.triangles.shape[0]:,} | {mesh.nodes.shape[0]:,} | {seconds:.1f} | "
+            f"{peak_mb():,.0f} ({before:,.0f}) |")
     return 0
 
 
@@ -154,24 +155,25 @@ def main() -> int:
     parser.add_argument("--modes", default="constant,data,depth")
     parser.add_argument("--pictures", type=Path, help="folder for the Coos Bay pictures")
     parser.add_argument("--speed", type=int, help="elements of the one speed run")
+    add_write_option(parser)
     args = parser.parse_args()
     if args.speed:
-        return speed(args.speed)
+        return speed(args.speed, args.write)
     print(f"Machine: {machine_line()}")
     for label, xyz, human in cases():
         if args.cases and not any(w.lower() in label.lower() for w in args.cases.split(",")):
             continue
         soundings_mesh = generate_mesh(xyz)
-        print(f"\n**{label}** ({xyz.shape[0]:,} soundings; nodes-as-soundings mesh "
-              f"{soundings_mesh.triangles.shape[0]:,} elements)\n")
-        print("| size | elements | >=25 | <10 (sharp) | median | edge | graded | across | fit | out | rmse / p99 | "
-              "TIN rmse / p99 | s |")
-        print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
-        if human is not None:
-            human_row(xyz, human)
-        meshes = {}
-        for mode in args.modes.split(","):
-            meshes[mode] = measure(label, xyz, mode, soundings_mesh, QualityOptions(size_mode=mode))
+        with Table(f"quality/{label}", write=args.write and args.modes == "constant,data,depth") as out:
+            out(f"**{label}** ({xyz.shape[0]:,} soundings; nodes-as-soundings mesh "
+                f"{soundings_mesh.triangles.shape[0]:,} elements)\n")
+            out("| size | elements | >=25 | <10 (sharp) | median | edge | graded | across | fit | out | rmse / p99 | "
+                "TIN rmse / p99 | s |")
+            out("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+            if human is not None:
+                human_row(out, xyz, human)
+            meshes = {mode: measure(out, label, xyz, mode, soundings_mesh, QualityOptions(size_mode=mode))
+                      for mode in args.modes.split(",")}
         if args.pictures and "survey" in label and "constant" in meshes:
             panels = [("NODES=0 (soundings as nodes)", soundings_mesh), ("NODES=1 (quality, constant)",
                                                                         meshes["constant"])]

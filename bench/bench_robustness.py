@@ -42,6 +42,7 @@ import realdata  # noqa: E402
 import synthetic  # noqa: E402
 from bench_fidelity import domain_of, picture, score  # noqa: E402
 from machine import machine_line  # noqa: E402
+from report import Table, add_write_option  # noqa: E402
 
 from automesh.core import generate_mesh  # noqa: E402
 from automesh.core.boundary.adaptive import carve  # noqa: E402
@@ -153,10 +154,10 @@ def cases(wanted: str):
 SWEEP_WIDTHS, SWEEP_SECTIONS, SWEEP_SOUNDINGS = (60, 150, 300), (10, 25, 50, 100, 200), (1, 2, 5, 10)
 
 
-def sweep() -> None:
+def sweep(out) -> None:
     """The table of the river cross-section sweep (see the module docstring)."""
-    print("\n| width m | sections m | soundings m | soundings between sections | nodes | iou | web | miss | dropped |")
-    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+    out("| width m | sections m | soundings m | soundings between sections | nodes | iou | web | miss | dropped |")
+    out("|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
     below = total = 0
     for width in SWEEP_WIDTHS:
         for section in SWEEP_SECTIONS:
@@ -168,9 +169,9 @@ def sweep() -> None:
                 metrics, _ = score(mesh.nodes[:, :2], mesh.triangles, truth)
                 total += 1
                 below += metrics["iou"] < 0.99
-                print(f"| {width} | {section} | {along} | {section / along:g} | {xyz.shape[0]:,} | {metrics['iou']:.4f} | "
-                      f"{metrics['web']:.4f} | {metrics['miss']:.4f} | {mesh.dropped_rows.size} |", flush=True)
-    print(f"\n{below} of {total} configurations under iou 0.99")
+                out(f"| {width} | {section} | {along} | {section / along:g} | {xyz.shape[0]:,} | {metrics['iou']:.4f} | "
+                    f"{metrics['web']:.4f} | {metrics['miss']:.4f} | {mesh.dropped_rows.size} |")
+    out(f"\n{below} of {total} configurations under iou 0.99")
 
 
 def main() -> None:
@@ -178,31 +179,38 @@ def main() -> None:
     parser.add_argument("--pictures", type=Path)
     parser.add_argument("--cases", default="")
     parser.add_argument("--sweep", action="store_true", help="only the sweep of river cross-section surveys")
+    add_write_option(parser)
     args = parser.parse_args()
     print(machine_line())
     if args.sweep:
-        sweep()
+        with Table("robustness/sweep", write=args.write) as out:
+            sweep(out)
         return
-    print("\n| case | nodes | iou | web | miss | bridges | big repairs | islands | dropped | s |")
-    print("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
-    for label, xyz, truth, human in cases(args.cases):
-        started = time.perf_counter()
-        mesh = generate_mesh(xyz)
-        seconds = time.perf_counter() - started
-        xy, triangles = mesh.nodes[:, :2], mesh.triangles
-        metrics, domain = score(xy, triangles, truth)
-        rows = mesh.node_rows
-        truth_tri = truth_mesh(xyz[:, :2], truth, human)
-        bridge_count = bridges(xyz[:, :2], rows[triangles], truth, truth_tri)
-        islands = wide_islands(truth, xyz[:, :2])
-        opened = sum(shapely.area(shapely.intersection(h, domain)) < 0.5 * h.area for h in islands)
-        print(f"| {label} | {xyz.shape[0]:,} | {metrics['iou']:.4f} | {metrics['web']:.4f} | {metrics['miss']:.4f} | "
-              f"{bridge_count} | {big_repairs(xyz)} | {opened}/{len(islands)} | "
-              f"{mesh.dropped_rows.size} ({100 * mesh.dropped_rows.size / xyz.shape[0]:.2f}%) | {seconds:.1f} |",
-              flush=True)
-        if args.pictures:
-            name = "robust_" + "".join(c if c.isalnum() else "_" for c in label.lower()).strip("_")
-            picture(args.pictures / f"{name}.png", label, xy, triangles, truth, domain)
+    with Table("robustness", write=args.write and not args.cases) as out:
+        out("| case | nodes | iou | web | miss | bridges | big repairs | islands | dropped | s |")
+        out("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+        for label, xyz, truth, human in cases(args.cases):
+            out(case_row(label, xyz, truth, human, args.pictures))
+
+
+def case_row(label: str, xyz, truth, human, pictures) -> str:
+    """One case's row of the table (and its picture)."""
+    started = time.perf_counter()
+    mesh = generate_mesh(xyz)
+    seconds = time.perf_counter() - started
+    xy, triangles = mesh.nodes[:, :2], mesh.triangles
+    metrics, domain = score(xy, triangles, truth)
+    rows = mesh.node_rows
+    truth_tri = truth_mesh(xyz[:, :2], truth, human)
+    bridge_count = bridges(xyz[:, :2], rows[triangles], truth, truth_tri)
+    islands = wide_islands(truth, xyz[:, :2])
+    opened = sum(shapely.area(shapely.intersection(h, domain)) < 0.5 * h.area for h in islands)
+    if pictures:
+        name = "robust_" + "".join(c if c.isalnum() else "_" for c in label.lower()).strip("_")
+        picture(pictures / f"{name}.png", label, xy, triangles, truth, domain)
+    return (f"| {label} | {xyz.shape[0]:,} | {metrics['iou']:.4f} | {metrics['web']:.4f} | {metrics['miss']:.4f} | "
+            f"{bridge_count} | {big_repairs(xyz)} | {opened}/{len(islands)} | "
+            f"{mesh.dropped_rows.size} ({100 * mesh.dropped_rows.size / xyz.shape[0]:.2f}%) | {seconds:.1f} |")
 
 
 if __name__ == "__main__":

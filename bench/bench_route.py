@@ -80,25 +80,28 @@ def main() -> int:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--max", type=int, default=1_000_000)
     parser.add_argument("--child", type=int, help=argparse.SUPPRESS)
+    parser.add_argument("--no-write", dest="write", action="store_false", help="print only; leave docs/benchmarks.md")
     args = parser.parse_args()
     if args.child:
         print(json.dumps(child(args.child)))
         return 0
     sys.path.insert(0, str(HERE))
-    from machine import machine_line
+    from report import Table
 
-    print(f"Machine: {machine_line()}\n")
-    print("| nodes | elements | graph s | controlling depth s | A* s | string pulling s | route total s "
-          "| Dijkstra alone s | route m | vertices (mesh path) | controlling depth m | peak MB |")
-    print("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|")
-    n = 10_000
-    while n <= args.max:
-        answer = subprocess.run([sys.executable, __file__, "--child", str(n)], capture_output=True, text=True, check=True)
-        row = json.loads(answer.stdout.strip().splitlines()[-1])
-        print(f"| {row['n']:,} | {row['elements']:,} | {row['graph']:.2f} | {row['bottleneck']:.2f} | {row['astar']:.2f} | "
-              f"{row['pulling']:.2f} | {row['total']:.2f} | {row['dijkstra']:.2f} | {row['length']:,.0f} | "
-              f"{row['vertices']} ({row['node_path']}) | {row['controlling']:.2f} | {row['peak_mb']:,.0f} |", flush=True)
-        n = n * 10 if n * 10 <= args.max or n == args.max else args.max if n < args.max else n * 10
+    with Table("route", write=args.write) as out:
+        out("| nodes | elements | graph s | controlling depth s | A* s | string pulling s | route total s "
+            "| Dijkstra alone s | route m | vertices (mesh path) | controlling depth m | peak MB |")
+        out("|---:|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|")
+        n = 10_000
+        while n <= args.max:
+            answer = subprocess.run([sys.executable, __file__, "--child", str(n)], capture_output=True, text=True,
+                                    check=True)
+            row = json.loads(answer.stdout.strip().splitlines()[-1])
+            out(f"| {row['n']:,} | {row['elements']:,} | {row['graph']:.2f} | {row['bottleneck']:.2f} | "
+                f"{row['astar']:.2f} | {row['pulling']:.2f} | {row['total']:.2f} | {row['dijkstra']:.2f} | "
+                f"{row['length']:,.0f} | {row['vertices']} ({row['node_path']}) | {row['controlling']:.2f} | "
+                f"{row['peak_mb']:,.0f} |")
+            n = n * 10 if n * 10 <= args.max or n == args.max else args.max if n < args.max else n * 10
     return 0
 
 

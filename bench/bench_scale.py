@@ -122,8 +122,8 @@ def layer_run(n: int, method: str, peers: bool = True) -> dict:
     if not peers:
         return {"seconds": seconds, "peak_mb": peak, "elements": int(result["ELEMENT_COUNT"]),
                 "progress": f"{len(feedback.values)} updates, last {max(feedback.values):.0f}%",
-                "stages": stages, "after": seconds - stages["done"], "engine": engine, "tin": float("nan"),
-                "qhull": float("nan"), "cdt": None}
+                "stages": stages, "after": seconds - stages["done"], "engine": engine, "tin": None,
+                "qhull": None, "cdt": None}
     began = time.perf_counter()
     processing.run("native:tinmeshcreation", {
         "SOURCE_DATA": [{"source": str(path), "type": 0, "attributeIndex": 1}], "MESH_FORMAT": 0,
@@ -159,6 +159,7 @@ def main() -> int:
     parser.add_argument("--method", default="adaptive")
     parser.add_argument("--no-peers", action="store_true", help="time generatemesh alone (no QGIS TIN, Qhull, PythonCDT)")
     parser.add_argument("--child", choices=("core", "layer"), help=argparse.SUPPRESS)
+    parser.add_argument("--no-write", dest="write", action="store_false", help="print only; leave docs/benchmarks.md")
     parser.add_argument("--n", type=int, help=argparse.SUPPRESS)
     args = parser.parse_args()
     if args.child:
@@ -166,40 +167,43 @@ def main() -> int:
         print(json.dumps(row))
         return 0
     sys.path.insert(0, str(HERE))
-    from machine import machine_line
+    from report import Table
 
     def child(kind: str, n: int):
         answer = subprocess.run([sys.executable, __file__, "--child", kind, "--n", str(n), "--method", args.method]
                                 + (["--no-peers"] if args.no_peers else []), capture_output=True, text=True)
         if answer.returncode != 0:
             why = answer.stderr.strip().splitlines()[-1] if answer.stderr.strip() else f"exit {answer.returncode}"
-            print(f"| {kind} {n:,} | failed: {why} |")
+            print(f"{kind} {n:,} failed: {why}")
             return None
         return json.loads(answer.stdout.strip().splitlines()[-1])
 
-    print(f"Machine: {machine_line()}\nMethod: {args.method}\n")
     layer_sizes = [int(v) for v in args.layer.split(",") if v.strip() and int(v) > 0]
     if layer_sizes:
-        print("generatemesh end to end (GeoPackage in, three GeoPackage layers and the AdH files out), seconds:\n")
-        print("| points | engine | reading | meshing | layers | AdH files | after return | total | peak MB | elements "
-              "| progress | QGIS TIN mesh | Qhull alone | PythonCDT alone |")
-        print("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|")
-        for n in layer_sizes:
-            row = child("layer", n)
-            if row is None:
-                continue
-            st = row["stages"]
-            cdt = f"{row['cdt']:.2f}" if row["cdt"] is not None else "not installed"
-            print(f"| {n:,} | {row['engine']} | {st['reading']:.1f} | {st['meshing']:.1f} | {st['layers']:.1f} | "
-                  f"{st['adh']:.1f} | {row['after']:.1f} | {row['seconds']:.2f} | {row['peak_mb']:,.0f} | "
-                  f"{row['elements']:,} | {row['progress']} | {row['tin']:.2f} | {row['qhull']:.2f} | {cdt} |", flush=True)
-        print()
+        with Table(f"scale/layer-{args.method}" + ("-alone" if args.no_peers else ""), write=args.write) as out:
+            out("generatemesh end to end (GeoPackage in, three GeoPackage layers and the AdH files out), seconds:\n")
+            out("| points | engine | reading | meshing | layers | AdH files | after return | total | peak MB | elements "
+                "| progress | QGIS TIN mesh | Qhull alone | PythonCDT alone |")
+            out("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---|---:|---:|---:|")
+            for n in layer_sizes:
+                row = child("layer", n)
+                if row is None:
+                    continue
+                st = row["stages"]
+                cdt = f"{row['cdt']:.2f}" if row["cdt"] is not None else "not installed"
+                tin = f"{row['tin']:.2f}" if row["tin"] is not None else "not run"
+                qhull = f"{row['qhull']:.2f}" if row["qhull"] is not None else "not run"
+                out(f"| {n:,} | {row['engine']} | {st['reading']:.1f} | {st['meshing']:.1f} | {st['layers']:.1f} | "
+                    f"{st['adh']:.1f} | {row['after']:.1f} | {row['seconds']:.2f} | {row['peak_mb']:,.0f} | "
+                    f"{row['elements']:,} | {row['progress']} | {tin} | {qhull} | {cdt} |")
     if args.core > 0:
-        print("| run | seconds | elements | dropped | peak MB |")
-        print("|---|---:|---:|---:|---:|")
-        row = child("core", args.core)
-        if row is not None:
-            print(f"| {row['what']} | {row['seconds']:.1f} | {row['elements']:,} | {row['dropped']} | {row['peak_mb']:,.0f} |")
+        with Table(f"scale/core-{args.method}", write=args.write) as out:
+            out("| run | seconds | elements | dropped | peak MB |")
+            out("|---|---:|---:|---:|---:|")
+            row = child("core", args.core)
+            if row is not None:
+                out(f"| {row['what']} | {row['seconds']:.1f} | {row['elements']:,} | {row['dropped']} | "
+                    f"{row['peak_mb']:,.0f} |")
     return 0
 
 

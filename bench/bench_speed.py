@@ -110,34 +110,35 @@ def main() -> int:
     parser.add_argument("--method", default="adaptive")
     parser.add_argument("--engine", default="auto")
     parser.add_argument("--child", type=int, help=argparse.SUPPRESS)
+    parser.add_argument("--no-write", dest="write", action="store_false", help="print only; leave docs/benchmarks.md")
     args = parser.parse_args()
     if args.child:
         print(json.dumps(run_one(args.child, args.repeats, args.method, args.engine)))
         return 0
     sys.path.insert(0, str(Path(__file__).resolve().parent))
-    from machine import machine_line
+    from report import Table
 
-    print(f"Machine: {machine_line()}")
-    print(f"Method: {args.method}, filter centroid, engine {args.engine}; median of {args.repeats} runs; "
-          "uniform random nodes in a 10 km square\n")
-    print("| nodes | engine | scatter s | triangulation s | boundary s | filtering s | total s | Qhull alone s "
-          "| PythonCDT alone s | x Qhull | / doubling | peak MB | boundary nodes | dropped |")
-    print("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
-    previous = None
-    for n in sizes(args.max):
-        answer = subprocess.run([sys.executable, __file__, "--child", str(n), "--repeats", str(args.repeats),
-                                 "--method", args.method, "--engine", args.engine],
-                                capture_output=True, text=True, check=True)
-        row = json.loads(answer.stdout.strip().splitlines()[-1])
-        growth = f"{row['total'] / previous['total']:.2f}" if previous else ""
-        if previous and n != previous["n"] * 2:
-            growth += f" (x{n / previous['n']:.2f} nodes)"
-        cdt = f"{row['cdt']:.3f}" if row["cdt"] is not None else "not installed"
-        print(f"| {n:,} | {row['engine']} | {row['scatter']:.3f} | {row['triangulation']:.3f} | {row['boundary']:.3f} | "
-              f"{row['filtering']:.3f} | {row['total']:.3f} | {row['qhull']:.3f} | {cdt} | "
-              f"{row['total'] / row['qhull']:.2f} | {growth} | {row['peak_mb']:.0f} | {row['boundary_nodes']:,} | "
-              f"{row['dropped']} |", flush=True)
-        previous = row
+    with Table(f"speed/{args.method}-{args.engine}", write=args.write) as out:
+        out(f"Method: {args.method}, filter centroid, engine {args.engine}; median of {args.repeats} runs; "
+            "uniform random nodes in a 10 km square\n")
+        out("| nodes | engine | scatter s | triangulation s | boundary s | filtering s | total s | Qhull alone s "
+            "| PythonCDT alone s | x Qhull | / doubling | peak MB | boundary nodes | dropped |")
+        out("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+        previous = None
+        for n in sizes(args.max):
+            answer = subprocess.run([sys.executable, __file__, "--child", str(n), "--repeats", str(args.repeats),
+                                     "--method", args.method, "--engine", args.engine],
+                                    capture_output=True, text=True, check=True)
+            row = json.loads(answer.stdout.strip().splitlines()[-1])
+            growth = f"{row['total'] / previous['total']:.2f}" if previous else ""
+            if previous and n != previous["n"] * 2:
+                growth += f" (x{n / previous['n']:.2f} nodes)"
+            cdt = f"{row['cdt']:.3f}" if row["cdt"] is not None else "not installed"
+            out(f"| {n:,} | {row['engine']} | {row['scatter']:.3f} | {row['triangulation']:.3f} | "
+                f"{row['boundary']:.3f} | {row['filtering']:.3f} | {row['total']:.3f} | {row['qhull']:.3f} | {cdt} | "
+                f"{row['total'] / row['qhull']:.2f} | {growth} | {row['peak_mb']:.0f} | {row['boundary_nodes']:,} | "
+                f"{row['dropped']} |")
+            previous = row
     return 0
 
 

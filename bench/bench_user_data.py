@@ -35,6 +35,7 @@ sys.path.insert(0, str(ROOT / "tools"))
 import realdata  # noqa: E402
 from bench_fidelity import domain_of, picture, score  # noqa: E402
 from machine import machine_line  # noqa: E402
+from report import Table, add_write_option  # noqa: E402
 
 from automesh.core import generate_mesh  # noqa: E402
 from automesh.core.raster import Grid, raster_mesh  # noqa: E402
@@ -71,11 +72,11 @@ def peak_mb() -> float:
     return max(own, child) / 1024.0
 
 
-def raster_table(columns: int, pictures) -> None:
-    print(f"\n### Rasters made from the real meshes ({columns} cells across)\n")
-    print("| case | cells | wet | NODES=0: iou | web | wide islands open | elements | s | NODES=1 (8 cells): "
+def raster_table(out, columns: int, pictures) -> None:
+    out(f"Rasters made from the real meshes ({columns} cells across)\n")
+    out("| case | cells | wet | NODES=0: iou | web | wide islands open | elements | s | NODES=1 (8 cells): "
           "elements | min angle | s |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+    out("|---|---|---|---|---|---|---|---|---|---|---|")
     for label, xyz, triangles in realdata.human_meshes():
         values, (x0, y0, cell) = realdata.rasterised(xyz, triangles, columns)
         truth = wet_cells_polygon(values, x0, y0, cell)
@@ -89,7 +90,7 @@ def raster_table(columns: int, pictures) -> None:
         started = time.perf_counter()
         quality = raster_mesh(grid, quality=QualityOptions(element_size=8 * cell))
         q_seconds = time.perf_counter() - started
-        print(f"| {label} | {values.size:,} | {int((values > 0).sum()):,} | {metrics['iou']:.5f} | {metrics['web']:.5f} "
+        out(f"| {label} | {values.size:,} | {int((values > 0).sum()):,} | {metrics['iou']:.5f} | {metrics['web']:.5f} "
               f"| {opened}/{len(islands)} | {mesh.triangles.shape[0]:,} | {seconds:.1f} | "
               f"{quality.triangles.shape[0]:,} | {quality.quality['min_angle'].min():.1f} | {q_seconds:.1f} |")
         if pictures:
@@ -97,10 +98,10 @@ def raster_table(columns: int, pictures) -> None:
                     mesh.nodes[:, :2], mesh.triangles, truth, domain, what="rastermesh NODES=0")
 
 
-def shoreline_table() -> None:
-    print("\n### The human mesh's outline given as WATER (or its complement as LAND), NODES=0\n")
-    print("| case | none: iou | web | WATER: iou | web | dropped | LAND: iou | web | dropped |")
-    print("|---|---|---|---|---|---|---|---|---|")
+def shoreline_table(out) -> None:
+    out("The human mesh's outline given as WATER (or its complement as LAND), NODES=0\n")
+    out("| case | none: iou | web | WATER: iou | web | dropped | LAND: iou | web | dropped |")
+    out("|---|---|---|---|---|---|---|---|---|")
     for label, xyz, triangles in realdata.human_meshes():
         truth = domain_of(xyz[:, :2], triangles)
         land = shapely.difference(shapely.box(*shapely.bounds(truth)).buffer(1000.0), truth)
@@ -111,7 +112,7 @@ def shoreline_table() -> None:
             row += [f"{metrics['iou']:.5f}", f"{metrics['web']:.5f}"]
             if shoreline is not None:
                 row.append(str(mesh.dropped_rows.size))
-        print("| " + " | ".join(row) + " |")
+        out("| " + " | ".join(row) + " |")
 
 
 def crossing_lines(xyz: np.ndarray) -> list:
@@ -179,10 +180,10 @@ def breakline_picture(path: Path, label: str, meshes, lines) -> None:
     plt.close(fig)
 
 
-def breakline_table(pictures=None) -> None:
-    print("\n### Breaklines across the real meshes (long axis and diagonals)\n")
-    print("| case | NODES=0: on element edges | elements crossed | NODES=1: on element edges | elements crossed |")
-    print("|---|---|---|---|---|")
+def breakline_table(out, pictures=None) -> None:
+    out("Breaklines across the real meshes (long axis and diagonals)\n")
+    out("| case | NODES=0: on element edges | elements crossed | NODES=1: on element edges | elements crossed |")
+    out("|---|---|---|---|---|")
     for label, xyz, _ in realdata.human_meshes():
         lines = crossing_lines(xyz)
         tolerance = 1e-6 * float(np.ptp(xyz[:, :2], axis=0).max())
@@ -194,38 +195,38 @@ def breakline_table(pictures=None) -> None:
             quality = quality_mesh(plain, options=QualityOptions(element_size=float(np.median(edges)) * 2),
                                    breaklines=lines)
         except ValueError as error:  # Gmsh stopped after stalling: the row says so
-            print(f"| {label} | {share0:.4f} | {crossed0} | not meshed: {error} | |")
+            out(f"| {label} | {share0:.4f} | {crossed0} | not meshed: {error} | |")
             continue
         share1, crossed1 = breakline_report(quality, lines, tolerance)
-        print(f"| {label} | {share0:.4f} | {crossed0} | {share1:.4f} | {crossed1} |")
+        out(f"| {label} | {share0:.4f} | {crossed0} | {share1:.4f} | {crossed1} |")
         if pictures and label.startswith("Shinnecock"):
             breakline_picture(pictures / "breaklines_shinnecock.png", label,
                               [("NODES=0, the soundings and the lines' vertices", soundings),
                                ("NODES=1, the lines embedded", quality)], lines)
 
 
-def speed_table(size: int) -> None:
-    print(f"\n### A {size} x {size} raster ({size * size / 1e6:.0f}M cells)\n")
+def speed_table(out, size: int) -> None:
+    out(f"A {size} x {size} raster ({size * size / 1e6:.0f}M cells)\n")
     label, xyz, triangles = max(realdata.human_meshes(), key=lambda case: shapely.area(
         shapely.box(*case[1][:, :2].min(axis=0), *case[1][:, :2].max(axis=0))))
     values, (x0, y0, cell) = realdata.rasterised(xyz, triangles, size)
     values = values[:size]
     grid = Grid(values=values, x0=x0, y0=y0, dx=cell, dy=cell, crs=None)
-    print(f"{label}, {values.shape[0]} x {values.shape[1]} cells of {cell:.1f} m, {int((values > 0).sum()):,} wet\n")
-    print("| mesh | elements | min angle | s | peak MB |")
-    print("|---|---|---|---|---|")
+    out(f"{label}, {values.shape[0]} x {values.shape[1]} cells of {cell:.1f} m, {int((values > 0).sum()):,} wet\n")
+    out("| mesh | elements | min angle | s | peak MB |")
+    out("|---|---|---|---|---|")
     for cells in (16, 8):
         started = time.perf_counter()
         mesh = raster_mesh(grid, quality=QualityOptions(element_size=cells * cell))
         seconds = time.perf_counter() - started
-        print(f"| NODES=1, element size {cells} cells ({cells * cell:.0f} m) | {mesh.triangles.shape[0]:,} | "
-              f"{mesh.quality['min_angle'].min():.1f} | {seconds:.1f} | {peak_mb():.0f} |", flush=True)
+        out(f"| NODES=1, element size {cells} cells ({cells * cell:.0f} m) | {mesh.triangles.shape[0]:,} | "
+            f"{mesh.quality['min_angle'].min():.1f} | {seconds:.1f} | {peak_mb():.0f} |")
     for stride in (2, 1):
         started = time.perf_counter()
         mesh = raster_mesh(grid, stride=stride)
         seconds = time.perf_counter() - started
-        print(f"| NODES=0, STRIDE={stride} | {mesh.triangles.shape[0]:,} | {mesh.quality['min_angle'].min():.1f} | "
-              f"{seconds:.1f} | {peak_mb():.0f} |", flush=True)
+        out(f"| NODES=0, STRIDE={stride} | {mesh.triangles.shape[0]:,} | {mesh.quality['min_angle'].min():.1f} | "
+            f"{seconds:.1f} | {peak_mb():.0f} |")
 
 
 def main() -> None:
@@ -234,17 +235,22 @@ def main() -> None:
     parser.add_argument("--columns", type=int, default=1500, help="raster cells across each real mesh")
     parser.add_argument("--speed", type=int, default=0, help="also mesh an N x N raster with NODES=1")
     parser.add_argument("--tables", default="raster,shoreline,breaklines")
+    add_write_option(parser)
     args = parser.parse_args()
     print(machine_line())
     tables = set(args.tables.split(","))
     if "raster" in tables:
-        raster_table(args.columns, args.pictures)
+        with Table("user/raster", write=args.write and args.columns == 1500) as out:
+            raster_table(out, args.columns, args.pictures)
     if "shoreline" in tables:
-        shoreline_table()
+        with Table("user/shoreline", write=args.write) as out:
+            shoreline_table(out)
     if "breaklines" in tables:
-        breakline_table(args.pictures)
+        with Table("user/breaklines", write=args.write) as out:
+            breakline_table(out, args.pictures)
     if args.speed:
-        speed_table(args.speed)
+        with Table(f"user/speed-{args.speed}", write=args.write) as out:
+            speed_table(out, args.speed)
 
 
 if __name__ == "__main__":
