@@ -56,8 +56,7 @@ def export_adh_files(path: str, mesh: Mesh, *, water_surface: float, context, fe
                           f"highest); ids {', '.join(map(str, unused[:10]))}{' ...' if len(unused) > 10 else ''} "
                           "have no element")
     for boundary in open_boundaries:
-        feedback.pushInfo(f"open boundary {boundary.name!r}: {boundary.kind} on {boundary.nodes.size} boundary nodes "
-                          f"({boundary.length(mesh):.0f} m)")
+        feedback.pushInfo(boundary.describe(mesh))
     if load:
         load_mesh_on_completion(str(paths["mesh"]), Path(path).stem, mesh.crs, context)
     return {kind: str(p) for kind, p in paths.items()}

@@ -36,8 +36,10 @@ class MeshOutputNames:
     OUTPUT_ADH = "OUTPUT_ADH"
 
 
-def add_mesh_outputs(alg, dropped: str = "Dropped nodes", nodes: str = "Mesh nodes (AdH id and input row)") -> None:
-    """OUTPUT_BOUNDARY, OUTPUT_MESH, OUTPUT_DROPPED, OUTPUT_NODES, OUTPUT_ADH and the counts."""
+def add_mesh_outputs(alg, dropped: str = "Dropped nodes", nodes: str = "Mesh nodes (AdH id and input row)",
+                     adh: bool = True) -> None:
+    """OUTPUT_BOUNDARY, OUTPUT_MESH, OUTPUT_DROPPED, OUTPUT_NODES, OUTPUT_ADH (where ``adh``) and the
+    counts."""
     alg.addParameter(QgsProcessingParameterFeatureSink(
         alg.OUTPUT_BOUNDARY, alg.tr("Boundary"), compat.SOURCE_POLYGON, optional=True, createByDefault=True))
     alg.addParameter(QgsProcessingParameterFeatureSink(alg.OUTPUT_MESH, alg.tr("Mesh"), compat.SOURCE_POLYGON))
@@ -45,9 +47,10 @@ def add_mesh_outputs(alg, dropped: str = "Dropped nodes", nodes: str = "Mesh nod
         alg.OUTPUT_DROPPED, alg.tr(dropped), compat.SOURCE_POINT, optional=True, createByDefault=True))
     alg.addParameter(QgsProcessingParameterFeatureSink(
         alg.OUTPUT_NODES, alg.tr(nodes), compat.SOURCE_POINT, optional=True, createByDefault=False))
-    alg.addParameter(QgsProcessingParameterFileDestination(
-        alg.OUTPUT_ADH, alg.tr("AdH mesh file (.2dm or .3dm, with .hot, .bc and .prj)"),
-        MESH_FILE_FILTER, optional=True, createByDefault=False))
+    if adh:
+        alg.addParameter(QgsProcessingParameterFileDestination(
+            alg.OUTPUT_ADH, alg.tr("AdH mesh file (.2dm or .3dm, with .hot, .bc and .prj)"),
+            MESH_FILE_FILTER, optional=True, createByDefault=False))
     alg.addOutput(QgsProcessingOutputNumber("NODE_COUNT", alg.tr("Nodes in the mesh")))
     alg.addOutput(QgsProcessingOutputNumber("ELEMENT_COUNT", alg.tr("Elements")))
     alg.addOutput(QgsProcessingOutputNumber("DROPPED_COUNT", alg.tr(dropped)))

@@ -2,12 +2,7 @@
 
 from __future__ import annotations
 
-from qgis.core import (
-    QgsProcessingOutputNumber,
-    QgsProcessingOutputString,
-    QgsProcessingParameterFeatureSink,
-    QgsProcessingParameterFeatureSource,
-)
+from qgis.core import QgsProcessingParameterFeatureSource
 
 from ..core import mesh_within_boundary
 from ..core.remesh import quality_mesh
@@ -16,8 +11,8 @@ from .adapter.crs import crs_for_core
 from .adapter.feedback import core_progress, multi_step
 from .adapter.points import read_scatter
 from .adapter.readers import read_breaklines, read_polygons, read_shoreline
-from .adapter.writers import DROPPED_FIELDS, dropped_count, fields_of, triangle_output, write_dropped
 from .base import AutoMeshAlgorithm
+from .mesh_outputs import MeshOutputNames, add_mesh_outputs, write_mesh_outputs
 from .parameters import (
     QUALITY_HELP,
     SHORELINE_HELP,
@@ -35,15 +30,12 @@ from .parameters import (
     numbering_choice,
     quality_choice,
 )
-from .styles import style_dropped_layer, style_mesh_triangles, style_on_load
 
 
 class MeshWithinBoundary(ScatterParameterNames, FilterParameterNames, ShorelineParameterNames, QualityParameterNames,
-                         AutoMeshAlgorithm):
+                         MeshOutputNames, AutoMeshAlgorithm):
     BOUNDARY = "BOUNDARY"
     NUMBERING = "NUMBERING"
-    OUTPUT_MESH = "OUTPUT_MESH"
-    OUTPUT_DROPPED = "OUTPUT_DROPPED"
 
     NAME = "meshwithinboundary"
     DISPLAY_NAME = "Mesh nodes within a boundary"
@@ -63,9 +55,11 @@ class MeshWithinBoundary(ScatterParameterNames, FilterParameterNames, ShorelineP
         "<li>NUMBERING: 0 = nodes numbered for a small bandwidth (default), 1 = input order.</li>"
         + SHORELINE_HELP.replace("the detected one", "the boundary polygon")
         + QUALITY_HELP.replace("the water domain", "the boundary polygon") + "</ul>"
-        "<h3>Outputs</h3><ul><li>OUTPUT_MESH: triangles with element_id, n1, n2, n3 (AdH node ids), "
-        "material, area, min_angle, aspect_ratio.</li><li>OUTPUT_DROPPED: the nodes in no element, "
-        "with node_id (input number), fid, z and reason.</li></ul>"
+        "<h3>Outputs</h3><ul><li>OUTPUT_BOUNDARY: the polygon meshed (the boundary, inside WATER and "
+        "outside LAND; with NODES=1 the quality mesh's own outline).</li><li>OUTPUT_MESH: triangles with "
+        "element_id, n1, n2, n3 (AdH node ids), material, area, min_angle, aspect_ratio.</li><li>OUTPUT_DROPPED: "
+        "the nodes in no element, with node_id (input number), fid, z and reason.</li><li>OUTPUT_NODES "
+        "(optional): one point per mesh node with its AdH node_id and input_row.</li></ul>"
     )
 
     def initAlgorithm(self, config=None):  # noqa: N802
@@ -76,13 +70,7 @@ class MeshWithinBoundary(ScatterParameterNames, FilterParameterNames, ShorelineP
         add_shoreline_parameters(self)
         add_quality_parameters(self)
         add_numbering_parameter(self)
-        self.addParameter(QgsProcessingParameterFeatureSink(self.OUTPUT_MESH, self.tr("Mesh"), compat.SOURCE_POLYGON))
-        self.addParameter(QgsProcessingParameterFeatureSink(
-            self.OUTPUT_DROPPED, self.tr("Dropped nodes"), compat.SOURCE_POINT, optional=True, createByDefault=True))
-        self.addOutput(QgsProcessingOutputNumber("NODE_COUNT", self.tr("Nodes in the mesh")))
-        self.addOutput(QgsProcessingOutputNumber("ELEMENT_COUNT", self.tr("Elements")))
-        self.addOutput(QgsProcessingOutputNumber("DROPPED_COUNT", self.tr("Dropped nodes")))
-        self.addOutput(QgsProcessingOutputString("OUTPUT_CRS", self.tr("CRS of the outputs")))
+        add_mesh_outputs(self, adh=False)
 
     def checkParameterValues(self, parameters, context):  # noqa: N802
         ok, message = check_mesh_parameters(self, parameters, context)
@@ -111,13 +99,4 @@ class MeshWithinBoundary(ScatterParameterNames, FilterParameterNames, ShorelineP
                                 progress=progress.step(0.3, 1.0), breaklines=breaklines)
         feedback.pushInfo(f"mesh: {mesh.summary()}")
         steps.setCurrentStep(2)
-        mesh_id = triangle_output(self, parameters, self.OUTPUT_MESH, context, mesh, points.crs, steps)
-        dropped_sink, dropped_id = self.sink(parameters, self.OUTPUT_DROPPED, context,
-                                             fields_of(DROPPED_FIELDS), compat.WKB_POINT_Z, points.crs)
-        if dropped_sink is not None:
-            write_dropped(dropped_sink, mesh, points)
-        style_on_load(context, mesh_id, style_mesh_triangles)
-        style_on_load(context, dropped_id, style_dropped_layer)
-        return {self.OUTPUT_MESH: mesh_id, self.OUTPUT_DROPPED: dropped_id,
-                "NODE_COUNT": int(mesh.nodes.shape[0]), "ELEMENT_COUNT": int(mesh.triangles.shape[0]),
-                "DROPPED_COUNT": dropped_count(mesh, points), "OUTPUT_CRS": points.crs.authid()}
+        return write_mesh_outputs(self, parameters, context, mesh, points, points.crs, steps)

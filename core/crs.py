@@ -75,14 +75,29 @@ def utm_crs_for_lonlat(lon: np.ndarray, lat: np.ndarray) -> str:
     return utm_crs_for_extent(*lonlat_extent(lon, lat))
 
 
+def parse_crs(crs: str) -> CRS:
+    """The pyproj CRS of ``crs`` (authority id or WKT); a ``ValueError`` that says what to do
+    where PROJ cannot read it (an empty or unknown CRS, a custom one PROJ does not know)."""
+    from pyproj.exceptions import CRSError
+
+    if not crs:
+        raise ValueError("a layer has no CRS; set the CRS its coordinates are in, in the layer's properties")
+    try:
+        return CRS.from_user_input(crs)
+    except CRSError as error:
+        shown = crs if len(crs) < 60 else crs[:57] + "..."
+        raise ValueError(f"PROJ cannot use the CRS {shown!r} ({str(error).splitlines()[0]}); set the layer's CRS to "
+                         "one with an EPSG code in its properties") from None
+
+
 def is_geographic(crs: str) -> bool:
     """True if ``crs`` (authority id or WKT) has angular coordinates."""
-    return CRS.from_user_input(crs).is_geographic
+    return parse_crs(crs).is_geographic
 
 
 def crs_wkt(crs: str) -> str:
     """``crs`` (authority id or WKT) as WKT1 (ESRI flavour), the form a ``.prj`` file holds."""
-    parsed = CRS.from_user_input(crs)
+    parsed = parse_crs(crs)
     return parsed.to_wkt("WKT1_ESRI") or parsed.to_wkt()
 
 
@@ -111,6 +126,6 @@ def transform_xy(xy: np.ndarray, source: str, target: str) -> np.ndarray:
         return np.array(xy, dtype=np.float64, copy=True)
     from pyproj import Transformer
 
-    transformer = Transformer.from_crs(CRS.from_user_input(source), CRS.from_user_input(target), always_xy=True)
+    transformer = Transformer.from_crs(parse_crs(source), parse_crs(target), always_xy=True)
     x, y = transformer.transform(xy[:, 0], xy[:, 1])
     return np.column_stack([x, y])

@@ -18,6 +18,7 @@ from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 import shapely
+from scipy.spatial import cKDTree
 
 from .mesh import Mesh
 
@@ -38,11 +39,20 @@ class OpenBoundary:
     nodes: np.ndarray
     series: np.ndarray
     name: str = ""
+    drawn_length: float = math.nan
 
     def length(self, mesh: Mesh) -> float:
         """The length of the string along its edges, in the mesh's units."""
         xy = mesh.nodes[self.nodes, :2]
         return float(np.hypot(*np.diff(xy, axis=0).T).sum())
+
+    def describe(self, mesh: Mesh) -> str:
+        """Which boundary run the line took, for the log: a check that needs no picture."""
+        (x0, y0), (x1, y1) = mesh.nodes[self.nodes[[0, -1]], :2]
+        drawn = f" (the line drawn: {self.drawn_length:,.0f} m)" if math.isfinite(self.drawn_length) else ""
+        return (f"open boundary {self.name!r}: {self.kind} on {self.nodes.size} boundary nodes, "
+                f"{self.length(mesh):,.0f} m{drawn}, from node {self.nodes[0] + 1} at ({x0:.1f}, {y0:.1f}) "
+                f"to node {self.nodes[-1] + 1} at ({x1:.1f}, {y1:.1f})")
 
 
 def tide_series(amplitude: float, period_hours: float = M2_PERIOD_HOURS, phase_degrees: float = 0.0,
@@ -105,7 +115,9 @@ def snap_to_boundary(mesh: Mesh, line: np.ndarray, tolerance: float = 0.0) -> np
     The run goes from the ring node nearest the line's first vertex to the one nearest its last,
     the way round the ring that stays closer to the line. The two ends must lie within
     ``tolerance`` of a ring node, or, for 0, within SNAP_EDGES boundary edges there (so a line drawn by
-    eye along a graded boundary snaps to it); of several rings, the nearest one is taken.
+    eye along a graded boundary snaps to it); of several rings, the nearest one is taken. The
+    line and the run must then follow each other that closely all along: a line whose middle
+    strays into the mesh, or a run that goes where the line does not, is refused.
     """
     line = np.asarray(line, dtype=np.float64)[:, :2]
     geometry = shapely.LineString(line)
@@ -129,14 +141,39 @@ def snap_to_boundary(mesh: Mesh, line: np.ndarray, tolerance: float = 0.0) -> np
         spread, _, run = min(runs, key=lambda entry: entry[:2])
         score = (da + db, spread)
         if best is None or score < best[0]:
-            best = (score, ring[run], run is forward)
+            best = (score, ring[run], run is forward, xy[run], reach[run])
     if best is None:
         raise ValueError(f"an OPEN_BOUNDARIES line does not start and end near the mesh boundary (within {SNAP_EDGES} "
                          "boundary edges of different boundary nodes); draw it along the mesh edge, or give a larger "
                          "snap tolerance")
-    _, nodes, with_ring = best
+    _, nodes, with_ring, run_xy, run_reach = best
+    _check_follows(geometry, run_xy, run_reach)
     # Rings run clockwise round the mesh; its elements run their boundary edges the other way.
     return nodes[::-1].copy() if with_ring else nodes.copy()
+
+
+def _check_follows(line, run_xy: np.ndarray, reach: np.ndarray) -> None:
+    """A ``ValueError`` where the drawn ``line`` and the boundary run it snapped to (nodes
+    ``run_xy (k, 2)``, each allowed ``reach (k,)``) part by more than the reach: points of the
+    line (every half boundary edge) far from the run, or run nodes far from the line."""
+    run = shapely.LineString(run_xy)
+    step = 0.5 * float(np.median(np.hypot(*np.diff(run_xy, axis=0).T)))
+    samples = shapely.get_coordinates(shapely.segmentize(line, max(step, 1e-9 * max(line.length, 1.0))))
+    allowed = reach[cKDTree(run_xy).query(samples[:, :2])[1]]
+    off_line = shapely.distance(run, shapely.points(samples)) - allowed
+    off_run = shapely.distance(line, shapely.points(run_xy)) - reach
+    worst_line, worst_run = int(np.argmax(off_line)), int(np.argmax(off_run))
+    if off_line[worst_line] <= 0 and off_run[worst_run] <= 0:
+        return
+    if off_line[worst_line] >= off_run[worst_run]:
+        where, limit = samples[worst_line], allowed[worst_line]
+    else:
+        where, limit = run_xy[worst_run], reach[worst_run]
+    gap = max(off_line[worst_line], off_run[worst_run]) + limit
+    raise ValueError(f"the line and the boundary run it snapped to ({run_xy.shape[0]} nodes, {run.length:,.0f} m) are "
+                     f"{gap:,.0f} m apart at ({where[0]:.1f}, {where[1]:.1f}), more than the snap tolerance there "
+                     f"({limit:,.0f} m); draw the line along the mesh edge (the boundary output shows where it is), "
+                     "or give a larger SNAP_TOLERANCE")
 
 
 class _Numbers:
@@ -267,5 +304,6 @@ def make_open_boundaries(mesh: Mesh, lines: Sequence[np.ndarray], specs: Sequenc
             taken[edge] = number
         series = read_series(spec["series"], duration_s) if spec.get("series") else \
             kind.series(_Numbers(spec, number, kind.name), duration_s, water_surface)
-        boundaries.append(OpenBoundary(kind.name, nodes, series, label))
+        drawn = float(shapely.LineString(np.asarray(line, dtype=np.float64)[:, :2]).length)
+        boundaries.append(OpenBoundary(kind.name, nodes, series, label, drawn))
     return boundaries

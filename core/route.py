@@ -319,7 +319,7 @@ def _place(graph: _Graph, water: np.ndarray, navigable: np.ndarray, needed: floa
                  "needed (land or shallows)")
     raise ValueError(f"the {label} point ({point[0]:.1f}, {point[1]:.1f}) lies {where}; the nearest node with "
                      f"{needed:g} m of water is {distance[best]:.0f} m away: move the point, or set SNAP_TOLERANCE to "
-                     f"at least {math.ceil(distance[best])} m to start from that node")
+                     f"at least {math.ceil(distance[best])} m to {'start' if label == 'start' else 'end'} at that node")
 
 
 def vessel_route(mesh: Mesh, start: np.ndarray, end: np.ndarray, *, draft: float, under_keel: float = 0.5,

@@ -2,7 +2,9 @@
 
     .venv/bin/python tools/build_model.py      (needs QGIS; run after changing the step algorithms)
 
-The model exposes the same parameters as automesh:generatemesh, so it gives the same mesh.
+The model takes every input parameter of automesh:generatemesh (cloned from its definitions, so
+defaults and ranges are the same), so it gives the same mesh; the boundary of the first step is
+an intermediate the model makes temporary, and its outputs carry generatemesh's names.
 """
 
 import sys
@@ -12,6 +14,28 @@ ROOT = Path(__file__).resolve().parent.parent
 OUT = ROOT / "models" / "automesh_step_by_step.model3"
 
 
+# Model outputs: child id, the child's output, its description. QGIS names a model's output
+# "child:name"; these read as generatemesh's own output names, with no space to quote.
+OUTPUTS = (("mesh", "OUTPUT_BOUNDARY", "Boundary"), ("mesh", "OUTPUT_MESH", "Mesh"),
+           ("mesh", "OUTPUT_DROPPED", "Dropped nodes"), ("mesh", "OUTPUT_NODES", "Mesh nodes (AdH id and input row)"),
+           ("adh", "OUTPUT", "AdH mesh file"))
+# Which of the model's parameters (all of generatemesh's inputs) each step takes.
+STEPS = {
+    "boundary": ("automesh:detectboundary", ("INPUT", "Z_FIELD", "TARGET_CRS", "BOUNDARY_METHOD", "TIGHTNESS", "WATER",
+                                             "LAND")),
+    "mesh": ("automesh:meshwithinboundary", ("INPUT", "Z_FIELD", "TARGET_CRS", "FILTER", "MATERIAL", "WATER", "LAND",
+                                             "BREAKLINES", "NODES", "ELEMENT_SIZE", "SIZE_MODE", "MIN_SIZE", "MAX_SIZE",
+                                             "SHORE_SIZE", "GRADING", "CHANNEL_ELEMENTS", "DEPTH_METHOD", "NUMBERING")),
+    "adh": ("automesh:exportadh", ("MATERIAL", "DEPTH_CONVENTION", "WATER_SURFACE", "OPEN_BOUNDARIES",
+                                   "SNAP_TOLERANCE", "DURATION", "TIME_STEP")),
+}
+
+
+def model_output_name(child: str, output: str) -> str:
+    """The name QGIS gives a model output (what scripts pass to qgis_process)."""
+    return f"{child}:{'OUTPUT_ADH' if child == 'adh' else output}"
+
+
 def build(out: Path = OUT) -> Path:
     from qgis.core import (
         QgsProcessingModelAlgorithm,
@@ -19,101 +43,57 @@ def build(out: Path = OUT) -> Path:
         QgsProcessingModelChildParameterSource,
         QgsProcessingModelOutput,
         QgsProcessingModelParameter,
-        QgsProcessingParameterCrs,
-        QgsProcessingParameterEnum,
-        QgsProcessingParameterFeatureSource,
-        QgsProcessingParameterField,
-        QgsProcessingParameterNumber,
     )
 
-    from automesh.algorithms import compat
-    from automesh.algorithms.parameters import (
-        BOUNDARY_METHOD_OPTIONS,
-        DEFAULT_BOUNDARY_METHOD,
-        DEPTH_OPTIONS,
-        FILTER_OPTIONS,
-        NODES_OPTIONS,
-        SIZE_MODE_OPTIONS,
-    )
+    from automesh.algorithms.generatemesh import GenerateMesh
 
     model = QgsProcessingModelAlgorithm("AutoMesh step by step", "Step by step", "stepbystep")
     model.setHelpContent({
         "ALG_DESC": "The CHETN-VI-47 pipeline as three steps: Detect scatter set boundary, Mesh nodes within "
                     "a boundary (the soundings as nodes, or with NODES=1 a quality mesh at ELEMENT_SIZE), Export "
-                    "AdH mesh. Optional WATER and LAND polygons keep the mesh in the water; optional BREAKLINES "
-                    "are followed by element edges. Open it in the graphical modeller to insert your own steps "
-                    "(for example editing or simplifying the boundary) between them. It gives the same mesh as "
-                    "Generate mesh from scatter set.",
+                    "AdH mesh. It takes the parameters of Generate mesh from scatter set and gives the same mesh; "
+                    "its outputs are mesh:OUTPUT_BOUNDARY, mesh:OUTPUT_MESH, mesh:OUTPUT_DROPPED, mesh:OUTPUT_NODES "
+                    "(optional) and adh:OUTPUT_ADH. Open it in the graphical modeller to insert your own steps (for "
+                    "example editing or simplifying the boundary) between them.",
         "ALG_CREATOR": "AutoMesh for QGIS",
     })
-    parameters = [
-        QgsProcessingParameterFeatureSource("INPUT", "Input point layer (depth nodes)", [compat.SOURCE_POINT]),
-        QgsProcessingParameterField("Z_FIELD", "Depth field (empty: the points' Z value)", parentLayerParameterName="INPUT",
-                                    type=compat.FIELD_NUMERIC, optional=True),
-        QgsProcessingParameterCrs("TARGET_CRS", "Target CRS, projected in metres (empty: input CRS or UTM zone)",
-                                  optional=True),
-        QgsProcessingParameterEnum("BOUNDARY_METHOD", "Boundary method", [label for _, label in BOUNDARY_METHOD_OPTIONS],
-                                   defaultValue=DEFAULT_BOUNDARY_METHOD),
-        QgsProcessingParameterNumber("TIGHTNESS", "Boundary tightness (adaptive method)", type=compat.NUMBER_DOUBLE,
-                                     defaultValue=1.0, minValue=0.2, maxValue=5.0),
-        QgsProcessingParameterEnum("FILTER", "Element filter", [label for _, label in FILTER_OPTIONS], defaultValue=1),
-        QgsProcessingParameterNumber("MATERIAL", "Material number of the elements", type=compat.NUMBER_INTEGER,
-                                     defaultValue=1, minValue=1),
-        QgsProcessingParameterEnum("NODES", "Mesh nodes", [label for _, label in NODES_OPTIONS], defaultValue=0),
-        QgsProcessingParameterNumber("ELEMENT_SIZE", "Element size of the quality mesh (m; 0: chosen from the data)",
-                                     type=compat.NUMBER_DOUBLE, defaultValue=0.0, minValue=0.0),
-        QgsProcessingParameterEnum("SIZE_MODE", "Element size of the quality mesh follows",
-                                   [label for _, label in SIZE_MODE_OPTIONS], defaultValue=0),
-        QgsProcessingParameterFeatureSource("WATER", "Water polygons (the mesh stays inside them)",
-                                            [compat.SOURCE_POLYGON], optional=True),
-        QgsProcessingParameterFeatureSource("LAND", "Land polygons (the mesh stays outside them)",
-                                            [compat.SOURCE_POLYGON], optional=True),
-        QgsProcessingParameterFeatureSource("BREAKLINES", "Breaklines (element edges follow them)",
-                                            [compat.SOURCE_LINE], optional=True),
-        QgsProcessingParameterEnum("DEPTH_CONVENTION", "Depth convention of z", [label for _, label in DEPTH_OPTIONS],
-                                   defaultValue=0),
-        QgsProcessingParameterNumber("WATER_SURFACE", "Initial water surface elevation for the hotstart",
-                                     type=compat.NUMBER_DOUBLE, defaultValue=0.0),
-        QgsProcessingParameterFeatureSource("OPEN_BOUNDARIES", "Open boundaries for AdH (lines: tide, inflow)",
-                                            [compat.SOURCE_LINE], optional=True),
-        QgsProcessingParameterNumber("DURATION", "Duration of the AdH run (hours)", type=compat.NUMBER_DOUBLE,
-                                     defaultValue=1.0, minValue=0.001),
-    ]
-    for y, parameter in enumerate(parameters):
+    whole = GenerateMesh()
+    whole.initAlgorithm()
+    inputs = [definition.clone() for definition in whole.parameterDefinitions() if not definition.isDestination()]
+    for y, parameter in enumerate(inputs):
         component = QgsProcessingModelParameter(parameter.name())
-        component.setPosition(component.position().__class__(120, 60 + 70 * y))
+        component.setPosition(component.position().__class__(120, 60 + 50 * y))
         model.addModelParameter(parameter, component)
 
     def from_model(*names):
         return {name: [QgsProcessingModelChildParameterSource.fromModelParameter(name)] for name in names}
 
-    def child(child_id, algorithm, sources, outputs, x, y):
+    for x, (child_id, (algorithm, names)) in enumerate(STEPS.items()):
         step = QgsProcessingModelChildAlgorithm(algorithm)
         step.setChildId(child_id)
-        step.setDescription(child_id.replace("_", " ").capitalize())
-        for name, value in sources.items():
+        step.setDescription({"boundary": "Detect the boundary", "mesh": "Mesh within the boundary",
+                             "adh": "Export the AdH files"}[child_id])
+        for name, value in from_model(*names).items():
             step.addParameterSources(name, value)
-        model_outputs = {}
-        for output_name, label in outputs.items():
-            model_output = QgsProcessingModelOutput(label, label)
-            model_output.setChildOutputName(output_name)
-            model_output.setChildId(child_id)
-            model_outputs[label] = model_output
-        step.setModelOutputs(model_outputs)
-        step.setPosition(step.position().__class__(x, y))
+        if child_id == "mesh":
+            step.addParameterSources("BOUNDARY", [QgsProcessingModelChildParameterSource.fromChildOutput("boundary",
+                                                                                                       "OUTPUT")])
+        if child_id == "adh":
+            step.addParameterSources("INPUT", [QgsProcessingModelChildParameterSource.fromChildOutput("mesh",
+                                                                                                    "OUTPUT_MESH")])
+            # The mesh step numbered the nodes already (NUMBERING): keep its ids in the AdH files.
+            step.addParameterSources("NUMBERING", [QgsProcessingModelChildParameterSource.fromStaticValue(1)])
+        outputs = {}
+        for owner, output, label in OUTPUTS:
+            if owner == child_id:
+                name = model_output_name(owner, output).split(":", 1)[1]
+                model_output = QgsProcessingModelOutput(name, label)
+                model_output.setChildOutputName(output)
+                model_output.setChildId(child_id)
+                outputs[name] = model_output
+        step.setModelOutputs(outputs)
+        step.setPosition(step.position().__class__(500, 120 + 220 * x))
         model.addChildAlgorithm(step)
-
-    child("detect_boundary", "automesh:detectboundary",
-          from_model("INPUT", "Z_FIELD", "TARGET_CRS", "BOUNDARY_METHOD", "TIGHTNESS", "WATER", "LAND"),
-          {"OUTPUT": "Boundary"}, 450, 120)
-    mesh_sources = from_model("INPUT", "Z_FIELD", "TARGET_CRS", "FILTER", "MATERIAL", "NODES", "ELEMENT_SIZE",
-                              "SIZE_MODE", "WATER", "LAND", "BREAKLINES")
-    mesh_sources["BOUNDARY"] = [QgsProcessingModelChildParameterSource.fromChildOutput("detect_boundary", "OUTPUT")]
-    child("mesh_within_boundary", "automesh:meshwithinboundary", mesh_sources,
-          {"OUTPUT_MESH": "Mesh", "OUTPUT_DROPPED": "Dropped nodes"}, 450, 300)
-    export_sources = from_model("MATERIAL", "DEPTH_CONVENTION", "WATER_SURFACE", "OPEN_BOUNDARIES", "DURATION")
-    export_sources["INPUT"] = [QgsProcessingModelChildParameterSource.fromChildOutput("mesh_within_boundary", "OUTPUT_MESH")]
-    child("export_adh", "automesh:exportadh", export_sources, {"OUTPUT": "AdH mesh file"}, 450, 480)
     out.parent.mkdir(parents=True, exist_ok=True)
     if not model.toFile(str(out)):
         raise SystemExit(f"could not write {out}")

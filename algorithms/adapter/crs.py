@@ -35,13 +35,26 @@ def describe(crs: QgsCoordinateReferenceSystem) -> str:
     return crs.authid() or crs.description()
 
 
+DEGREE_LIKE_SPAN = 5.0  # projected data all within +-180/+-90 that span less than this are degrees (a harbour: 0.05)
+
+
 def choose_target_crs(source: QgsCoordinateReferenceSystem, xy: np.ndarray,
                       requested: Optional[QgsCoordinateReferenceSystem], feedback,
                       what: str = "the input layer") -> QgsCoordinateReferenceSystem:
     """The CRS to mesh in, for data in ``source`` whose coordinates ``xy (n, 2)`` (the points,
     or a raster's corners) are given: ``requested`` when valid (and not in degrees); else
     ``source`` when it is projected in metres; else the WGS 84 UTM zone that pyproj picks for
-    the data. ``what`` names the data in the messages."""
+    the data. The data's own CRS must be there and fit its coordinates, whatever is
+    requested: TARGET_CRS is the CRS to mesh in, not the data's. ``what`` names the data in the
+    messages."""
+    if not source.isValid():
+        raise QgsProcessingException(
+            f"{what} has no CRS; set the CRS its coordinates are in, in the layer's properties (Source > Assigned "
+            "Coordinate Reference System; EPSG:4326 for longitudes and latitudes). TARGET_CRS is the CRS to mesh "
+            "in, not the data's")
+    if xy.shape[0] == 0:
+        raise QgsProcessingException("the input layer has no points; give a layer with at least three depth points")
+    check_coordinates_fit(source, xy, what)
     if requested is not None and requested.isValid():
         if requested.isGeographic():
             raise QgsProcessingException(
@@ -50,19 +63,8 @@ def choose_target_crs(source: QgsCoordinateReferenceSystem, xy: np.ndarray,
                 "pick the UTM zone"
             )
         return requested
-    if not source.isValid():
-        raise QgsProcessingException(
-            f"{what} has no CRS; set it in the layer's properties (Source > Assigned "
-            "Coordinate Reference System) or give TARGET_CRS"
-        )
     if is_metres(source):
         return source
-    if xy.shape[0] == 0:
-        raise QgsProcessingException("the input layer has no points; give a layer with at least three depth points")
-    if source.isGeographic() and ((np.abs(xy[:, 0]) > 360).any() or (np.abs(xy[:, 1]) > 90).any()):
-        raise QgsProcessingException(
-            f"{what}'s CRS is {describe(source)}, but its coordinates are not longitudes "
-            f"and latitudes (they reach {float(np.abs(xy).max()):.6g}); set the layer's real CRS in its properties")
     lonlat = core_crs.transform_xy(xy, crs_for_core(source), WGS84)
     lonlat = lonlat[np.isfinite(lonlat).all(axis=1)]
     if lonlat.shape[0] == 0 or (np.abs(lonlat[:, 1]) > 90).any():
@@ -78,3 +80,25 @@ def choose_target_crs(source: QgsCoordinateReferenceSystem, xy: np.ndarray,
         f"{what}'s CRS {describe(source)} is not projected in metres; meshing in {authid} ({target.description()})"
     )
     return target
+
+
+def check_coordinates_fit(source: QgsCoordinateReferenceSystem, xy: np.ndarray, what: str) -> None:
+    """A clear error where the coordinates ``xy (n, 2)`` cannot be in ``source``: beyond +-360 /
+    +-90 in a CRS in degrees, or all within +-180 / +-90 and spanning under DEGREE_LIKE_SPAN
+    units in a projected one (longitudes and latitudes labelled as metres)."""
+    xy = xy[np.isfinite(xy).all(axis=1)]
+    if xy.shape[0] == 0:
+        return
+    if source.isGeographic():
+        if (np.abs(xy[:, 0]) > 360).any() or (np.abs(xy[:, 1]) > 90).any():
+            raise QgsProcessingException(
+                f"{what}'s CRS is {describe(source)}, but its coordinates are not longitudes "
+                f"and latitudes (they reach {float(np.abs(xy).max()):.6g}); set the layer's real CRS in its properties")
+        return
+    span = float(np.ptp(xy, axis=0).max())
+    if (np.abs(xy[:, 0]) <= 180).all() and (np.abs(xy[:, 1]) <= 90).all() and span < DEGREE_LIKE_SPAN:
+        units = "metres" if is_metres(source) else "map units"
+        raise QgsProcessingException(
+            f"{what}'s coordinates all lie within +-180 and +-90 and span {span:.3g} {units} of its CRS "
+            f"{describe(source)}: they look like longitudes and latitudes, not {units}; set the layer's CRS to "
+            "the one they are in (EPSG:4326 for longitudes and latitudes) in its properties")

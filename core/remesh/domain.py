@@ -10,6 +10,7 @@ import numpy as np
 import shapely
 
 from ..shoreline import check_lines, noded_lines, polygonal, resample_polyline, z_along
+from ..units import area_text
 from .sizing import SizeField
 
 SAMPLES_PER_ELEMENT = 8  # how finely the size is read along a ring before its vertices are placed
@@ -26,8 +27,8 @@ def polygon_parts(domain) -> list:
 def _described(kind: str, plural: str, areas: Sequence[float], places: Sequence[Tuple[float, float]], why: str) -> str:
     largest = int(np.argmax(areas))
     x, y = places[largest]
-    return (f"{len(areas)} {kind if len(areas) == 1 else plural} {why} ({sum(areas):.0f} m2 in all; the largest, "
-            f"{areas[largest]:.0f} m2, at {x:.0f}, {y:.0f})")
+    return (f"{len(areas)} {kind if len(areas) == 1 else plural} {why} ({area_text(sum(areas))} in all; the largest, "
+            f"{area_text(areas[largest])}, at {x:.0f}, {y:.0f})")
 
 
 def open_domain(domain, min_size: float) -> Tuple[object, List[str]]:
@@ -42,7 +43,7 @@ def open_domain(domain, min_size: float) -> Tuple[object, List[str]]:
     lost = float(domain.area - shapely.area(shapely.intersection(domain, opened)))
     notes = []
     if lost > 1e-6 * domain.area:
-        notes.append(f"{lost:.0f} m2 of water narrower than {2 * radius:g} m ({2 * OPENING_RADIUS:g} times the "
+        notes.append(f"{area_text(lost)} of water narrower than {2 * radius:g} m ({2 * OPENING_RADIUS:g} times the "
                      f"minimum element size, {min_size:g} m) left out "
                      f"({100 * lost / domain.area:.2f}% of the domain)")
     if opened.is_empty:

@@ -218,11 +218,32 @@ def test_bad_input_gets_a_clear_processing_exception(automesh_provider, make, ex
     assert words in str(error.value)
 
 
-def test_layer_without_crs_is_an_error(automesh_provider):
+@pytest.mark.parametrize("target", [None, "EPSG:32615"])
+def test_layer_without_crs_is_an_error_even_with_a_target_crs(automesh_provider, tmp_path, target):
+    # TARGET_CRS is the CRS to mesh in: it cannot say what CRS the data are in.
     layer = memory_points(random_xyz(30), crs=None)
     layer.setCrs(QgsCoordinateReferenceSystem())
-    with pytest.raises(QgsProcessingException, match="has no CRS"):
-        run({"INPUT": layer})
+    extra = {"TARGET_CRS": target} if target else {}
+    with pytest.raises(QgsProcessingException, match="has no CRS; set the CRS its coordinates are in, in the "
+                                                     "layer's properties .*TARGET_CRS is the CRS to mesh in"):
+        run({"INPUT": layer, "OUTPUT_ADH": str(tmp_path / "m.2dm"), **extra})
+    assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.parametrize("target", [None, "EPSG:32615"])
+def test_degrees_labelled_as_metres_are_refused_before_any_file(automesh_provider, tmp_path, target):
+    xyz = lonlat_points_near(-94.0, 29.0)
+    layer = memory_points(xyz, crs="EPSG:32615")
+    extra = {"TARGET_CRS": target} if target else {}
+    with pytest.raises(QgsProcessingException, match="coordinates all lie within \\+-180 and \\+-90 and span 0.0[0-9]+ "
+                                                     "metres of its CRS EPSG:32615: they look like longitudes"):
+        run({"INPUT": layer, "OUTPUT_MESH": str(tmp_path / "m.gpkg"), "OUTPUT_ADH": str(tmp_path / "m.2dm"), **extra})
+    assert not list(tmp_path.iterdir())
+
+
+def lonlat_points_near(lon, lat, n=300):
+    xyz = random_xyz(n, seed=4)
+    return np.column_stack([lon + xyz[:, 0] / 1000 * 0.05, lat + xyz[:, 1] / 1000 * 0.05, xyz[:, 2]])
 
 
 def test_metres_labelled_as_degrees_is_an_error(automesh_provider):

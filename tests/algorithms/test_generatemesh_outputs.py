@@ -1,6 +1,8 @@
 """automesh:generatemesh's outputs: the log, GeoPackages written in bulk, open boundaries and
 AdH files, the nodes map, the quality mesh."""
 
+import re
+
 import numpy as np
 import pytest
 from qgis.core import QgsFeature, QgsGeometry, QgsProcessingContext, QgsProcessingException, QgsProject, QgsVectorLayer
@@ -85,8 +87,9 @@ def test_open_boundaries_give_a_bc_that_passes_the_rules(automesh_provider, tmp_
     mesh = adh.read(target)
     found = check_bc(target.with_suffix(".bc").read_text(), mesh.materials, mesh.triangles)
     assert sorted(card for cards in found["opened"].values() for card in cards) == ["NB OVH", "NB VEL"]
-    assert any("open boundary 'sea': tide" in line for line in feedback.infos)
-    assert any("open boundary 'river': inflow" in line for line in feedback.infos)
+    sea = next(line for line in feedback.infos if line.startswith("open boundary 'sea': tide on "))
+    assert re.search(r"on \d+ boundary nodes, [\d,]+ m \(the line drawn: [\d,]+ m\), from node \d+ at \(", sea), sea
+    assert any(line.startswith("open boundary 'river': inflow on ") for line in feedback.infos)
 
 
 def line_layer(wkts, fields=("kind",), values=(("tide",),), crs="EPSG:32618"):

@@ -31,9 +31,10 @@ def write_tiff(path, values, x0=X0, y0=Y0, cell=10.0, epsg=32618, nodata=-9999.0
     rows, cols = values.shape
     dataset = gdal.GetDriverByName("GTiff").Create(str(path), cols, rows, 1, gdal.GDT_Float32)
     dataset.SetGeoTransform((x0, cell, 0.0, y0, 0.0, -cell))
-    srs = osr.SpatialReference()
-    srs.ImportFromEPSG(epsg)
-    dataset.SetProjection(srs.ExportToWkt())
+    if epsg:
+        srs = osr.SpatialReference()
+        srs.ImportFromEPSG(epsg)
+        dataset.SetProjection(srs.ExportToWkt())
     band = dataset.GetRasterBand(1)
     band.WriteArray(np.where(np.isfinite(values), values, nodata).astype(np.float32))
     band.SetNoDataValue(nodata)
@@ -90,6 +91,23 @@ def test_rastermesh_in_degrees_is_meshed_in_utm(automesh_provider, tmp_path):
     assert result["OUTPUT_CRS"] == "EPSG:32618"
     mesh = layer_of(result, "OUTPUT_MESH", context)
     assert mesh.crs().authid() == "EPSG:32618" and 300000 < mesh.extent().xMinimum() < 700000
+
+
+@pytest.mark.parametrize("epsg, target, message", [
+    (None, "EPSG:32618", "the raster has no CRS; set the CRS its coordinates are in.*TARGET_CRS is the CRS to mesh in"),
+    (None, None, "the raster has no CRS"),
+    (32615, None, "the raster's coordinates all lie within \\+-180 and \\+-90 .*they look like longitudes"),
+    (32615, "EPSG:32615", "they look like longitudes and latitudes, not metres"),
+])
+def test_a_raster_without_its_crs_or_in_degrees_labelled_metres_is_refused(automesh_provider, tmp_path, epsg, target,
+                                                                           message):
+    # A netCDF DEM in lon/lat without a CRS, or labelled with a metre CRS: TARGET_CRS cannot mend it.
+    tiff = write_tiff(tmp_path / "geo.tif", bay(), x0=-94.0, y0=29.0, cell=1e-4, epsg=epsg)
+    extra = {"TARGET_CRS": target} if target else {}
+    with pytest.raises(QgsProcessingException, match=message):
+        run("automesh:rastermesh", {"INPUT": tiff, "DEPTH_CONVENTION": 0, "OUTPUT_MESH": str(tmp_path / "m.gpkg"),
+                                    "OUTPUT_ADH": str(tmp_path / "m.2dm"), **extra})
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["geo.tif"], "nothing written"
 
 
 @pytest.mark.parametrize("values, level, message", [

@@ -99,6 +99,17 @@ def test_the_sample_lines_snap_to_the_sea_edge_and_the_river_end(harbour):
         assert all((a, b) in directed for a, b in zip(nodes[:-1], nodes[1:])), "boundary edges, mesh on the left"
 
 
+def test_a_line_whose_middle_strays_into_the_mesh_is_refused_and_says_where(harbour):
+    # The sea line's ends on the boundary, but its middle drawn 1 km into the sea.
+    (_, _, sea), _ = sample_lines()
+    bowed = np.vstack([sea[:2], [[500000.0, 4000000.0 - 800.0]], sea[2:]])
+    with pytest.raises(ValueError, match=r"line 1 \(tide\): the line and the boundary run it snapped to \(\d+ nodes, "
+                                         r"9,\d\d\d m\) are [89]\d\d m apart at \(\d+\.\d, \d+\.\d\), more than the "
+                                         r"snap tolerance there"):
+        make_open_boundaries(harbour, [bowed], [{"kind": "tide", "amplitude": 0.5}])
+    assert make_open_boundaries(harbour, [bowed], [{"kind": "tide", "amplitude": 0.5}], tolerance=1500.0)
+
+
 def test_bad_open_boundaries_say_what_to_do(harbour):
     far = np.array([[0.0, 0.0], [10.0, 0.0]])
     with pytest.raises(ValueError, match="does not start and end near the mesh boundary"):

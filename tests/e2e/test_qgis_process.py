@@ -89,10 +89,10 @@ def test_qgis_process_runs_the_engine_and_exits_cleanly(tmp_path):
 def test_the_model_gives_the_same_mesh_as_generatemesh(tmp_path):
     model = ROOT / "models" / "automesh_step_by_step.model3"
     run_json(str(model), "--", f"INPUT={SAMPLE_URI}", "Z_FIELD=depth",
-             f"detect_boundary:Boundary={tmp_path / 'sb.gpkg'}",
-             f"mesh_within_boundary:Mesh={tmp_path / 'sm.gpkg'}",
-             f"mesh_within_boundary:Dropped nodes={tmp_path / 'sd.gpkg'}",
-             f"export_adh:AdH mesh file={tmp_path / 'step.2dm'}")
+             f"mesh:OUTPUT_BOUNDARY={tmp_path / 'sb.gpkg'}",
+             f"mesh:OUTPUT_MESH={tmp_path / 'sm.gpkg'}",
+             f"mesh:OUTPUT_DROPPED={tmp_path / 'sd.gpkg'}",
+             f"adh:OUTPUT_ADH={tmp_path / 'step.2dm'}")
     run_json("automesh:generatemesh", "--", f"INPUT={SAMPLE_URI}", "Z_FIELD=depth",
              f"OUTPUT_BOUNDARY={tmp_path / 'b.gpkg'}", f"OUTPUT_MESH={tmp_path / 'm.gpkg'}",
              f"OUTPUT_DROPPED={tmp_path / 'd.gpkg'}", f"OUTPUT_ADH={tmp_path / 'whole.2dm'}")
@@ -102,6 +102,24 @@ def test_the_model_gives_the_same_mesh_as_generatemesh(tmp_path):
     assert step == whole
 
 
+def test_the_model_takes_generatemesh_parameters_and_names_its_outputs_without_spaces(tmp_path):
+    import re
+
+    text = run_qgis_process("help", str(ROOT / "models" / "automesh_step_by_step.model3")).stdout
+    model = set(re.findall(r"^(\S+): ", text, re.M))
+    whole = json.loads(run_qgis_process("--json", "help", "automesh:generatemesh").stdout)["parameters"]
+    inputs = {name for name, p in whole.items() if not name.startswith("OUTPUT")}
+    assert inputs <= set(model), f"missing from the model: {sorted(inputs - set(model))}"
+    outputs = {name for name in model if ":" in name}
+    assert outputs == {"mesh:OUTPUT_BOUNDARY", "mesh:OUTPUT_MESH", "mesh:OUTPUT_DROPPED", "mesh:OUTPUT_NODES",
+                       "adh:OUTPUT_ADH"}
+    assert not [name for name in model if " " in name], "names a shell takes without quotes"
+    # The boundary step's output is an intermediate: the model runs with the mesh and the AdH file alone.
+    run_json(str(ROOT / "models" / "automesh_step_by_step.model3"), "--", f"INPUT={SAMPLE_URI}", "Z_FIELD=depth",
+             f"mesh:OUTPUT_MESH={tmp_path / 'm.gpkg'}", f"adh:OUTPUT_ADH={tmp_path / 'run.2dm'}")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["m.gpkg", "run.2dm", "run.bc", "run.hot", "run.prj"]
+
+
 def test_the_model_takes_open_boundaries_into_a_bc_that_passes_the_rules(tmp_path):
     from automesh.core import adh
 
@@ -109,8 +127,8 @@ def test_the_model_takes_open_boundaries_into_a_bc_that_passes_the_rules(tmp_pat
 
     run_json(str(ROOT / "models" / "automesh_step_by_step.model3"), "--", f"INPUT={SAMPLE_URI}", "Z_FIELD=depth",
              f"OPEN_BOUNDARIES={ROOT / 'samples' / 'harbour_open_boundaries.geojson'}", "DURATION=2",
-             f"detect_boundary:Boundary={tmp_path / 'b.gpkg'}", f"mesh_within_boundary:Mesh={tmp_path / 'm.gpkg'}",
-             f"mesh_within_boundary:Dropped nodes={tmp_path / 'd.gpkg'}", f"export_adh:AdH mesh file={tmp_path / 'run.2dm'}")
+             f"mesh:OUTPUT_BOUNDARY={tmp_path / 'b.gpkg'}", f"mesh:OUTPUT_MESH={tmp_path / 'm.gpkg'}",
+             f"mesh:OUTPUT_DROPPED={tmp_path / 'd.gpkg'}", f"adh:OUTPUT_ADH={tmp_path / 'run.2dm'}")
     mesh = adh.read(tmp_path / "run.2dm")
     found = check_bc((tmp_path / "run.bc").read_text(), mesh.materials, mesh.triangles)
     assert sorted(c for cards in found["opened"].values() for c in cards) == ["NB OVH", "NB VEL"]
@@ -138,6 +156,24 @@ def test_bad_input_exits_non_zero_without_a_traceback(tmp_path, rows, extra, wor
     assert words in output
     assert "Traceback" not in output
     assert not target.exists() and not (tmp_path / "m.gpkg").exists()
+
+
+@pytest.mark.parametrize("crs, extra, words", [
+    ("", ["TARGET_CRS=EPSG:32615"], "has no CRS"),
+    ("", [], "has no CRS"),
+    ("&crs=EPSG:32615", [], "they look like longitudes and latitudes"),
+    ("&crs=EPSG:32615", ["TARGET_CRS=EPSG:32615"], "they look like longitudes and latitudes"),
+])
+def test_a_csv_without_its_crs_or_with_degrees_labelled_metres_exits_cleanly(tmp_path, crs, extra, words):
+    # Before: a pyproj CRSError traceback, and a mesh of degrees taken as metres.
+    csv = tmp_path / "lonlat.csv"
+    csv.write_text("x,y,z\n" + "".join(f"{-94 + 0.01 * (i % 7)},{29 + 0.013 * (i // 7)},{1 + i % 5}\n" for i in range(40)))
+    uri = f"delimitedtext://file://{csv}?type=csv&delimiter=,&xField=x&yField=y{crs}"
+    result = run_qgis_process("run", "automesh:generatemesh", "--", f"INPUT={uri}", "Z_FIELD=z", *extra,
+                              f"OUTPUT_MESH={tmp_path / 'm.gpkg'}", f"OUTPUT_ADH={tmp_path / 'm.2dm'}")
+    output = result.stdout + result.stderr
+    assert result.returncode != 0 and words in output and "Traceback" not in output, output
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["lonlat.csv"], "nothing written"
 
 
 def test_unwritable_output_path_is_a_clear_error(tmp_path):
@@ -181,9 +217,9 @@ def test_a_quality_mesh_through_qgis_process_and_the_model(tmp_path):
     assert len(rows) == results["ELEMENT_COUNT"] > 0
     model = ROOT / "models" / "automesh_step_by_step.model3"
     run_json(str(model), "--", f"INPUT={SAMPLE_URI}", "Z_FIELD=depth", "NODES=1", "ELEMENT_SIZE=80",
-             f"detect_boundary:Boundary={tmp_path / 'sb.gpkg'}", f"mesh_within_boundary:Mesh={tmp_path / 'sm.gpkg'}",
-             f"mesh_within_boundary:Dropped nodes={tmp_path / 'sd.gpkg'}",
-             f"export_adh:AdH mesh file={tmp_path / 'step.2dm'}")
+             f"mesh:OUTPUT_BOUNDARY={tmp_path / 'sb.gpkg'}", f"mesh:OUTPUT_MESH={tmp_path / 'sm.gpkg'}",
+             f"mesh:OUTPUT_DROPPED={tmp_path / 'sd.gpkg'}",
+             f"adh:OUTPUT_ADH={tmp_path / 'step.2dm'}")
     step_rows, _ = mesh_rows(tmp_path / "sm.gpkg")
     assert abs(len(step_rows) - len(rows)) <= 0.02 * len(rows), "the model's quality mesh is the same size"
 
@@ -228,9 +264,9 @@ def test_land_and_breaklines_through_qgis_process_and_the_model(tmp_path):
     assert answer["results"]["DROPPED_COUNT"] > plain["results"]["DROPPED_COUNT"]  # the soundings on land
     model = ROOT / "models" / "automesh_step_by_step.model3"
     step = run_json(str(model), "--", f"INPUT={SAMPLE_URI}", "Z_FIELD=depth", f"LAND={land}", f"BREAKLINES={lines}",
-                    f"detect_boundary:Boundary={tmp_path / 'sb.gpkg'}", f"mesh_within_boundary:Mesh={tmp_path / 'sm.gpkg'}",
-                    f"mesh_within_boundary:Dropped nodes={tmp_path / 'sd.gpkg'}",
-                    f"export_adh:AdH mesh file={tmp_path / 'step.2dm'}")
+                    f"mesh:OUTPUT_BOUNDARY={tmp_path / 'sb.gpkg'}", f"mesh:OUTPUT_MESH={tmp_path / 'sm.gpkg'}",
+                    f"mesh:OUTPUT_DROPPED={tmp_path / 'sd.gpkg'}",
+                    f"adh:OUTPUT_ADH={tmp_path / 'step.2dm'}")
     step_rows, _ = mesh_rows(tmp_path / "sm.gpkg")
     rows, _ = mesh_rows(tmp_path / "m.gpkg")
     assert abs(len(step_rows) - len(rows)) <= 0.02 * len(rows), step
