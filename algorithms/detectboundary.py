@@ -59,7 +59,7 @@ class DetectBoundary(ScatterParameterNames, BoundaryParameterNames, ShorelinePar
         steps = multi_step(3, feedback)
         steps.setCurrentStep(0)
         points = read_scatter(self, parameters, context, steps)
-        shoreline = read_shoreline(self, parameters, points.crs, context)
+        shoreline = read_shoreline(self, parameters, points.crs, context, steps)
         steps.setCurrentStep(1)
         found = find_boundary(points.xyz, method, tightness=tightness, progress=core_progress(steps),
                               shoreline=shoreline)

@@ -143,7 +143,7 @@ class GenerateMesh(ScatterParameterNames, BoundaryParameterNames, FilterParamete
         steps.setCurrentStep(0)
         points = read_scatter(self, parameters, context, steps)
         target = points.crs
-        shoreline = read_shoreline(self, parameters, target, context)
+        shoreline = read_shoreline(self, parameters, target, context, steps)
         breaklines = read_breaklines(self, parameters, target, context)
         lines, specs = read_open_boundaries(self, parameters, self.OPEN_BOUNDARIES, target, context)
         if lines and not adh_path:

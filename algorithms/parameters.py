@@ -223,7 +223,9 @@ mesh of the water domain at the element size asked for, each node's depth from t
 (linear on their TIN where the mesh is finer than the data, the mean of the soundings round the
 node where it is coarser). Needs Gmsh (<code>python3 -m pip install gmsh</code>). Soundings in the
 water feed the depths and are not dropped; the log says how many did.</li>
-<li><b>Element size</b> (ELEMENT_SIZE, m): 0 = the size that gives about as many nodes as soundings.</li>
+<li><b>Element size</b> (ELEMENT_SIZE, m): 0 = the size at which a uniform mesh of the water would have as many
+nodes as there are soundings (their mean density); the refinement at the shore and in channels, the
+grading and SIZE_MODE add nodes to that, and the log gives the count.</li>
 <li>Advanced, NODES=1 only: SIZE_MODE 0 = constant, 1 = the local spacing of the data, 2 = growing
 with the square root of depth; MIN_SIZE and MAX_SIZE (m; 0 = {remesh.MIN_SIZE_FRACTION:g} and
 {remesh.MAX_SIZE_FACTOR:g} times the element size, or the data's 1st and 99th percentile spacing);
@@ -256,7 +258,7 @@ def add_quality_parameters(alg) -> None:
     alg.addParameter(QgsProcessingParameterEnum(
         alg.NODES, alg.tr("Mesh nodes"), [label for _, label in NODES_OPTIONS], defaultValue=0))
     alg.addParameter(QgsProcessingParameterNumber(
-        alg.ELEMENT_SIZE, alg.tr("Element size of the quality mesh (m; 0: as many nodes as soundings)"),
+        alg.ELEMENT_SIZE, alg.tr("Element size of the quality mesh (m; 0: the soundings' mean density)"),
         type=compat.NUMBER_DOUBLE, defaultValue=0.0, minValue=0.0))
     advanced = [
         QgsProcessingParameterEnum(alg.SIZE_MODE, alg.tr("Element size of the quality mesh follows"),

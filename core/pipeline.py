@@ -274,15 +274,18 @@ def generate_mesh(xyz, *, boundary_method: str = "adaptive", filter: str = "cent
         # soundings in the water, constrained by the lines, and the centroid rule keeps its water
         # (a line over land adds no web).
         if with_shoreline:
-            polygon = shoreline.clip(found.polygon)
-            scatter = _set_aside_on_land(scatter, shoreline)
+            polygon = progress.step(0.9, 0.92).during(shoreline.clip, found.polygon)
+            progress.report(0.92, "shoreline: the detected water cut by WATER and LAND")
+            scatter = progress.step(0.92, 0.94).during(_set_aside_on_land, scatter, shoreline)
             meshed = _in_spatial_order(scatter)
+            progress.report(0.94, f"shoreline: {scatter.dropped_reasons.count(sc.ON_LAND)} "
+                                  "soundings on land set aside")
         lines = lines_within(breaklines, polygon) if breaklines else None
         scatter, meshed, edges = _with_breaklines(scatter, meshed, lines, engine) if lines else (scatter, meshed, None)
         scatter, meshed, triangulation, _ = _triangulation(scatter, meshed, edges, engine, False)
         found = Boundary(rings=(), polygon=polygon)  # its carving and rings were of the other triangles
     if triangulation is not None and (boundary_method == "chetn" or with_shoreline or breaklines):
-        progress.report(0.9, triangulation.describe())
+        progress.report(0.95, triangulation.describe())
     xy = scatter.xyz[meshed, :2]
     boundary_mask = np.isin(meshed, boundary_rows)
     rings = None

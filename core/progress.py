@@ -10,6 +10,7 @@ from __future__ import annotations
 from typing import Callable, Optional
 
 # on_progress(fraction or None, message or None): None as fraction means "a log line only".
+HEARTBEAT = 0.5  # seconds between two reports of a call that cannot report itself
 ProgressCallback = Callable[[Optional[float], Optional[str]], None]
 
 
@@ -52,6 +53,27 @@ class Progress:
         """Raise :class:`Cancelled` if the caller asked to stop."""
         if self._is_cancelled is not None and self._is_cancelled():
             raise Cancelled()
+
+    def during(self, function: Callable, *args, **kwargs):
+        """``function(*args, **kwargs)`` (a long call into C, such as a GEOS buffer of a detailed
+        shoreline, which cannot report) run in a thread while this stage's progress creeps
+        towards its end every HEARTBEAT seconds and cancellation is checked. On a cancel,
+        :class:`Cancelled` is raised at once; the call finishes on its own and is discarded."""
+        from concurrent.futures import ThreadPoolExecutor
+        from concurrent.futures import TimeoutError as Waiting
+
+        pool = ThreadPoolExecutor(max_workers=1)
+        try:
+            future = pool.submit(function, *args, **kwargs)
+            beats = 0
+            while True:
+                try:
+                    return future.result(timeout=HEARTBEAT)
+                except Waiting:
+                    beats += 1
+                    self.report(1.0 - 0.5 ** (beats / 8.0))
+        finally:
+            pool.shutdown(wait=False)
 
     def step(self, start: float, end: float) -> Progress:
         """A progress for the sub-range ``start..end`` (fractions of this one)."""

@@ -96,7 +96,7 @@ def check_coordinates_fit(source: QgsCoordinateReferenceSystem, xy: np.ndarray, 
                 f"and latitudes (they reach {float(np.abs(xy).max()):.6g}); set the layer's real CRS in its properties")
         return
     span = float(np.ptp(xy, axis=0).max())
-    if (np.abs(xy[:, 0]) <= 180).all() and (np.abs(xy[:, 1]) <= 90).all() and span < DEGREE_LIKE_SPAN:
+    if (np.abs(xy[:, 0]) <= 180).all() and (np.abs(xy[:, 1]) <= 90).all() and 0 < span < DEGREE_LIKE_SPAN:
         units = "metres" if is_metres(source) else "map units"
         raise QgsProcessingException(
             f"{what}'s coordinates all lie within +-180 and +-90 and span {span:.3g} {units} of its CRS "

@@ -204,17 +204,17 @@ def read_scatter(alg, parameters, context, feedback) -> PointSet:
     how = " (whole columns through OGR)" if points is not None else ""
     if points is None:
         points = read_points(source, index, feedback)
-    target = choose_target_crs(points.crs, points.xyz[:, :2], requested, feedback)
-    if points.xyz.shape[0] and target != points.crs:
-        xy = core_crs.transform_xy(points.xyz[:, :2], crs_for_core(points.crs), crs_for_core(target))
-        points.xyz = np.column_stack([xy, points.xyz[:, 2]])
-    points.crs = target
     if points.xyz.shape[0] < 3:
         missing = f" ({len(points.empty_fids)} features have none: null, empty or non-finite)" if points.empty_fids else ""
         raise QgsProcessingException(
             f"the input layer has {'no' if points.xyz.shape[0] == 0 else 'only ' + str(points.xyz.shape[0])} "
             f"usable point(s){missing}; a mesh needs at least three depth points"
         )
+    target = choose_target_crs(points.crs, points.xyz[:, :2], requested, feedback)
+    if target != points.crs:
+        xy = core_crs.transform_xy(points.xyz[:, :2], crs_for_core(points.crs), crs_for_core(target))
+        points.xyz = np.column_stack([xy, points.xyz[:, 2]])
+    points.crs = target
     feedback.pushInfo(
         f"read {points.xyz.shape[0]} nodes in {target.authid()}"
         + how

@@ -24,13 +24,18 @@ from .feedback import CHECK_EVERY, check_cancelled
 from .points import is_null
 
 
-def _read_geometries(source, target: QgsCoordinateReferenceSystem, context) -> list:
-    """The non-empty geometries of ``source`` in ``target``, as shapely geometries (with Z)."""
+def _read_geometries(source, target: QgsCoordinateReferenceSystem, context, feedback=None) -> list:
+    """The non-empty geometries of ``source`` in ``target``, as shapely geometries (with Z);
+    ``feedback`` hears how far it is, and may cancel."""
     request = QgsFeatureRequest()
     request.setNoAttributes()
     request.setDestinationCrs(target, context.transformContext())
     parts = []
-    for feature in source.getFeatures(request):
+    total = max(source.featureCount(), 1)
+    for number, feature in enumerate(source.getFeatures(request)):
+        if feedback is not None and number % 100 == 0:
+            check_cancelled(feedback)
+            feedback.setProgress(100.0 * number / total)
         geometry = feature.geometry()
         if geometry is None or geometry.isNull() or geometry.isEmpty():
             continue
@@ -38,12 +43,12 @@ def _read_geometries(source, target: QgsCoordinateReferenceSystem, context) -> l
     return parts
 
 
-def read_polygons(source, target: QgsCoordinateReferenceSystem, context, name: str = "BOUNDARY"):
+def read_polygons(source, target: QgsCoordinateReferenceSystem, context, name: str = "BOUNDARY", feedback=None):
     """The union of a polygon layer's features as one shapely geometry in ``target``; a clear
     error for a layer of other geometries, with no polygon, or with invalid polygons."""
     if source is None:
         raise QgsProcessingException(f"the {name} layer could not be opened; choose a polygon layer")
-    parts = _read_geometries(source, target, context)
+    parts = _read_geometries(source, target, context, feedback)
     kinds = sorted({p.geom_type for p in parts if p.geom_type not in ("Polygon", "MultiPolygon")})
     if kinds:
         raise QgsProcessingException(f"the {name} layer must hold polygons, but it holds {', '.join(kinds)}; "
@@ -56,17 +61,21 @@ def read_polygons(source, target: QgsCoordinateReferenceSystem, context, name: s
         reason = shapely.is_valid_reason(parts[np.flatnonzero(invalid)[0]])
         raise QgsProcessingException(f"the {name} layer has {int(invalid.sum())} invalid polygon(s) ({reason}); "
                                      "run 'Fix geometries' on it first")
+    if feedback is not None:
+        feedback.pushInfo(f"{name}: {parts.size:,} polygons, {int(shapely.get_num_coordinates(parts).sum()):,} vertices"
+                          + (", joined into one" if parts.size > 1 else ""))
     return shapely.union_all(parts)
 
 
-def read_shoreline(alg, parameters, target: QgsCoordinateReferenceSystem, context):
+def read_shoreline(alg, parameters, target: QgsCoordinateReferenceSystem, context, feedback=None):
     """The ``Shoreline`` of ``alg``'s optional WATER and LAND polygon layers, or None."""
     from ...core.shoreline import Shoreline
 
     layers = {}
     for name in (alg.WATER, alg.LAND):
         if parameters.get(name):
-            layers[name] = read_polygons(alg.parameterAsSource(parameters, name, context), target, context, name)
+            layers[name] = read_polygons(alg.parameterAsSource(parameters, name, context), target, context, name,
+                                         feedback)
     if not layers:
         return None
     try:

@@ -40,7 +40,7 @@ __all__ = ["DEPTH_METHODS", "INSTALL_HINT", "SIZE_MODES", "Bed", "QualityOptions
 @dataclass(frozen=True)
 class QualityOptions:
     """How the quality mesh is sized and how its depths are found. Sizes in metres; 0 means
-    "chosen from the data": ``element_size`` the size at which the mesh has as many nodes as
+    "chosen from the data": ``element_size`` the size at which a uniform mesh of the water has as many nodes as
     there are soundings (the data's mean density, whatever the survey pattern), ``min_size``
     a fifth and ``max_size`` ten times it (size mode "data": the 1st and 99th percentiles of the
     soundings' spacing, the minimum at least a fifth of the element size)."""
@@ -168,19 +168,22 @@ def bed_mesh(bed: Bed, domain, options: QualityOptions, *, crs: Optional[str] = 
     base, min_size, max_size = chosen_sizes(bed.spacing, float(shapely.area(domain)), options, bed.count)
     notes: List[str] = []
     if not options.element_size:
-        notes.append(f"element size {base:g} m: as many nodes as data points")
+        notes.append(f"element size {base:g} m: a uniform mesh of the water at this size would have as many nodes as "
+                     f"there are data points ({bed.count:,}); the refinement at the shore and in channels, the "
+                     "grading and the size mode add nodes to that")
     progress.report(0.05, f"quality mesh: {options.size_mode} size {base:g} m, between {min_size:g} and "
                           f"{max_size:g} m, grading {options.grading:g}")
-    opened, opening_notes = open_domain(domain, min_size)
+    opened, opening_notes = open_domain(domain, min_size, progress.step(0.05, 0.07))
     notes.extend(opening_notes)
+    progress.report(0.07, "size function: shore, channel widths, narrow water, grading")
     size, field_note = size_field(opened, mode=options.size_mode, element_size=base, min_size=min_size,
                                   max_size=max_size, grading=options.grading,
                                   channel_elements=int(options.channel_elements), shore_size=options.shore_size,
-                                  soundings=bed.samples, spacing=bed.spacing)
+                                  soundings=bed.samples, spacing=bed.spacing, progress=progress.step(0.07, 0.12))
     notes.extend([field_note] if field_note else [])
     progress.report(0.12, f"size function on {size.points.shape[0]} background nodes")
     kept, part_notes = drop_small_parts(opened, size)
-    resampled, ring_notes = resample_domain(kept, size)
+    resampled, ring_notes = resample_domain(kept, size, progress.step(0.12, 0.15))
     notes.extend(part_notes + ring_notes)
     lines = []
     if breaklines:
@@ -205,7 +208,9 @@ def bed_mesh(bed: Bed, domain, options: QualityOptions, *, crs: Optional[str] = 
                 rings=tuple(rings), node_rows=np.full(nodes.shape[0], NO_ROW, dtype=np.int64), crs=crs,
                 z_is_depth=z_is_depth)
     mesh = mesh.numbered(numbering)
-    progress.report(1.0, f"quality: {quality_summary(triangle_quality(mesh.nodes, mesh.triangles))}")
+    progress.report(1.0, f"quality mesh: {mesh.nodes.shape[0]:,} nodes ({mesh.nodes.shape[0] / max(bed.count, 1):.2f} "
+                         f"times the {bed.count:,} data points), {mesh.triangles.shape[0]:,} elements; quality: "
+                         f"{quality_summary(triangle_quality(mesh.nodes, mesh.triangles))}")
     return mesh
 
 

@@ -4,11 +4,12 @@ and the breaklines embedded in it. Its rings are resampled at the local size in 
 
 from __future__ import annotations
 
-from typing import List, Sequence, Tuple
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 import shapely
 
+from ..progress import Progress, as_progress
 from ..shoreline import check_lines, noded_lines, polygonal, resample_polyline, z_along
 from ..units import area_text
 from .sizing import SizeField
@@ -31,16 +32,18 @@ def _described(kind: str, plural: str, areas: Sequence[float], places: Sequence[
             f"{area_text(areas[largest])}, at {x:.0f}, {y:.0f})")
 
 
-def open_domain(domain, min_size: float) -> Tuple[object, List[str]]:
+def open_domain(domain, min_size: float, progress: Optional[Progress] = None) -> Tuple[object, List[str]]:
     """``(polygon, notes)``: ``domain`` without the water narrower than 2 * OPENING_RADIUS
     minimum sizes (a morphological opening by a disk of that radius: too narrow for elements of
     about the minimum size; a radius under half the size keeps the mesh's shore within half an
     element of the detected one), and cut across the necks the opening leaves
     (:func:`_cut_necks`); the notes say how much was left out. Its soundings still feed
     the depths."""
+    progress = as_progress(progress)
     radius = OPENING_RADIUS * min_size
-    opened = polygonal(shapely.make_valid(domain.buffer(-radius).buffer(radius)))
-    lost = float(domain.area - shapely.area(shapely.intersection(domain, opened)))
+    eroded = progress.step(0.0, 0.4).during(domain.buffer, -radius)
+    opened = progress.step(0.4, 0.7).during(lambda: polygonal(shapely.make_valid(eroded.buffer(radius))))
+    lost = float(domain.area - shapely.area(progress.step(0.7, 0.75).during(shapely.intersection, domain, opened)))
     notes = []
     if lost > 1e-6 * domain.area:
         notes.append(f"{area_text(lost)} of water narrower than {2 * radius:g} m ({2 * OPENING_RADIUS:g} times the "
@@ -49,7 +52,7 @@ def open_domain(domain, min_size: float) -> Tuple[object, List[str]]:
     if opened.is_empty:
         raise ValueError(f"all the water is narrower than {2 * radius:g} m ({2 * OPENING_RADIUS:g} times the minimum "
                          f"element size, {min_size:g} m); give a smaller MIN_SIZE (or ELEMENT_SIZE)")
-    opened, necks = _cut_necks(opened, radius)
+    opened, necks = progress.step(0.75, 0.95).during(_cut_necks, opened, radius)
     if necks:
         x, y = necks[0]
         notes.append(f"{len(necks)} neck{'s' if len(necks) > 1 else ''} of water narrower than {NECK_WIDTH * radius:g} m "

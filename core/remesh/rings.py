@@ -6,11 +6,12 @@ from __future__ import annotations
 
 import bisect
 import math
-from typing import List, Tuple
+from typing import List, Optional, Tuple
 
 import numpy as np
 import shapely
 
+from ..progress import Progress, as_progress
 from .domain import SAMPLES_PER_ELEMENT, polygon_parts
 from .sizing import SizeField
 
@@ -214,10 +215,13 @@ def resample_polygon(part, size: SizeField) -> Tuple[object, bool]:
     return shapely.Polygon(rings[0], rings[1:]), False
 
 
-def resample_domain(domain, size: SizeField) -> Tuple[object, List[str]]:
+def resample_domain(domain, size: SizeField, progress: Optional[Progress] = None) -> Tuple[object, List[str]]:
     """``(polygon, notes)``: every part of ``domain`` resampled (:func:`resample_polygon`)."""
+    progress = as_progress(progress)
     parts, notes = [], []
-    for part in polygon_parts(domain):
+    pieces = polygon_parts(domain)
+    for number, part in enumerate(pieces):
+        progress.report(number / len(pieces))
         polygon, resampled = resample_polygon(part, size)
         if not resampled:
             c = part.representative_point()

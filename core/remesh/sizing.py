@@ -25,6 +25,7 @@ import numpy as np
 import shapely
 from scipy.spatial import cKDTree
 
+from ..progress import Progress, as_progress
 from ..topology import unique_edges
 from .smoothing import circumcentres
 
@@ -115,7 +116,7 @@ class ShoreDisks:
     domain: object = None
 
 
-def shore_disks(samples: np.ndarray, domain) -> ShoreDisks:
+def shore_disks(samples: np.ndarray, domain, progress: Optional[Progress] = None) -> ShoreDisks:
     """The :class:`ShoreDisks` of the shore ``samples (s, 2)`` of ``domain``."""
     from scipy.spatial import Delaunay
 
@@ -127,24 +128,26 @@ def shore_disks(samples: np.ndarray, domain) -> ShoreDisks:
     finite = radii > 0
     centres = centres + origin
     shapely.prepare(domain)
-    wet = finite & shapely.contains_xy(domain, centres[:, 0], centres[:, 1])
+    wet = finite & as_progress(progress).during(shapely.contains_xy, domain, centres[:, 0], centres[:, 1])
     return ShoreDisks(delaunay=delaunay, origin=origin, centres=centres, radii=radii, wet=wet, domain=domain)
 
 
-def channel_disks(domain, narrowest: float, spacing: float) -> ShoreDisks:
+def channel_disks(domain, narrowest: float, spacing: float, progress: Optional[Progress] = None) -> ShoreDisks:
     """The :class:`ShoreDisks` of ``domain`` without its water narrower than ``narrowest`` (a
     morphological opening): the rule of elements across applies to wider channels only, and a
     shore that is jagged at the scale of the soundings (each notch a tiny disk) would otherwise
     shrink the elements all along it."""
     radius = 0.5 * narrowest
-    opened = shapely.make_valid(shapely.buffer(shapely.buffer(domain, -radius), radius))
+    opened = as_progress(progress).during(lambda: shapely.make_valid(shapely.buffer(shapely.buffer(domain, -radius),
+                                                                                   radius)))
     if shapely.is_empty(opened):
         opened = domain
     samples, _ = shore_samples(opened, spacing)
-    return shore_disks(samples, opened)
+    return shore_disks(samples, opened, progress)
 
 
-def widest_covering(points: np.ndarray, disks: ShoreDisks, value: np.ndarray, cap: float) -> np.ndarray:
+def widest_covering(points: np.ndarray, disks: ShoreDisks, value: np.ndarray, cap: float,
+                    progress: Optional[Progress] = None) -> np.ndarray:
     """``(b,)``: at each of ``points (b, 2)``, the largest ``value (t,)`` of the wet disks that
     cover it (0 where none does), or inf once one of ``cap`` or more does.
 
@@ -163,9 +166,13 @@ def widest_covering(points: np.ndarray, disks: ShoreDisks, value: np.ndarray, ca
     squared = disks.radii ** 2 * (1 + 1e-9) + 1e-12
     # A breadth-first walk: the pairs met one round back and this round are all a new pair can
     # repeat (neighbours of a layer lie in the layers beside it), so each round costs its size.
+    progress = as_progress(progress)
     previous = np.empty(0, dtype=np.int64)
     current = np.unique(inside * count + start[inside])
+    rounds = 0
     while current.size:
+        rounds += 1
+        progress.report(1.0 - 0.5 ** (rounds / 8.0))
         point, triangle = current // count, current % count
         wet = disks.wet[triangle]
         np.maximum.at(best, point[wet], value[triangle[wet]])
@@ -183,7 +190,8 @@ def widest_covering(points: np.ndarray, disks: ShoreDisks, value: np.ndarray, ca
     return best
 
 
-def width_limit(points: np.ndarray, disks: ShoreDisks, elements: int, cap: float) -> np.ndarray:
+def width_limit(points: np.ndarray, disks: ShoreDisks, elements: int, cap: float,
+                progress: Optional[Progress] = None) -> np.ndarray:
     """``(b,)``: the size that puts ``elements`` across the water at each of ``points (b, 2)``;
     inf where the water is ``cap`` wide or more.
 
@@ -195,8 +203,9 @@ def width_limit(points: np.ndarray, disks: ShoreDisks, elements: int, cap: float
     diameter = 2.0 * disks.radii
     at_centres = diameter.copy()  # a disk cap wide or more makes every point it covers wide anyway
     small = disks.wet & (diameter < cap)
-    at_centres[small] = widest_covering(disks.centres[small], disks, diameter, cap)
-    width = widest_covering(points, disks, np.where(disks.wet, at_centres, 0.0), cap)
+    progress = as_progress(progress)
+    at_centres[small] = widest_covering(disks.centres[small], disks, diameter, cap, progress.step(0.0, 0.5))
+    width = widest_covering(points, disks, np.where(disks.wet, at_centres, 0.0), cap, progress.step(0.5, 1.0))
     out = np.full(points.shape[0], np.inf)
     narrow = np.isfinite(width) & (width > 0)
     out[narrow] = width[narrow] / (elements * CHANNEL_MARGIN)
@@ -204,14 +213,15 @@ def width_limit(points: np.ndarray, disks: ShoreDisks, elements: int, cap: float
 
 
 def narrow_water_limit(points: np.ndarray, domain, shore: np.ndarray, wide, narrowest: float,
-                       min_size: float) -> np.ndarray:
+                       min_size: float, progress: Optional[Progress] = None) -> np.ndarray:
     """``(b,)``: at the ``points (b, 2)`` outside ``wide`` (``domain`` without its water
     narrower than ``narrowest``, where the rule of elements across applies), the size that puts
     one element across the water of ``domain`` (``shore (s, 2)``: samples of its rings), never
     under ``min_size``; inf elsewhere. Without it a channel too narrow for that rule took the
     size of the open water round it, and its resampled shore cut across the land."""
     out = np.full(points.shape[0], np.inf)
-    around = shapely.buffer(wide, 1e-3 * min_size)  # its own shore points are not narrow water
+    progress = as_progress(progress)
+    around = progress.during(shapely.buffer, wide, 1e-3 * min_size)  # its own shore is not narrow water
     shapely.prepare(around)
     narrow = ~shapely.contains_xy(around, points[:, 0], points[:, 1])
     if narrow.any():
@@ -220,7 +230,7 @@ def narrow_water_limit(points: np.ndarray, domain, shore: np.ndarray, wide, narr
         local = shore[np.isfinite(near)]
         if local.shape[0] >= 3:
             disks = shore_disks(local, domain)
-            out[narrow] = np.maximum(width_limit(points[narrow], disks, 1, narrowest), min_size)
+            out[narrow] = np.maximum(width_limit(points[narrow], disks, 1, narrowest, progress), min_size)
     return out
 
 
@@ -243,7 +253,8 @@ def graded(points: np.ndarray, triangles: np.ndarray, sizes: np.ndarray, grading
 
 def size_field(domain, *, mode: str = "constant", element_size: float, min_size: float, max_size: float,
                grading: float = 0.25, channel_elements: int = 3, shore_size: float = 0.0,
-               soundings: Optional[np.ndarray] = None, spacing: Optional[np.ndarray] = None) -> Tuple[SizeField, str]:
+               soundings: Optional[np.ndarray] = None, spacing: Optional[np.ndarray] = None,
+               progress: Optional[Progress] = None) -> Tuple[SizeField, str]:
     """``(field, note)``: the size function over ``domain`` (shapely (Multi)Polygon, metres),
     and a note for the log where the shore had to be sampled more coarsely than asked.
 
@@ -253,7 +264,9 @@ def size_field(domain, *, mode: str = "constant", element_size: float, min_size:
     depth; shallower water finer, dry ground at the minimum). ``shore_size`` > 0: that size at
     the shore, growing away from it by ``grading``. ``channel_elements`` elements across water
     narrower than that many maximum sizes. Bounded by ``min_size`` and ``max_size``, then graded.
+    ``progress`` hears of each stage (and may cancel between them).
     """
+    progress = as_progress(progress)
     if mode not in SIZE_MODES:
         raise ValueError(f"unknown size mode {mode!r}; choose one of {', '.join(SIZE_MODES)}")
     if not (0 < min_size <= max_size and math.isfinite(max_size)):
@@ -263,13 +276,15 @@ def size_field(domain, *, mode: str = "constant", element_size: float, min_size:
         raise ValueError(f"the size mode {mode!r} needs the soundings")
     wanted = min_size / SAMPLES_PER_MIN_SIZE
     shore, used = shore_samples(domain, wanted)
+    progress.report(0.1)
     note = "" if used <= wanted * (1 + 1e-9) else (
         f"the shore is sampled every {used:.3g} m (not {wanted:.3g} m) to keep the size function under "
         f"{MAX_SHORE_SAMPLES} shore points: water narrower than about {2 * used:.3g} m is not resolved")
     cap = channel_elements * max_size  # water at least this wide takes any size up to the maximum
     parts = [shore]
     if channel_elements > 0:
-        disks = channel_disks(domain, channel_elements * min_size, wanted)
+        disks = channel_disks(domain, channel_elements * min_size, wanted, progress.step(0.1, 0.35))
+        progress.report(0.4)
         parts.append(disks.centres[disks.wet & (disks.radii < 0.5 * cap)])  # the size across narrow water
     if soundings is not None:
         parts.append(soundings[:, :2])
@@ -294,13 +309,17 @@ def size_field(domain, *, mode: str = "constant", element_size: float, min_size:
         sizes = np.where(on_shore, np.minimum(sizes, shore_size), sizes)
     sizes = np.clip(sizes, min_size, max_size)
     if channel_elements > 0:
-        sizes = np.minimum(sizes, np.maximum(width_limit(points, disks, channel_elements, cap),
+        sizes = np.minimum(sizes, np.maximum(width_limit(points, disks, channel_elements, cap, progress.step(0.4, 0.65)),
                                              min_size))
+        progress.report(0.65)
         sizes = np.minimum(sizes, narrow_water_limit(points, domain, shore, disks.domain,
-                                                     channel_elements * min_size, min_size))
+                                                     channel_elements * min_size, min_size, progress.step(0.65, 0.75)))
+    progress.report(0.8)
     from ..triangulate import triangulate
 
     triangulation = triangulate(points)
     triangles = triangulation.triangles
+    progress.report(0.9)
     values = graded(points, triangles, sizes, grading * GRADING_MARGIN)
+    progress.report(1.0)
     return SizeField(points=points, triangles=triangles, values=values), note

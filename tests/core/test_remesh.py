@@ -400,3 +400,18 @@ def test_a_strip_cut_beside_a_corner_of_the_shore_moves_aside_rather_than_squeez
     edges = [np.hypot(*np.diff(np.asarray(ring.coords), axis=0).T) for strip in pieces for polygon in strip
              for ring in (polygon.exterior, *polygon.interiors)]
     assert np.concatenate(edges).min() > 0.3 * 10.0 and cuts[0] != cut
+
+
+@needs_gmsh
+def test_element_size_0_says_what_it_is_and_how_many_nodes_came_of_it(soundings):
+    # ELEMENT_SIZE=0 is the data's mean density: a uniform mesh at that size would have as many
+    # nodes as there are soundings; the shore, channels and grading add nodes, and the log says how many.
+    xyz, mesh = soundings
+    messages = []
+    quality = quality_mesh(mesh, options=QualityOptions(), progress=Progress(lambda f, m: messages.append(m or "")))
+    note = next(m for m in messages if m.startswith("element size "))
+    assert f"would have as many nodes as there are data points ({mesh.nodes.shape[0]:,})" in note
+    count = next(m for m in messages if m.startswith("quality mesh: ") and " nodes (" in m)
+    ratio = quality.nodes.shape[0] / mesh.nodes.shape[0]
+    assert f"{quality.nodes.shape[0]:,} nodes ({ratio:.2f} times the {mesh.nodes.shape[0]:,} data points)" in count
+    assert 0.8 < ratio < 2.0

@@ -101,9 +101,12 @@ def test_a_draft_deeper_than_the_passage_gets_no_route_and_the_controlling_depth
 
 def test_start_on_land_is_an_error_or_snapped_within_the_tolerance(harbour):
     land = OFFSET + [-1000.0, 150.0]  # on the barrier beside the inlet
-    with pytest.raises(ValueError, match="set SNAP_TOLERANCE to at least") as error:
+    with pytest.raises(ValueError, match="the start point .* set SNAP_TOLERANCE to at least .* to start at that node") \
+            as error:
         vessel_route(harbour, land, BASIN, draft=0.5)
     needed = int(str(error.value).split("at least ")[1].split(" m")[0])
+    with pytest.raises(ValueError, match="the end point .* set SNAP_TOLERANCE to at least .* to end at that node"):
+        vessel_route(harbour, BASIN, land, draft=0.5)
     route = vessel_route(harbour, land, BASIN, draft=0.5, snap_tolerance=needed)
     assert 0 < route.snapped[0] <= needed and route.snapped[1] == 0.0
     with pytest.raises(ValueError, match="outside the mesh"):
