@@ -176,6 +176,30 @@ def test_a_csv_without_its_crs_or_with_degrees_labelled_metres_exits_cleanly(tmp
     assert sorted(p.name for p in tmp_path.iterdir()) == ["lonlat.csv"], "nothing written"
 
 
+@pytest.mark.parametrize("epsg, extra, words", [
+    (None, ["TARGET_CRS=EPSG:32615"], "the raster has no CRS"),
+    (32615, [], "they look like longitudes and latitudes"),
+])
+def test_a_raster_without_its_crs_or_with_degrees_labelled_metres_exits_cleanly(tmp_path, epsg, extra, words):
+    # A netCDF-like DEM in lon/lat: before, TARGET_CRS made a mesh of degrees taken as metres.
+    from osgeo import gdal, osr
+
+    tiff = tmp_path / "dem.tif"
+    dataset = gdal.GetDriverByName("GTiff").Create(str(tiff), 50, 40, 1, gdal.GDT_Float32)
+    dataset.SetGeoTransform((-94.0, 1e-3, 0.0, 29.0, 0.0, -1e-3))
+    if epsg:
+        srs = osr.SpatialReference()
+        srs.ImportFromEPSG(epsg)
+        dataset.SetProjection(srs.ExportToWkt())
+    dataset.GetRasterBand(1).WriteArray(np.full((40, 50), -5.0, dtype=np.float32))
+    dataset = None
+    result = run_qgis_process("run", "automesh:rastermesh", "--", f"INPUT={tiff}", *extra,
+                              f"OUTPUT_MESH={tmp_path / 'm.gpkg'}", f"OUTPUT_ADH={tmp_path / 'm.2dm'}")
+    output = result.stdout + result.stderr
+    assert result.returncode != 0 and words in output and "Traceback" not in output, output
+    assert not [p.name for p in tmp_path.iterdir() if p.name.startswith("m.")], "nothing written"
+
+
 def test_unwritable_output_path_is_a_clear_error(tmp_path):
     result = run_qgis_process("run", "automesh:generatemesh", "--", f"INPUT={SAMPLE_URI}", "Z_FIELD=depth",
                               f"OUTPUT_MESH={tmp_path / 'm.gpkg'}", "OUTPUT_ADH=/proc/automesh/none.2dm")
