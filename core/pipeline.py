@@ -23,6 +23,7 @@ from .shoreline import Shoreline, breakline_segments, check_lines, densified, li
 from .spacing import nearest_nodes
 from .topology import bandwidth_order, boundary_edges_of, boundary_rings, canonical_rings, spatial_order
 from .triangulate import Triangulation, centre_of, triangulate, triangulate_constrained
+from .units import places_text
 
 
 def _check_choices(boundary_method: Optional[str], rule: str, material, numbering: str = "input") -> None:
@@ -97,17 +98,29 @@ def _assemble(scatter: sc.ScatterSet, meshed: np.ndarray, triangulation: Triangu
     return mesh
 
 
-def _set_aside_on_land(scatter: sc.ScatterSet, shoreline: Optional[Shoreline]) -> sc.ScatterSet:
+ON_LAND_WARNING = 0.01  # share of the soundings on land above which the log warns: a coarse or shifted coastline
+
+
+def _set_aside_on_land(scatter: sc.ScatterSet, shoreline: Optional[Shoreline],
+                       progress: Optional[Progress] = None) -> sc.ScatterSet:
     """``scatter`` with its usable nodes on land (inside LAND, outside WATER) set aside; a node
-    on the shoreline itself (to within 1e-9 of the extent) is water."""
+    on the shoreline itself (to within 1e-9 of the extent) is water. More than ON_LAND_WARNING
+    of them on land is a warning, with its likely causes."""
     if shoreline is None or not shoreline.given:
         return scatter
     xy = scatter.usable_xy
     tolerance = 1e-9 * max(float(np.ptp(xy, axis=0).max()) if xy.size else 1.0, 1.0)
-    dry = shoreline.on_land(xy, tolerance)
+    dry = as_progress(progress).during(shoreline.on_land, xy, tolerance)
     if dry.all():
         raise ValueError("every node is on land (outside WATER or inside LAND); check that the shoreline layers "
                          "and the points overlap and are in the right CRS")
+    share = float(dry.mean()) if dry.size else 0.0
+    if share > ON_LAND_WARNING:
+        as_progress(progress).warn(
+            f"{int(dry.sum()):,} of the {dry.size:,} soundings ({100 * share:.1f}%) lie on land by the shoreline "
+            "and are dropped: the coastline may be too coarse for the survey (a small-scale coastline cuts off "
+            "creeks and shallows), shifted (another datum or CRS), or of another date than the survey; the "
+            "dropped nodes show where")
     return sc.ScatterSet(xyz=scatter.xyz, usable=scatter.usable[~dry],
                          dropped=np.concatenate([scatter.dropped, scatter.usable[dry]]),
                          dropped_reasons=scatter.dropped_reasons + (sc.ON_LAND,) * int(dry.sum()), crs=scatter.crs)
@@ -265,6 +278,10 @@ def generate_mesh(xyz, *, boundary_method: str = "adaptive", filter: str = "cent
         found = _detect(scatter.xyz[meshed], boundary_method, tightness, progress.step(0.5, 0.9), triangulation,
                         nearest)
         progress.report(0.9, f"boundary: {found.nodes.size} boundary nodes in {len(found.rings)} rings")
+    if boundary_method != "chetn" and not with_shoreline:
+        note = _holes_note(found.polygon)
+        if note:
+            progress.report(0.9, note)
     boundary_rows = meshed[found.nodes]
     isolated_rows = meshed[found.isolated] if found.isolated is not None else None
     polygon = found.polygon
@@ -276,7 +293,7 @@ def generate_mesh(xyz, *, boundary_method: str = "adaptive", filter: str = "cent
         if with_shoreline:
             polygon = progress.step(0.9, 0.92).during(shoreline.clip, found.polygon)
             progress.report(0.92, "shoreline: the detected water cut by WATER and LAND")
-            scatter = progress.step(0.92, 0.94).during(_set_aside_on_land, scatter, shoreline)
+            scatter = _set_aside_on_land(scatter, shoreline, progress.step(0.92, 0.94))
             meshed = _in_spatial_order(scatter)
             progress.report(0.94, f"shoreline: {scatter.dropped_reasons.count(sc.ON_LAND)} "
                                   "soundings on land set aside")
@@ -305,6 +322,18 @@ def generate_mesh(xyz, *, boundary_method: str = "adaptive", filter: str = "cent
     progress.report(1.0, f"filter ({filter}): kept {int(keep.sum())} of {keep.size} triangles")
     return _assemble(scatter, meshed, triangulation, keep, polygon, material, z_is_depth, numbering, rings, inputs,
                      isolated_rows)
+
+
+def _holes_note(polygon) -> Optional[str]:
+    """A log line on the holes of the detected water, which nodes alone cannot tell islands from
+    gaps in the data by; None where there are none."""
+    holes = [shapely.Polygon(ring) for part in getattr(polygon, "geoms", [polygon]) for ring in part.interiors]
+    if not holes:
+        return None
+    places = [(float(p.x), float(p.y)) for p in (hole.representative_point() for hole in holes)]
+    return places_text("hole", "holes", [hole.area for hole in holes], places,
+                       "in the soundings' outline, meshed as land: islands, or gaps in the data, which nodes alone "
+                       "cannot tell apart (give LAND or WATER where they are water)")
 
 
 def _rings_on_polygon(xy: np.ndarray, polygon, tolerance: float) -> np.ndarray:
@@ -336,7 +365,7 @@ def mesh_within_boundary(xyz, boundary_polygon, *, filter: str = "centroid", mat
         raise ValueError("the boundary polygon has no area; give a polygon round the nodes")
     scatter = sc.read_scatter_set(xyz, crs=crs)
     inputs = scatter.xyz.shape[0]
-    scatter = _set_aside_on_land(scatter, shoreline)
+    scatter = _set_aside_on_land(scatter, shoreline, progress)
     if shoreline is not None and shoreline.given:
         boundary_polygon = shoreline.clip(boundary_polygon)
         if shapely.is_empty(boundary_polygon):

@@ -9,8 +9,10 @@ from __future__ import annotations
 
 from typing import Callable, Optional
 
-# on_progress(fraction or None, message or None): None as fraction means "a log line only".
+# on_progress(fraction or None, message or None): None as fraction means "a log line only"; a
+# message that starts with WARNING is one the user should not miss (the algorithms show it as a warning).
 HEARTBEAT = 0.5  # seconds between two reports of a call that cannot report itself
+WARNING = "warning: "
 ProgressCallback = Callable[[Optional[float], Optional[str]], None]
 
 
@@ -48,6 +50,11 @@ class Progress:
             clamped = min(max(float(fraction), 0.0), 1.0)
             self._on_progress(self._start + (self._end - self._start) * clamped, message)
         self.check()
+
+    def warn(self, message: str) -> None:
+        """A log line the user should not miss (shown as a warning by the algorithms)."""
+        if self._on_progress is not None:
+            self._on_progress(None, WARNING + message)
 
     def check(self) -> None:
         """Raise :class:`Cancelled` if the caller asked to stop."""

@@ -6,7 +6,7 @@ from qgis.core import (
     QgsProcessingMultiStepFeedback,
 )
 
-from ...core.progress import Cancelled, Progress
+from ...core.progress import WARNING, Cancelled, Progress
 
 SINK_BATCH = 20000
 
@@ -28,7 +28,9 @@ def core_progress(feedback) -> Progress:
     def on_progress(fraction, message):
         if fraction is not None:
             feedback.setProgress(100.0 * fraction)
-        if message:
+        if message and message.startswith(WARNING):
+            feedback.pushWarning(message[len(WARNING):])
+        elif message:
             feedback.pushInfo(message)
 
     return Progress(on_progress, feedback.isCanceled)

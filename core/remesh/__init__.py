@@ -175,14 +175,19 @@ def bed_mesh(bed: Bed, domain, options: QualityOptions, *, crs: Optional[str] = 
                           f"{max_size:g} m, grading {options.grading:g}")
     opened, opening_notes = open_domain(domain, min_size, progress.step(0.05, 0.07))
     notes.extend(opening_notes)
+    def sized(water, stage: Progress):
+        return size_field(water, mode=options.size_mode, element_size=base, min_size=min_size, max_size=max_size,
+                          grading=options.grading, channel_elements=int(options.channel_elements),
+                          shore_size=options.shore_size, soundings=bed.samples, spacing=bed.spacing, progress=stage)
+
     progress.report(0.07, "size function: shore, channel widths, narrow water, grading")
-    size, field_note = size_field(opened, mode=options.size_mode, element_size=base, min_size=min_size,
-                                  max_size=max_size, grading=options.grading,
-                                  channel_elements=int(options.channel_elements), shore_size=options.shore_size,
-                                  soundings=bed.samples, spacing=bed.spacing, progress=progress.step(0.07, 0.12))
+    size, field_note = sized(opened, progress.step(0.07, 0.12))
     notes.extend([field_note] if field_note else [])
     progress.report(0.12, f"size function on {size.points.shape[0]} background nodes")
     kept, part_notes = drop_small_parts(opened, size)
+    if part_notes:  # the islands meshed over and water bodies left out shape no size: the water meshed does
+        size, _ = sized(kept, progress.step(0.12, 0.13))
+        progress.report(0.13, f"size function on {size.points.shape[0]} background nodes, for the water meshed")
     resampled, ring_notes = resample_domain(kept, size, progress.step(0.12, 0.15))
     notes.extend(part_notes + ring_notes)
     lines = []

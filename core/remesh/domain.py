@@ -4,14 +4,14 @@ and the breaklines embedded in it. Its rings are resampled at the local size in 
 
 from __future__ import annotations
 
-from typing import List, Optional, Sequence, Tuple
+from typing import List, Optional, Tuple
 
 import numpy as np
 import shapely
 
 from ..progress import Progress, as_progress
 from ..shoreline import check_lines, noded_lines, polygonal, resample_polyline, z_along
-from ..units import area_text
+from ..units import area_text, places_text
 from .sizing import SizeField
 
 SAMPLES_PER_ELEMENT = 8  # how finely the size is read along a ring before its vertices are placed
@@ -23,13 +23,6 @@ NECK_SHORE_APART = 4.0  # of the opening radius: shore points this far apart alo
 
 def polygon_parts(domain) -> list:
     return [g for g in getattr(domain, "geoms", [domain]) if not g.is_empty]
-
-
-def _described(kind: str, plural: str, areas: Sequence[float], places: Sequence[Tuple[float, float]], why: str) -> str:
-    largest = int(np.argmax(areas))
-    x, y = places[largest]
-    return (f"{len(areas)} {kind if len(areas) == 1 else plural} {why} ({area_text(sum(areas))} in all; the largest, "
-            f"{area_text(areas[largest])}, at {x:.0f}, {y:.0f})")
 
 
 def open_domain(domain, min_size: float, progress: Optional[Progress] = None) -> Tuple[object, List[str]]:
@@ -127,10 +120,10 @@ def drop_small_parts(domain, size: SizeField) -> Tuple[object, List[str]]:
                 holes.append(ring)
         kept.append(shapely.Polygon(part.exterior, holes))
     if lost:
-        notes.append(_described("water body", "water bodies", lost, lost_at,
+        notes.append(places_text("water body", "water bodies", lost, lost_at,
                                 f"smaller than {MIN_PART_ELEMENTS:g} elements left out"))
     if filled:
-        notes.append(_described("island", "islands", filled, filled_at,
+        notes.append(places_text("island", "islands", filled, filled_at,
                                 f"smaller than {MIN_PART_ELEMENTS:g} elements meshed over"))
     if not kept:
         raise ValueError("no part of the water domain is big enough for a few elements of the chosen size; "
