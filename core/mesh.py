@@ -26,6 +26,21 @@ from .topology import (
 
 NO_ROW = -1  # node_rows of a node the mesher made (not an input point)
 NUMBERINGS = ("bandwidth", "input")
+# Where a node's z comes from: OUTPUT_NODES's depth_source holds the name, the log the text
+# (indices are stored).
+DEPTH_SOURCE_NAMES = ("sounding", "breakline", "soundings_linear", "soundings_mean", "raster", "shore",
+                      "across_gap", "nearest")
+DEPTH_SOURCES = (
+    "sounding (the node is one)",
+    "breakline (its z; where it has none, linear on the soundings' TIN)",
+    "soundings (linear on their TIN, or on its nearest triangle just outside it)",
+    "soundings (their mean round the node)",
+    "depth raster",
+    "shore level (no data reach the shore there)",
+    "soundings and shore (linear across the gap between them)",
+    "nearest data (beyond all of them)",
+)
+SOUNDING, MADE, SOUNDINGS_LINEAR, SOUNDINGS_MEAN, RASTER, SHORE, ACROSS_GAP, NEAREST = range(len(DEPTH_SOURCES))
 
 
 @dataclass(frozen=True, eq=False)
@@ -41,7 +56,10 @@ class Mesh:
     (:data:`NO_ROW` for a node the mesher made). ``dropped_rows (d,) int64``,
     ``dropped_xyz (d, 3)`` and ``dropped_reasons`` (d strings): the input points in no element.
     ``crs``: authority id (or WKT) of x and y. ``z_is_depth``: z is a depth, positive down (else
-    a bed elevation, positive up).
+    a bed elevation, positive up). ``depth_source (N,) int8``: where each node's z came from,
+    an index into :data:`DEPTH_SOURCES` (None: a sounding, or a node the mesher made on the
+    soundings' TIN); ``data_distance (N,)``: how far the nearest data is from each node (m;
+    None: 0 for a sounding).
     """
 
     nodes: np.ndarray
@@ -55,6 +73,8 @@ class Mesh:
     dropped_reasons: tuple = ()
     crs: Optional[str] = None
     z_is_depth: bool = True
+    depth_source: Optional[np.ndarray] = None
+    data_distance: Optional[np.ndarray] = None
 
     def __post_init__(self) -> None:
         n = self.nodes.shape[0]
@@ -98,7 +118,21 @@ class Mesh:
         new_index[order] = np.arange(order.size)
         rings = canonical_rings(self.nodes[order, :2], [new_index[r] for r in self.rings])
         return replace(self, nodes=self.nodes[order], triangles=new_index[self.triangles], rings=tuple(rings),
-                       node_rows=self.node_rows[order])
+                       node_rows=self.node_rows[order],
+                       depth_source=None if self.depth_source is None else self.depth_source[order],
+                       data_distance=None if self.data_distance is None else self.data_distance[order])
+
+    def sources(self) -> Tuple[np.ndarray, np.ndarray]:
+        """``(source (N,) int8, distance (N,))``: where each node's z came from (an index into
+        :data:`DEPTH_SOURCES`) and how far the nearest data is; for a mesh made on the soundings,
+        a sounding for each input node and "made" for the others."""
+        source = self.depth_source
+        if source is None:
+            source = np.where(self.node_rows != NO_ROW, SOUNDING, MADE).astype(np.int8)
+        distance = self.data_distance
+        if distance is None:
+            distance = np.where(self.node_rows != NO_ROW, 0.0, np.nan)
+        return source, distance
 
     def numbered(self, numbering: str = "bandwidth") -> Mesh:
         """This mesh numbered for AdH: ``"bandwidth"`` renumbers the nodes by reverse

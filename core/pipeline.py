@@ -6,7 +6,7 @@ the caller. Each returns what the next step or the writers take: a :class:`Bound
 from __future__ import annotations
 
 from dataclasses import replace
-from typing import List, Optional, Sequence
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 import shapely
@@ -19,7 +19,7 @@ from .filtering import FILTERS, filter_elements
 from .memory import reusing_freed_memory
 from .mesh import NO_ROW, NUMBERINGS, Mesh
 from .progress import Progress, as_progress
-from .shoreline import Shoreline, breakline_segments, check_lines, densified, lines_within, noded_lines
+from .shoreline import DRY_SHARE, Shoreline, breakline_segments, check_lines, densified, lines_within, noded_lines
 from .spacing import nearest_nodes
 from .topology import bandwidth_order, boundary_edges_of, boundary_rings, canonical_rings, spatial_order
 from .triangulate import Triangulation, centre_of, triangulate, triangulate_constrained
@@ -63,14 +63,16 @@ def _dropped(scatter: sc.ScatterSet, meshed: np.ndarray, triangles_local: np.nda
 
 def _assemble(scatter: sc.ScatterSet, meshed: np.ndarray, triangulation: Triangulation, keep: np.ndarray,
               boundary_polygon, material, z_is_depth: bool, numbering: str, rings_local=None,
-              inputs: Optional[int] = None, isolated_rows: Optional[np.ndarray] = None) -> Mesh:
+              inputs: Optional[int] = None, isolated_rows: Optional[np.ndarray] = None,
+              more_dropped: Sequence[tuple] = ()) -> Mesh:
     """The Mesh of the kept triangles over the ``meshed`` subset of the scatter set.
 
     ``rings_local``: the kept triangles' boundary rings on ``meshed``, where already known; else
     they are traced from the triangulation's neighbours (linear, unlike matching all edges).
     ``inputs``: the number of input rows, where ``scatter.xyz`` also holds breakline vertices
     after them (made nodes: no input row, never dropped). ``isolated_rows``: rows the boundary
-    left in no element as isolated (reported with that reason).
+    left in no element as isolated (reported with that reason). ``more_dropped``: further pairs
+    of local indices into ``meshed`` and the reason they are in no element.
     """
     inputs = scatter.xyz.shape[0] if inputs is None else inputs
     triangles_local = triangulation.triangles[keep]
@@ -84,7 +86,7 @@ def _assemble(scatter: sc.ScatterSet, meshed: np.ndarray, triangulation: Triangu
     rows, reasons = _dropped(scatter, meshed, triangles_local,
                              [(triangulation.left_out, sc.COINCIDENT), (triangulation.degenerate, sc.DEGENERATE),
                               (np.flatnonzero(np.isin(meshed, isolated_rows)) if isolated_rows is not None
-                               else np.zeros(0, np.int64), sc.ISOLATED)],
+                               else np.zeros(0, np.int64), sc.ISOLATED), *more_dropped],
                              inputs)
     # The meshed nodes are in the canonical spatial order: number them on it (cheap, local sorts).
     node_order = meshed[bandwidth_order(triangles_local, meshed.size)] if numbering == "bandwidth" else None
@@ -111,9 +113,10 @@ def _set_aside_on_land(scatter: sc.ScatterSet, shoreline: Optional[Shoreline],
     xy = scatter.usable_xy
     tolerance = 1e-9 * max(float(np.ptp(xy, axis=0).max()) if xy.size else 1.0, 1.0)
     dry = as_progress(progress).during(shoreline.on_land, xy, tolerance)
-    if dry.all():
-        raise ValueError("every node is on land (outside WATER or inside LAND); check that the shoreline layers "
-                         "and the points overlap and are in the right CRS")
+    outside = shoreline.outside_extent(xy) & ~dry
+    if (dry | outside).all():
+        raise ValueError("every node is on land (outside WATER or inside LAND) or outside the EXTENT; check that the "
+                         "shoreline layers, the EXTENT and the points overlap and are in the right CRS")
     share = float(dry.mean()) if dry.size else 0.0
     if share > ON_LAND_WARNING:
         as_progress(progress).warn(
@@ -121,9 +124,10 @@ def _set_aside_on_land(scatter: sc.ScatterSet, shoreline: Optional[Shoreline],
             "and are dropped: the coastline may be too coarse for the survey (a small-scale coastline cuts off "
             "creeks and shallows), shifted (another datum or CRS), or of another date than the survey; the "
             "dropped nodes show where")
-    return sc.ScatterSet(xyz=scatter.xyz, usable=scatter.usable[~dry],
-                         dropped=np.concatenate([scatter.dropped, scatter.usable[dry]]),
-                         dropped_reasons=scatter.dropped_reasons + (sc.ON_LAND,) * int(dry.sum()), crs=scatter.crs)
+    return sc.ScatterSet(xyz=scatter.xyz, usable=scatter.usable[~(dry | outside)],
+                         dropped=np.concatenate([scatter.dropped, scatter.usable[dry], scatter.usable[outside]]),
+                         dropped_reasons=scatter.dropped_reasons + (sc.ON_LAND,) * int(dry.sum())
+                         + (sc.OUTSIDE_EXTENT,) * int(outside.sum()), crs=scatter.crs)
 
 
 def _with_breaklines(scatter: sc.ScatterSet, meshed: np.ndarray, breaklines, engine: str) -> tuple:
@@ -318,10 +322,36 @@ def generate_mesh(xyz, *, boundary_method: str = "adaptive", filter: str = "cent
         keep = filter_elements(xy, triangulation.triangles, rule=filter, boundary_polygon=polygon,
                                boundary_mask=boundary_mask)
         if with_shoreline and filter == "boundary-nodes":  # the paper's rule tests no centroid: the shore does
-            keep &= ~shoreline.on_land(xy[triangulation.triangles].mean(axis=1))
-    progress.report(1.0, f"filter ({filter}): kept {int(keep.sum())} of {keep.size} triangles")
+            keep &= ~shoreline.excludes(xy[triangulation.triangles].mean(axis=1))
+    progress.report(0.97 if with_shoreline else 1.0, f"filter ({filter}): kept {int(keep.sum())} of {keep.size} triangles")
+    more_dropped = []
+    if with_shoreline:
+        keep, more_dropped = _dry_elements_dropped(xy, triangulation.triangles, keep, shoreline, progress.step(0.97, 1.0))
     return _assemble(scatter, meshed, triangulation, keep, polygon, material, z_is_depth, numbering, rings, inputs,
-                     isolated_rows)
+                     isolated_rows, more_dropped)
+
+
+def _dry_elements_dropped(xy: np.ndarray, triangles: np.ndarray, keep: np.ndarray, shoreline: Shoreline,
+                          progress: Progress) -> Tuple[np.ndarray, list]:
+    """``(keep, more_dropped)``: ``keep`` without the elements more than DRY_SHARE on land (a
+    soundings mesh's triangle reaches from sounding to sounding, across a spit or a creek's bank),
+    and the pair (their nodes now in no element, CROSSES_LAND) for :func:`_assemble`. The log
+    says how many and where."""
+    kept = np.flatnonzero(keep)
+    share = shoreline.dry_shares(xy[triangles[kept]], progress)
+    dry = kept[share > DRY_SHARE]
+    if dry.size == 0:
+        progress.report(1.0, f"shoreline: no element is more than {100 * DRY_SHARE:g}% on land")
+        return keep, []
+    keep = keep.copy()
+    keep[dry] = False
+    dry_area = share[share > DRY_SHARE] * shapely.area(shapely.polygons(xy[triangles[dry]]))
+    places = [tuple(point) for point in xy[triangles[dry]].mean(axis=1)]
+    progress.report(1.0, "shoreline: " + places_text(
+        "element", "elements", list(dry_area), places,
+        f"more than {100 * DRY_SHARE:g}% on land (triangles from sounding to sounding across a spit, a bank or a "
+        "headland) dropped; the land they covered") + "; their nodes left in no element are in OUTPUT_DROPPED")
+    return keep, [(np.unique(triangles[dry]), sc.CROSSES_LAND)]
 
 
 def _holes_note(polygon) -> Optional[str]:
@@ -396,7 +426,11 @@ def mesh_within_boundary(xyz, boundary_polygon, *, filter: str = "centroid", mat
     on_ring = _rings_on_polygon(mxy, boundary_polygon, tolerance)
     keep = filter_elements(mxy, triangulation.triangles, rule=filter,
                            boundary_polygon=boundary_polygon, boundary_mask=on_ring)
-    progress.report(1.0, f"filter ({filter}): kept {int(keep.sum())} of {keep.size} triangles")
+    with_shoreline = shoreline is not None and shoreline.given
+    progress.report(0.97 if with_shoreline else 1.0, f"filter ({filter}): kept {int(keep.sum())} of {keep.size} triangles")
+    more_dropped = []
+    if with_shoreline:
+        keep, more_dropped = _dry_elements_dropped(mxy, triangulation.triangles, keep, shoreline, progress.step(0.97, 1.0))
     # Outside nodes are reported through the scatter set's own list, so add them there.
     with_outside = sc.ScatterSet(
         xyz=scatter.xyz, usable=meshed,
@@ -405,4 +439,4 @@ def mesh_within_boundary(xyz, boundary_polygon, *, filter: str = "centroid", mat
         crs=crs,
     )
     return _assemble(with_outside, meshed, triangulation, keep, boundary_polygon, material, z_is_depth, numbering,
-                     inputs=inputs)
+                     inputs=inputs, more_dropped=more_dropped)

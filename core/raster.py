@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass, replace
-from typing import List, Optional, Sequence, Tuple
+from typing import Callable, List, Optional, Sequence, Tuple
 
 import numpy as np
 import shapely
@@ -57,6 +57,21 @@ class Grid:
         """``(q,)``: the values at ``xy (q, 2)`` (the grid's CRS), bilinear between the four
         nearest cell centres, on the ``valid (rows, cols)`` cells only (their weights scaled to
         one); the nearest valid cell's value where none of the four is valid."""
+        out = self.bilinear(xy, valid)
+        missing = ~np.isfinite(out)
+        if missing.any():
+            from scipy.spatial import cKDTree
+
+            vr, vc = np.nonzero(valid)
+            fc = (xy[missing, 0] - self.x0) / self.dx - 0.5
+            fr = (self.y0 - xy[missing, 1]) / self.dy - 0.5
+            _, nearest = cKDTree(np.column_stack([vr, vc])).query(np.column_stack([fr, fc]), k=1)
+            out[missing] = self.values[vr[nearest], vc[nearest]]
+        return out
+
+    def bilinear(self, xy: np.ndarray, valid: np.ndarray) -> np.ndarray:
+        """``(q,)``: the values at ``xy (q, 2)`` bilinear between the four nearest cell centres,
+        on the ``valid`` cells only (their weights scaled to one); NaN where none of the four is."""
         rows, cols = self.values.shape
         fc = (xy[:, 0] - self.x0) / self.dx - 0.5
         fr = (self.y0 - xy[:, 1]) / self.dy - 0.5
@@ -74,14 +89,22 @@ class Grid:
         out = np.full(xy.shape[0], np.nan)
         good = weight > 1e-12
         out[good] = total[good] / weight[good]
-        if (~good).any():
-            from scipy.spatial import cKDTree
-
-            vr, vc = np.nonzero(valid)
-            tree = cKDTree(np.column_stack([vr, vc]))
-            _, nearest = tree.query(np.column_stack([fr[~good], fc[~good]]), k=1)
-            out[~good] = self.values[vr[nearest], vc[nearest]]
         return out
+
+    def depth_sampler(self, crs: Optional[str], z_is_depth: bool) -> Callable[[np.ndarray], np.ndarray]:
+        """``sample(points (q, 2)) -> (q,)``: the depth (positive down) at points in ``crs``
+        (transformed to the grid's), bilinear on the cells with data, NaN where it has none:
+        a DEPTH_RASTER beside the soundings."""
+        from .crs import transform_xy
+
+        valid = np.isfinite(self.values)
+        sign = 1.0 if z_is_depth else -1.0
+
+        def sample(points: np.ndarray) -> np.ndarray:
+            xy = points if not crs or not self.crs or crs == self.crs else transform_xy(points, crs, self.crs)
+            return sign * self.bilinear(xy, valid)
+
+        return sample
 
 
 @dataclass(frozen=True)
@@ -375,7 +398,8 @@ def _raster_bed(grid: Grid, mask: WetMask, transforms, cell: float, stride: int,
                 element_size: float = 0.0):
     """The :class:`..remesh.Bed` of the raster: wet cell centres as the size function's samples,
     about two per element (at most MAX_BACKGROUND_SAMPLES of them), depths bilinear."""
-    from .remesh import Bed
+    from .mesh import RASTER
+    from .remesh.bed import Bed, NodeDepths
 
     wet_count = int(mask.wet.sum())
     per_element = max(int(0.5 * (element_size or stride * cell) / cell), 1)
@@ -388,9 +412,11 @@ def _raster_bed(grid: Grid, mask: WetMask, transforms, cell: float, stride: int,
     filled = Grid(values=mask.values, x0=grid.x0, y0=grid.y0, dx=grid.dx, dy=grid.dy, crs=grid.crs)
     samples = np.column_stack([forward(grid.centres(r, c)), sign * mask.values[r, c]])
 
-    def depths(points: np.ndarray, element_size: np.ndarray):
+    def depths(points: np.ndarray, element_size: np.ndarray, on_shore: np.ndarray) -> NodeDepths:
         value = sign * filled.sample(backward(points), mask.wet)
-        return value, f"depths: {points.shape[0]} nodes sampled bilinearly from the raster's wet cells"
+        return NodeDepths(depth=value, source=np.full(points.shape[0], RASTER, dtype=np.int8),
+                          distance=np.zeros(points.shape[0]),
+                          note=f"depths: {points.shape[0]} nodes sampled bilinearly from the raster's wet cells")
 
     return Bed(samples=samples, spacing=np.full(r.size, step * cell), count=max(wet_count // (stride * stride), 3),
                depths=depths)

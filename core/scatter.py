@@ -24,6 +24,8 @@ DEGENERATE = "only in zero-area elements (nodes on one line)"
 NO_ELEMENT = "in no element after filtering (every element it belonged to was outside the boundary)"
 OUTSIDE_BOUNDARY = "outside the boundary polygon"
 ON_LAND = "on land (inside LAND or outside WATER)"
+OUTSIDE_EXTENT = "outside the model area (EXTENT)"
+CROSSES_LAND = "its elements crossed land (each more than 1% on land, past the shoreline)"
 ISOLATED = (f"isolated: its only elements would cross land (each is over {RepairThresholds.max_size:g} times the "
             "spacing round it)")
 DROP_REASONS = (
@@ -35,6 +37,8 @@ DROP_REASONS = (
     NO_ELEMENT,
     OUTSIDE_BOUNDARY,
     ON_LAND,
+    OUTSIDE_EXTENT,
+    CROSSES_LAND,
     ISOLATED,
 )
 

@@ -25,6 +25,11 @@ def polygonal(geometry):
     return shapely.union_all(polygons) if polygons else shapely.Polygon()
 
 
+def polygon_parts(geometry) -> list:
+    """The non-empty parts of a (Multi)Polygon, as a list."""
+    return [g for g in getattr(geometry, "geoms", [geometry]) if not g.is_empty]
+
+
 def check_polygons(geometry, name: str):
     """``geometry`` (shapely, or None) as a valid (Multi)Polygon, or a ``ValueError`` naming
     ``name`` and the fix."""
@@ -44,21 +49,39 @@ def check_polygons(geometry, name: str):
 
 @dataclass(frozen=True)
 class Shoreline:
-    """``water`` and ``land``: shapely (Multi)Polygons or None, in the mesh's CRS."""
+    """``water`` and ``land``: shapely (Multi)Polygons or None, in the mesh's CRS; ``extent``:
+    the model area the user drew (or None), which no mesh leaves."""
 
     water: Optional[object] = None
     land: Optional[object] = None
+    extent: Optional[object] = None
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "water", check_polygons(self.water, "WATER"))
         object.__setattr__(self, "land", check_polygons(self.land, "LAND"))
-        for geometry in (self.water, self.land):
+        object.__setattr__(self, "extent", check_polygons(self.extent, "EXTENT"))
+        for geometry in (self.water, self.land, self.extent):
             if geometry is not None:
                 shapely.prepare(geometry)
 
     @property
     def given(self) -> bool:
+        return self.has_shore or self.extent is not None
+
+    @property
+    def has_shore(self) -> bool:
+        """A shoreline (WATER or LAND) is given, not only an extent."""
         return self.water is not None or self.land is not None
+
+    def outside_extent(self, xy: np.ndarray) -> np.ndarray:
+        """``(n,) bool``: points of ``xy (n, 2)`` outside ``extent`` (none without one)."""
+        if self.extent is None:
+            return np.zeros(xy.shape[0], dtype=bool)
+        return ~shapely.intersects_xy(self.extent, xy[:, 0], xy[:, 1])
+
+    def excludes(self, xy: np.ndarray) -> np.ndarray:
+        """``(n,) bool``: points of ``xy (n, 2)`` on land or outside the extent."""
+        return self.on_land(xy) | self.outside_extent(xy)
 
     def on_land(self, xy: np.ndarray, tolerance: float = 0.0) -> np.ndarray:
         """``(n,) bool``: points of ``xy (n, 2)`` outside ``water`` or strictly inside ``land``
@@ -80,12 +103,132 @@ class Shoreline:
         return dry
 
     def clip(self, domain):
-        """``domain`` inside ``water`` and outside ``land`` (a (Multi)Polygon, maybe empty)."""
-        if self.water is not None:
-            domain = shapely.intersection(domain, self.water)
+        """``domain`` inside ``water`` and ``extent`` and outside ``land`` (a (Multi)Polygon, maybe empty)."""
+        for limit in (self.water, self.extent):
+            if limit is not None:
+                domain = shapely.intersection(domain, limit)
         if self.land is not None:
             domain = shapely.difference(domain, self.land)
         return polygonal(domain)
+
+    def shore(self, box=None):
+        """The shoreline as lines (the rings of ``water`` and ``land``), within ``box`` (a
+        shapely geometry's bounds, or None for all of it)."""
+        lines = [shapely.boundary(g) for g in (self.water, self.land) if g is not None]
+        if box is not None:
+            lines = [shapely.clip_by_rect(line, *shapely.bounds(box)) for line in lines]
+        return shapely.union_all(lines) if len(lines) > 1 else lines[0]
+
+
+    def dry_shares(self, corners: np.ndarray, progress=None) -> np.ndarray:
+        """``(m,)``: the share of the area of each triangle ``corners (m, 3, 2)`` that is dry
+        (inside LAND, outside WATER or outside the EXTENT)."""
+        from shapely.strtree import STRtree
+
+        from .progress import as_progress
+
+        share = np.zeros(corners.shape[0])
+        if corners.shape[0] == 0:
+            return share
+        low, high = corners.reshape(-1, 2).min(axis=0), corners.reshape(-1, 2).max(axis=0)
+        box = shapely.box(*(low - 1.0), *(high + 1.0))
+        dry = as_progress(progress).during(lambda: polygonal(shapely.difference(box, self.clip(box))))
+        if dry.is_empty:
+            return share
+        # Tiles of the dry area with few vertices each: an overlay of a small triangle with a
+        # detailed coastline costs the coastline's size, with a tile only the tile's.
+        side = int(min(max(np.ceil(np.sqrt(shapely.get_num_coordinates(dry) / 200.0)), 1), 200))
+        xs, ys = np.linspace(box.bounds[0], box.bounds[2], side + 1), np.linspace(box.bounds[1], box.bounds[3], side + 1)
+        cells = shapely.box(*np.meshgrid(xs[:-1], ys[:-1]), *np.meshgrid(xs[1:], ys[1:])).ravel()
+        tiles = shapely.intersection(dry, cells)
+        tiles = tiles[shapely.area(tiles) > 0]
+        triangles = shapely.polygons(corners)
+        element, tile = STRtree(tiles).query(triangles, predicate="intersects")
+        if element.size:
+            np.add.at(share, element, shapely.area(shapely.intersection(triangles[element], tiles[tile])))
+        return share / np.maximum(shapely.area(triangles), 1e-300)
+
+
+DRY_SHARE = 0.01  # share of an element's area dry above which a soundings mesh with a shoreline drops it
+REACH_ELEMENTS = 5.0  # the model area reaches this many element sizes past the soundings towards the shore
+REACH_STEPS = 4  # buffers of the outline and the shore whose overlaps make up the water across a gap
+
+
+def across_the_gaps(outline, shore, reach: float, progress=None):
+    """The water between ``outline`` and the ``shore`` lines where they are about ``reach`` apart
+    or less: the points whose distances to the two add up to no more than ``reach`` and a step
+    (``reach`` / REACH_STEPS), as the union of the overlaps of REACH_STEPS buffers of each whose
+    radii add up so. A gap that wide is bridged from the soundings to the shore; the open sea
+    beside it is not grown. Where the sum is close to the limit the overlaps leave slits, which
+    :func:`model_water` closes."""
+    from .progress import as_progress
+
+    progress = as_progress(progress)
+    step = reach / REACH_STEPS
+    pieces = []
+    for k in range(1, REACH_STEPS + 1):
+        stage = progress.step((k - 1) / REACH_STEPS, k / REACH_STEPS)
+        near_outline = stage.step(0.0, 0.4).during(shapely.buffer, outline, k * step, quad_segs=4)
+        near_shore = stage.step(0.4, 0.8).during(shapely.buffer, shore, reach - k * step + step, quad_segs=4)
+        pieces.append(stage.step(0.8, 1.0).during(shapely.intersection, near_outline, near_shore))
+    return polygonal(shapely.union_all(pieces))
+
+
+def model_water(outline, shoreline: Shoreline, reach: float, progress=None) -> Tuple[object, List[str]]:
+    """``(water, notes)``: the water a quality mesh fills when a shoreline is given: the model
+    area inside WATER and outside LAND, its islands the shoreline's. The model area is the
+    shoreline's ``extent`` where given; else the soundings' ``outline`` closed by ``reach`` (the
+    gaps between survey lines or patches of data up to twice ``reach`` wide bridged), its holes
+    filled (a gap in the data is no island), and reaching the shore across the gaps between it
+    and the shore up to ``reach`` wide (:func:`across_the_gaps`). Without an extent, only the
+    parts of the water that hold soundings are kept. An extent without WATER or LAND only clips
+    the outline."""
+    from .progress import as_progress
+
+    progress = as_progress(progress)
+    extent = shoreline.extent
+    if not shoreline.has_shore:  # an extent alone: without a shore no gap can be told from an island
+        area = outline
+    elif extent is not None:
+        area = extent
+    else:
+        closed = outline
+        if reach > 0:
+            grown = progress.step(0.0, 0.1).during(shapely.buffer, outline, reach, quad_segs=4)
+            closed = progress.step(0.1, 0.2).during(shapely.buffer, grown, -reach, quad_segs=4)
+        area = shapely.union_all([shapely.Polygon(part.exterior) for part in polygon_parts(closed)] +
+                                 [shapely.Polygon(part.exterior) for part in polygon_parts(outline)])
+        if reach > 0:
+            box = shapely.buffer(shapely.envelope(outline), 2.0 * reach)
+            shore = shapely.simplify(shoreline.shore(box), 0.1 * reach)
+            bridged = across_the_gaps(outline, shore, reach, progress.step(0.2, 0.6))
+            step = reach / REACH_STEPS
+
+            def joined():  # no slit between the soundings, the water across the gaps and the shore
+                merged = shapely.buffer(shapely.buffer(shapely.union(area, bridged), step, quad_segs=4), -step,
+                                        quad_segs=4)
+                return shapely.union(merged, shapely.intersection(shapely.buffer(merged, step, quad_segs=4),
+                                                                  shapely.buffer(shore, step, quad_segs=4)))
+
+            area = progress.step(0.6, 0.8).during(joined)
+            area = shapely.union_all([shapely.Polygon(part.exterior) for part in polygon_parts(area)])  # no gap is an island
+    water = progress.step(0.8, 1.0).during(shoreline.clip, area)
+    if extent is None:
+        shapely.prepare(outline)
+        water = polygonal(shapely.union_all([p for p in polygon_parts(water) if shapely.intersects(p, outline)] or
+                                            [shapely.Polygon()]))
+    if shapely.is_empty(water):
+        raise ValueError("the model area holds no water of the shoreline: check that the shoreline layers, the "
+                         "EXTENT and the points overlap and are in the right CRS")
+    added = float(shapely.area(water) - shapely.area(shapely.intersection(water, outline)))
+    how = ("the soundings' outline within the EXTENT" if not shoreline.has_shore else "the EXTENT given"
+           if extent is not None else f"the soundings' outline, its gaps filled, reaching the shore across gaps up to "
+           f"{reach:,.0f} m")
+    from .units import area_text
+
+    notes = [f"model area: {how}; {area_text(float(shapely.area(water)))} of water, {area_text(added)} of it "
+             "beyond the soundings"]
+    return water, notes
 
 
 def check_lines(lines: Optional[Sequence[np.ndarray]]) -> List[np.ndarray]:
@@ -225,5 +368,5 @@ def breakline_segments(lines: Sequence[np.ndarray]) -> Tuple[np.ndarray, np.ndar
     return np.column_stack([unique, z]), edges
 
 
-__all__ = ["ON_LAND", "Shoreline", "breakline_segments", "check_lines", "check_polygons", "densified", "lines_within",
-           "noded_lines", "resample_polyline", "z_along"]
+__all__ = ["ON_LAND", "REACH_ELEMENTS", "Shoreline", "breakline_segments", "check_lines", "check_polygons",
+           "densified", "lines_within", "model_water", "noded_lines", "polygon_parts", "resample_polyline", "z_along"]

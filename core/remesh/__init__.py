@@ -16,12 +16,14 @@ from typing import Callable, List, Optional, Sequence, Tuple
 import numpy as np
 import shapely
 
-from ..mesh import NO_ROW, Mesh, element_materials, quality_summary, triangle_quality
+from ..mesh import MADE, NO_ROW, Mesh, element_materials, quality_summary, triangle_quality
 from ..progress import Progress, as_progress
+from ..shoreline import REACH_ELEMENTS, Shoreline, model_water
 from ..spacing import data_spacing
 from ..topology import boundary_rings, orient_counter_clockwise
-from .depths import DEPTH_METHODS, node_depths
-from .domain import drop_small_parts, embedded_lines, open_domain
+from .bed import Bed, bed_arrays, readmitted_soundings, soundings_bed
+from .depths import DEPTH_METHODS
+from .domain import embedded_lines, islands_meshed_over, open_domain, small_water_left_out
 from .gmsh_mesher import INSTALL_HINT, gmsh_version, mesh_domain, require_gmsh
 from .rings import resample_domain
 from .sizing import SIZE_MODES, size_field
@@ -93,7 +95,7 @@ def chosen_sizes(spacing: np.ndarray, area: float, options: QualityOptions,
     from the soundings' local ``spacing (n,)`` and the water's ``area`` (m2; see
     :class:`QualityOptions`); ``count``: the number of data points (default ``n``)."""
     count = spacing.size if count is None else count
-    base = options.element_size or _two_digits(math.sqrt(area / (NODE_AREA * max(count, 1))))
+    base = options.element_size or default_element_size(area, count)
     if options.size_mode == "data":  # the data's own range of spacings
         low, high = np.percentile(spacing, [1.0, 99.0])  # never below a fifth of the element size:
         low = max(low, MIN_SIZE_FRACTION * base)  # clusters of soundings are not features of the water
@@ -107,65 +109,65 @@ def chosen_sizes(spacing: np.ndarray, area: float, options: QualityOptions,
     return base, min_size, max_size
 
 
-@dataclass(frozen=True)
-class Bed:
-    """What a quality mesh reads its sizes and depths from. ``samples (n, 3)``: x, y and depth
-    (positive down) of points of the data, the background of the size function; ``spacing
-    (n,)``: their local spacing; ``count``: how many data points there are (the default element
-    size gives about as many nodes); ``depths(points (q, 2), element_size (q,))`` -> ``(depth
-    (q,), note)``: the depth at the new nodes and a log line on how it was found."""
-
-    samples: np.ndarray
-    spacing: np.ndarray
-    count: int
-    depths: Callable[[np.ndarray, np.ndarray], Tuple[np.ndarray, str]]
-
-
-def soundings_bed(soundings: Mesh, depth_method: str = "auto") -> Bed:
-    """The :class:`Bed` of a nodes-as-soundings mesh: its nodes, their spacing on its TIN, and
-    depths linear on the TIN or the mean of the soundings round a node (:mod:`.depths`)."""
-    xyz = soundings.nodes
-    depth = xyz[:, 2] if soundings.z_is_depth else -xyz[:, 2]
-    samples = np.column_stack([xyz[:, :2], depth])
-    spacing = data_spacing(xyz[:, :2], soundings.triangles)
-
-    def depths(points: np.ndarray, element_size: np.ndarray) -> Tuple[np.ndarray, str]:
-        value, averaged, fed = node_depths(samples, soundings.triangles, points, element_size, spacing, depth_method)
-        return value, (f"depths: {int((~averaged).sum())} nodes interpolated linearly on the soundings' TIN, "
-                       f"{int(averaged.sum())} the mean of the soundings round them; {fed.size} of "
-                       f"{xyz.shape[0]} soundings fed the depths")
-
-    return Bed(samples=samples, spacing=spacing, count=xyz.shape[0], depths=depths)
-
-
 def quality_mesh(soundings: Mesh, domain=None, options: Optional[QualityOptions] = None, *,
                  material=1, numbering: str = "bandwidth", progress: Optional[Progress] = None,
-                 breaklines: Optional[Sequence[np.ndarray]] = None) -> Mesh:
+                 breaklines: Optional[Sequence[np.ndarray]] = None, shoreline: Optional[Shoreline] = None,
+                 reach: float = 0.0, raster: Optional[Callable[[np.ndarray], np.ndarray]] = None,
+                 shore_depth: float = 0.0) -> Mesh:
     """A quality mesh of ``domain`` (shapely (Multi)Polygon; default: the soundings mesh's
     boundary) sized by ``options``, its depths from ``soundings`` (the nodes-as-soundings
-    :class:`Mesh`, whose TIN interpolates them). The soundings' own dropped points are carried
-    over; its nodes made the depths and are not dropped. ``breaklines``: ``(k, 3)`` lines (z in
-    the soundings' convention, NaN where none) that element edges follow."""
+    :class:`Mesh`, whose TIN interpolates them). ``breaklines``: ``(k, 3)`` lines (z in the
+    soundings' convention, NaN where none) that element edges follow.
+
+    ``shoreline`` (WATER, LAND, an EXTENT): the water of the shoreline inside the model area
+    (:func:`..shoreline.model_water`, reaching ``reach`` metres, or REACH_ELEMENTS element sizes,
+    from the soundings to the shore), its edge on the shore, where the nodes take ``shore_depth``
+    (positive down) where no data reach. ``raster(points (q, 2)) -> depth (q,)`` (NaN where it has
+    none): the depths where the soundings do not reach. Every sounding inside the water feeds the
+    depths and is not dropped; the soundings mesh's other drops are carried over."""
     options = options or QualityOptions()
     options.check()
     require_gmsh()
-    bed = soundings_bed(soundings, options.depth_method)
-    mesh = bed_mesh(bed, soundings.boundary if domain is None else domain, options, crs=soundings.crs,
-                    z_is_depth=soundings.z_is_depth, material=material, numbering=numbering, progress=progress,
-                    breaklines=breaklines)
-    return replace(mesh, dropped_rows=soundings.dropped_rows, dropped_xyz=soundings.dropped_xyz,
-                   dropped_reasons=soundings.dropped_reasons)
+    progress = as_progress(progress)
+    outline = shapely.force_2d(soundings.boundary if domain is None else domain)
+    area = float(shapely.area(outline))  # the data's density is taken over their own outline
+    if shoreline is not None and shoreline.given:
+        base = options.element_size or default_element_size(area, soundings.nodes.shape[0])
+        outline, water_notes = model_water(outline, shoreline, reach or REACH_ELEMENTS * base, progress.step(0.0, 0.04))
+        for note in water_notes:
+            progress.report(0.04, note)
+    readmitted = readmitted_soundings(soundings, outline)
+    bed = soundings_bed(*bed_arrays(soundings, readmitted, outline), options.depth_method, raster=raster,
+                        shore_depth=shore_depth if shoreline is not None and shoreline.has_shore else None)
+    mesh = bed_mesh(bed, outline, options, crs=soundings.crs, z_is_depth=soundings.z_is_depth, material=material,
+                    numbering=numbering, progress=progress, breaklines=breaklines, data_area=area,
+                    shore=shoreline.shore(outline) if shoreline is not None and shoreline.has_shore else None)
+    left = np.setdiff1d(np.arange(soundings.dropped_rows.size), readmitted)
+    if readmitted.size:
+        progress.report(1.0, f"{readmitted.size:,} soundings the soundings mesh had dropped lie in the water meshed: "
+                             "they fed the depths")
+    return replace(mesh, dropped_rows=soundings.dropped_rows[left], dropped_xyz=soundings.dropped_xyz[left],
+                   dropped_reasons=tuple(soundings.dropped_reasons[k] for k in left))
+
+
+def default_element_size(area: float, count: int) -> float:
+    """The element size at which a uniform mesh of ``area`` (m2) has ``count`` nodes, to two digits."""
+    return _two_digits(math.sqrt(area / (NODE_AREA * max(count, 1))))
 
 
 def bed_mesh(bed: Bed, domain, options: QualityOptions, *, crs: Optional[str] = None, z_is_depth: bool = True,
              material=1, numbering: str = "bandwidth", progress: Optional[Progress] = None,
-             breaklines: Optional[Sequence[np.ndarray]] = None) -> Mesh:
-    """The quality mesh of ``domain`` sized by ``options`` on ``bed`` (see :func:`quality_mesh`)."""
+             breaklines: Optional[Sequence[np.ndarray]] = None, data_area: Optional[float] = None,
+             shore=None) -> Mesh:
+    """The quality mesh of ``domain`` sized by ``options`` on ``bed`` (see :func:`quality_mesh`);
+    ``data_area``: the area over which the data's density is taken (default: the domain's);
+    ``shore``: the shoreline's lines, whose nodes take the shore depth where no data reach."""
     progress = as_progress(progress)
     options.check()
     require_gmsh()
     domain = shapely.force_2d(domain)
-    base, min_size, max_size = chosen_sizes(bed.spacing, float(shapely.area(domain)), options, bed.count)
+    area = float(shapely.area(domain)) if data_area is None else data_area
+    base, min_size, max_size = chosen_sizes(bed.spacing, area, options, bed.count)
     notes: List[str] = []
     if not options.element_size:
         notes.append(f"element size {base:g} m: a uniform mesh of the water at this size would have as many nodes as "
@@ -175,19 +177,23 @@ def bed_mesh(bed: Bed, domain, options: QualityOptions, *, crs: Optional[str] = 
                           f"{max_size:g} m, grading {options.grading:g}")
     opened, opening_notes = open_domain(domain, min_size, progress.step(0.05, 0.07))
     notes.extend(opening_notes)
-    def sized(water, stage: Progress):
+    def sized(water, stage: Progress, features: bool = True):
         return size_field(water, mode=options.size_mode, element_size=base, min_size=min_size, max_size=max_size,
-                          grading=options.grading, channel_elements=int(options.channel_elements),
-                          shore_size=options.shore_size, soundings=bed.samples, spacing=bed.spacing, progress=stage)
+                          grading=options.grading, channel_elements=int(options.channel_elements) if features else 0,
+                          shore_size=options.shore_size if features else 0.0, soundings=bed.samples,
+                          spacing=bed.spacing, progress=stage)
 
-    progress.report(0.07, "size function: shore, channel widths, narrow water, grading")
-    size, field_note = sized(opened, progress.step(0.07, 0.12))
+    # An island or a water body is judged by the size the water would have without the features
+    # (a gap in the data is no channel to refine round itself): the size asked, of the data or of
+    # the depth. What is meshed over or left out then shapes no size: the water meshed does.
+    base_size = sized(opened, progress.step(0.07, 0.08), features=False)[0]
+    filled, island_notes = islands_meshed_over(opened, base_size)
+    kept, water_notes = small_water_left_out(filled, base_size)
+    part_notes = water_notes + island_notes
+    progress.report(0.08, "size function: shore, channel widths, narrow water, grading")
+    size, field_note = sized(kept, progress.step(0.08, 0.12))
     notes.extend([field_note] if field_note else [])
     progress.report(0.12, f"size function on {size.points.shape[0]} background nodes")
-    kept, part_notes = drop_small_parts(opened, size)
-    if part_notes:  # the islands meshed over and water bodies left out shape no size: the water meshed does
-        size, _ = sized(kept, progress.step(0.12, 0.13))
-        progress.report(0.13, f"size function on {size.points.shape[0]} background nodes, for the water meshed")
     resampled, ring_notes = resample_domain(kept, size, progress.step(0.12, 0.15))
     notes.extend(part_notes + ring_notes)
     lines = []
@@ -203,15 +209,23 @@ def bed_mesh(bed: Bed, domain, options: QualityOptions, *, crs: Optional[str] = 
     rings = boundary_rings(nodes_xy, triangles)
     nodes_xy = odt_smoothed(nodes_xy, triangles, size.at(nodes_xy), _fixed_nodes(nodes_xy, rings, lines))
     progress.report(0.93, "nodes smoothed towards the size function")
-    node_depth, depth_note = bed.depths(nodes_xy, size.at(nodes_xy))
-    z = node_depth if z_is_depth else -node_depth
+    on_shore = np.zeros(nodes_xy.shape[0], dtype=bool)
+    if shore is not None:
+        ring_nodes = np.unique(np.concatenate(rings))
+        on_shore[ring_nodes] = shapely.dwithin(shore, shapely.points(nodes_xy[ring_nodes]), 1e-3 * min_size)
+    found = bed.depths(nodes_xy, size.at(nodes_xy), on_shore)
+    z = found.depth if z_is_depth else -found.depth
+    source = found.source.copy()
     if lines:
-        z = _line_z(nodes_xy, z, lines)
+        z, on_line = _line_z(nodes_xy, z, lines)
+        source[on_line] = MADE
     nodes = np.column_stack([nodes_xy, z])
-    progress.report(0.97, depth_note)
+    progress.report(0.97, found.note)
+    if found.warning:
+        progress.warn(found.warning)
     mesh = Mesh(nodes=nodes, triangles=triangles, materials=element_materials(triangles.shape[0], material),
                 rings=tuple(rings), node_rows=np.full(nodes.shape[0], NO_ROW, dtype=np.int64), crs=crs,
-                z_is_depth=z_is_depth)
+                z_is_depth=z_is_depth, depth_source=source, data_distance=found.distance)
     mesh = mesh.numbered(numbering)
     progress.report(1.0, f"quality mesh: {mesh.nodes.shape[0]:,} nodes ({mesh.nodes.shape[0] / max(bed.count, 1):.2f} "
                          f"times the {bed.count:,} data points), {mesh.triangles.shape[0]:,} elements; quality: "
@@ -244,10 +258,11 @@ def _fixed_nodes(nodes_xy: np.ndarray, rings, lines: Sequence[np.ndarray]) -> np
     return fixed
 
 
-def _line_z(nodes_xy: np.ndarray, z: np.ndarray, lines: Sequence[np.ndarray]) -> np.ndarray:
-    """``z (N,)`` with the nodes that are breakline vertices given the line's z, where it has one."""
+def _line_z(nodes_xy: np.ndarray, z: np.ndarray, lines: Sequence[np.ndarray]) -> Tuple[np.ndarray, np.ndarray]:
+    """``(z (N,), on_line (N,) bool)``: ``z`` with the nodes that are breakline vertices given the
+    line's z, where it has one, and those nodes."""
     vertices = _line_vertices(lines, with_z=True)
     on_line, vertex = _matched(nodes_xy, vertices)
     z = z.copy()
     z[on_line] = vertices[vertex[on_line], 2]
-    return z
+    return z, on_line

@@ -10,7 +10,7 @@ import numpy as np
 import shapely
 
 from ..progress import Progress, as_progress
-from ..shoreline import check_lines, noded_lines, polygonal, resample_polyline, z_along
+from ..shoreline import check_lines, noded_lines, polygon_parts, polygonal, resample_polyline, z_along
 from ..units import area_text, places_text
 from .sizing import SizeField
 
@@ -19,10 +19,6 @@ MIN_PART_ELEMENTS = 4.0  # an island or water body smaller than this many elemen
 OPENING_RADIUS = 0.35  # of the minimum size: water narrower than 0.7 minimum sizes is left out
 NECK_WIDTH = 1.0  # of the opening radius: a neck the opening left narrower than this is cut
 NECK_SHORE_APART = 4.0  # of the opening radius: shore points this far apart along the ring can face across a neck
-
-
-def polygon_parts(domain) -> list:
-    return [g for g in getattr(domain, "geoms", [domain]) if not g.is_empty]
 
 
 def open_domain(domain, min_size: float, progress: Optional[Progress] = None) -> Tuple[object, List[str]]:
@@ -96,38 +92,46 @@ def _cut_necks(domain, radius: float) -> Tuple[object, List[Tuple[float, float]]
     return kept, sorted(places)
 
 
-def drop_small_parts(domain, size: SizeField) -> Tuple[object, List[str]]:
-    """``(polygon, notes)``: ``domain`` without the water bodies smaller than MIN_PART_ELEMENTS
-    elements and with the islands that small meshed over; the notes count them."""
-    notes = []
-    kept, lost, lost_at, filled, filled_at = [], [], [], [], []
+def _median_size(size: SizeField, ring) -> float:
+    return float(np.median(size.at(np.asarray(ring.coords)[:, :2])))
+
+
+def islands_meshed_over(domain, size: SizeField) -> Tuple[object, List[str]]:
+    """``(polygon, notes)``: ``domain`` with its islands smaller than MIN_PART_ELEMENTS elements
+    of ``size`` (the size the water round them would have without them) meshed over."""
+    kept, filled, filled_at = [], [], []
     for part in polygon_parts(domain):
-        h = float(np.median(size.at(np.asarray(part.exterior.coords)[:, :2])))
-        if part.area < MIN_PART_ELEMENTS * h * h:
-            c = part.representative_point()
-            lost.append(part.area)
-            lost_at.append((c.x, c.y))
-            continue
         holes = []
         for ring in part.interiors:
             hole = shapely.Polygon(ring)
-            hh = float(np.median(size.at(np.asarray(ring.coords)[:, :2])))
-            if hole.area < MIN_PART_ELEMENTS * hh * hh:
-                c = hole.representative_point()
+            if hole.area < MIN_PART_ELEMENTS * _median_size(size, ring) ** 2:
+                point = hole.representative_point()
                 filled.append(hole.area)
-                filled_at.append((c.x, c.y))
+                filled_at.append((point.x, point.y))
             else:
                 holes.append(ring)
         kept.append(shapely.Polygon(part.exterior, holes))
-    if lost:
-        notes.append(places_text("water body", "water bodies", lost, lost_at,
-                                f"smaller than {MIN_PART_ELEMENTS:g} elements left out"))
-    if filled:
-        notes.append(places_text("island", "islands", filled, filled_at,
-                                f"smaller than {MIN_PART_ELEMENTS:g} elements meshed over"))
+    notes = [places_text("island", "islands", filled, filled_at,
+                         f"smaller than {MIN_PART_ELEMENTS:g} elements meshed over")] if filled else []
+    return (kept[0] if len(kept) == 1 else shapely.MultiPolygon(kept)), notes
+
+
+def small_water_left_out(domain, size: SizeField) -> Tuple[object, List[str]]:
+    """``(polygon, notes)``: ``domain`` without its water bodies smaller than MIN_PART_ELEMENTS
+    elements of ``size``."""
+    kept, lost, lost_at = [], [], []
+    for part in polygon_parts(domain):
+        if part.area < MIN_PART_ELEMENTS * _median_size(size, part.exterior) ** 2:
+            point = part.representative_point()
+            lost.append(part.area)
+            lost_at.append((point.x, point.y))
+        else:
+            kept.append(part)
     if not kept:
         raise ValueError("no part of the water domain is big enough for a few elements of the chosen size; "
                          "give a smaller ELEMENT_SIZE (or MIN_SIZE)")
+    notes = [places_text("water body", "water bodies", lost, lost_at,
+                         f"smaller than {MIN_PART_ELEMENTS:g} elements left out")] if lost else []
     return (kept[0] if len(kept) == 1 else shapely.MultiPolygon(kept)), notes
 
 
@@ -245,4 +249,4 @@ def fit(domain, resampled) -> float:
     return float(shapely.hausdorff_distance(shapely.boundary(domain), shapely.boundary(resampled)))
 
 
-__all__ = ["drop_small_parts", "embedded_lines", "fit", "open_domain", "polygon_parts"]
+__all__ = ["islands_meshed_over", "small_water_left_out", "embedded_lines", "fit", "open_domain", "polygon_parts"]

@@ -12,7 +12,8 @@ import numpy as np
 import shapely
 
 from ..progress import Progress, as_progress
-from .domain import SAMPLES_PER_ELEMENT, polygon_parts
+from ..shoreline import polygon_parts
+from .domain import SAMPLES_PER_ELEMENT
 from .sizing import SizeField
 
 MIN_RING_VERTICES = 4

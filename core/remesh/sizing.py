@@ -30,6 +30,7 @@ from ..topology import unique_edges
 from .smoothing import circumcentres
 
 SIZE_MODES = ("constant", "data", "depth")
+ACROSS_SPREAD = 120.0  # degrees: a disk whose shore contacts span less is in a corner (of 60 degrees or more), not across water
 SAMPLES_PER_MIN_SIZE = 2  # shore samples per minimum element size: thin water is resolved at that scale
 GRADING_MARGIN = 0.75  # the size function is graded by this times the grading asked (Gmsh's own scatter on top)
 CHANNEL_MARGIN = 1.25  # Gmsh's elements come out up to ~20% over the size asked: ask that much less across channels
@@ -104,15 +105,17 @@ def shore_samples(domain, spacing: float) -> Tuple[np.ndarray, float]:
 @dataclass(frozen=True)
 class ShoreDisks:
     """The empty circles of the Delaunay triangulation of the shore samples: per triangle its
-    circumcentre ``centres (t, 2)``, radius ``radii (t,)`` and whether the centre lies in the
+    circumcentre ``centres (t, 2)``, radius ``radii (t,)``, whether the centre lies in the
     water (``wet (t,)``: then it is a disk in the water touching the shore at three places; the
-    wet centres trace the medial axis). ``delaunay`` is scipy's, for point location."""
+    wet centres trace the medial axis) and whether those places span ACROSS_SPREAD of it or more
+    (``across (t,)``: a disk between opposite shores, not in a corner or a bay). ``delaunay`` is scipy's, for point location."""
 
     delaunay: object
     origin: np.ndarray
     centres: np.ndarray
     radii: np.ndarray
     wet: np.ndarray
+    across: np.ndarray
     domain: object = None
 
 
@@ -126,10 +129,22 @@ def shore_disks(samples: np.ndarray, domain, progress: Optional[Progress] = None
     triangles = delaunay.simplices
     centres, radii = circumcentres(local[triangles[:, 0]], local[triangles[:, 1]], local[triangles[:, 2]])
     finite = radii > 0
+    across = _contact_spread(local[triangles], centres) >= ACROSS_SPREAD
     centres = centres + origin
     shapely.prepare(domain)
     wet = finite & as_progress(progress).during(shapely.contains_xy, domain, centres[:, 0], centres[:, 1])
-    return ShoreDisks(delaunay=delaunay, origin=origin, centres=centres, radii=radii, wet=wet, domain=domain)
+    return ShoreDisks(delaunay=delaunay, origin=origin, centres=centres, radii=radii, wet=wet, across=across,
+                      domain=domain)
+
+
+def _contact_spread(corners: np.ndarray, centres: np.ndarray) -> np.ndarray:
+    """``(t,)`` degrees: the arc of each circle (centre ``centres (t, 2)``) that holds its three
+    shore contacts ``corners (t, 3, 2)`` (360 less the widest gap between them): 180 across a
+    channel, 180 - angle in a corner of the shore."""
+    angles = np.sort(np.degrees(np.arctan2(corners[:, :, 1] - centres[:, None, 1], corners[:, :, 0] - centres[:, None, 0])),
+                     axis=1)
+    gaps = np.column_stack([np.diff(angles, axis=1), angles[:, 0] + 360.0 - angles[:, 2]])
+    return 360.0 - gaps.max(axis=1)
 
 
 def channel_disks(domain, narrowest: float, spacing: float, progress: Optional[Progress] = None) -> ShoreDisks:
@@ -147,9 +162,10 @@ def channel_disks(domain, narrowest: float, spacing: float, progress: Optional[P
 
 
 def widest_covering(points: np.ndarray, disks: ShoreDisks, value: np.ndarray, cap: float,
-                    progress: Optional[Progress] = None) -> np.ndarray:
+                    progress: Optional[Progress] = None, also: Optional[np.ndarray] = None):
     """``(b,)``: at each of ``points (b, 2)``, the largest ``value (t,)`` of the wet disks that
-    cover it (0 where none does), or inf once one of ``cap`` or more does.
+    cover it (0 where none does), or inf once one of ``cap`` or more does; with ``also (t,)``,
+    ``(that, (b,) the largest of also over the same disks)``, in the same walk.
 
     The disks covering a point are the triangles whose circumcircle holds it: a connected set
     round the triangle it lies in (the cavity of a Delaunay insertion), walked in rounds for all
@@ -159,6 +175,7 @@ def widest_covering(points: np.ndarray, disks: ShoreDisks, value: np.ndarray, ca
     local = points - disks.origin
     start = delaunay.find_simplex(local)
     best = np.zeros(points.shape[0])
+    best_also = np.zeros(points.shape[0]) if also is not None else None
     wide = np.zeros(points.shape[0], dtype=bool)
     inside = np.flatnonzero(start >= 0)
     count = delaunay.simplices.shape[0]
@@ -176,6 +193,8 @@ def widest_covering(points: np.ndarray, disks: ShoreDisks, value: np.ndarray, ca
         point, triangle = current // count, current % count
         wet = disks.wet[triangle]
         np.maximum.at(best, point[wet], value[triangle[wet]])
+        if also is not None:
+            np.maximum.at(best_also, point[wet], also[triangle[wet]])
         wide[point[wet & (value[triangle] >= cap)]] = True
         going = ~wide[point]
         point, triangle = np.repeat(point[going], 3), delaunay.neighbors[triangle[going]].ravel()
@@ -187,7 +206,7 @@ def widest_covering(points: np.ndarray, disks: ShoreDisks, value: np.ndarray, ca
         following = following[~np.isin(following, previous, assume_unique=True)]
         previous, current = current, following
     best[wide] = np.inf
-    return best
+    return best if also is None else (best, best_also)
 
 
 def width_limit(points: np.ndarray, disks: ShoreDisks, elements: int, cap: float,
@@ -196,15 +215,20 @@ def width_limit(points: np.ndarray, disks: ShoreDisks, elements: int, cap: float
     inf where the water is ``cap`` wide or more.
 
     The width at the centre of a disk is the diameter of the widest disk covering that centre
-    (so the small disks in the notches of a jagged shore, or in a corner, which lie inside a
-    bigger one, take its width); the width at a point is the largest width at the centres of
-    the disks that cover it.
+    (so the small disks in the notches of a jagged shore, which lie inside a bigger one, take its
+    width); a disk whose centre no disk across the water covers (only disks whose shore contacts
+    span less than ACROSS_SPREAD: a corner, a bay) is in no channel, and makes the points it
+    covers wide. The width at a point is the largest width at the centres of the disks that
+    cover it.
     """
     diameter = 2.0 * disks.radii
+    across = np.where(disks.across, diameter, 0.0)
     at_centres = diameter.copy()  # a disk cap wide or more makes every point it covers wide anyway
     small = disks.wet & (diameter < cap)
     progress = as_progress(progress)
-    at_centres[small] = widest_covering(disks.centres[small], disks, diameter, cap, progress.step(0.0, 0.5))
+    widest, widest_across = widest_covering(disks.centres[small], disks, diameter, cap, progress.step(0.0, 0.5),
+                                            also=across)
+    at_centres[small] = np.where(widest_across > 0, widest, np.inf)  # no disk across the water reaches it
     width = widest_covering(points, disks, np.where(disks.wet, at_centres, 0.0), cap, progress.step(0.5, 1.0))
     out = np.full(points.shape[0], np.inf)
     narrow = np.isfinite(width) & (width > 0)
