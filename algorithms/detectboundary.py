@@ -12,15 +12,13 @@ from .adapter.readers import read_shoreline
 from .adapter.writers import BOUNDARY_FIELDS, fields_of, write_boundary
 from .base import AutoMeshAlgorithm
 from .parameters import (
-    SHORELINE_HELP,
     BoundaryParameterNames,
     ScatterParameterNames,
-    ShorelineParameterNames,
     add_boundary_parameters,
     add_scatter_parameters,
-    add_shoreline_parameters,
     boundary_choice,
 )
+from .shoreline_parameters import SHORELINE_HELP, ShorelineParameterNames, add_shoreline_parameters
 from .styles import style_boundary_layer, style_on_load
 
 
@@ -42,7 +40,7 @@ class DetectBoundary(ScatterParameterNames, BoundaryParameterNames, ShorelinePar
         "<li>BOUNDARY_METHOD: 0 = CHETN-VI-47 boundary tracing (one ring); 1 = adaptive (default: "
         "islands as holes, separate water bodies as separate polygons). TIGHTNESS: the adaptive "
         "method's knob, 1 by default.</li>"
-        + SHORELINE_HELP.split("<li><b>Breaklines")[0] + "</ul>"
+        + SHORELINE_HELP + "</ul>"
         "<h3>Outputs</h3><ul><li>OUTPUT: one polygon per part (fields part, nodes, holes, area, "
         "perimeter), in the target CRS, z of the nodes kept.</li></ul>"
     )

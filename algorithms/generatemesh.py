@@ -10,6 +10,7 @@ from ..core.remesh import quality_mesh
 from .adapter.crs import crs_for_core
 from .adapter.feedback import core_progress, multi_step
 from .adapter.points import read_scatter
+from .adapter.raster import read_depth_raster
 from .adapter.readers import read_breaklines, read_open_boundaries, read_shoreline
 from .adh_output import export_adh_files
 from .base import AutoMeshAlgorithm
@@ -17,14 +18,12 @@ from .mesh_outputs import MeshOutputNames, add_mesh_outputs, write_mesh_outputs
 from .parameters import (
     OPEN_BOUNDARIES_HELP,
     QUALITY_HELP,
-    SHORELINE_HELP,
     AdhParameterNames,
     BoundaryParameterNames,
     FilterParameterNames,
     OpenBoundaryParameterNames,
     QualityParameterNames,
     ScatterParameterNames,
-    ShorelineParameterNames,
     add_adh_parameters,
     add_boundary_parameters,
     add_filter_parameters,
@@ -32,7 +31,6 @@ from .parameters import (
     add_open_boundary_parameters,
     add_quality_parameters,
     add_scatter_parameters,
-    add_shoreline_parameters,
     adh_choice,
     boundary_choice,
     check_mesh_parameters,
@@ -40,6 +38,15 @@ from .parameters import (
     numbering_choice,
     quality_choice,
     run_choice,
+)
+from .shoreline_parameters import (
+    BREAKLINES_HELP,
+    DEPTH_RASTER_HELP,
+    MODEL_AREA_HELP,
+    SHORELINE_HELP,
+    ShorelineParameterNames,
+    add_shoreline_parameters,
+    reach_choice,
 )
 
 PARAMETERS_HELP = """
@@ -60,7 +67,7 @@ the nodes more closely (more islands open, narrow water more at risk), above 1 i
 (the paper's rule; can drop nodes), 1 = keep elements whose centroid is inside the boundary
 (the paper's proposed fix; default).</li>
 <li><b>Material</b> (MATERIAL): material number of every element (>= 1).</li>
-""" + SHORELINE_HELP + QUALITY_HELP + """
+""" + SHORELINE_HELP + MODEL_AREA_HELP + DEPTH_RASTER_HELP + BREAKLINES_HELP + QUALITY_HELP + """
 <li><b>Depth convention</b> (DEPTH_CONVENTION): 0 = z is depth, positive down (it is negated to
 bed elevation in the AdH file); 1 = z is bed elevation, positive up.</li>
 <li><b>Initial water surface</b> (WATER_SURFACE): elevation of the still water for the AdH
@@ -85,7 +92,9 @@ the AdH file), material, area, min_angle (degrees) and aspect_ratio.</li>
 <li><b>Dropped nodes</b> (OUTPUT_DROPPED): every input point that is in no element, with node_id
 (its 1-based number in the input), fid, z and the reason.</li>
 <li><b>Mesh nodes</b> (OUTPUT_NODES, optional): one point per mesh node with node_id (its AdH id),
-input_row (the 1-based number of the input point it is) and z: the map between the two.</li>
+input_row (the 1-based number of the input point it is), z, depth_source (sounding, breakline,
+soundings_linear, soundings_mean, raster, shore, across_gap or nearest: where z came from) and
+data_distance (m to the nearest data point).</li>
 <li><b>AdH mesh file</b> (OUTPUT_ADH, optional): BASE.2dm or BASE.3dm with BASE.hot (initial
 depths), BASE.bc (boundary conditions: walls closed, the open boundaries, materials, run
 control) and BASE.prj, ready for <code>adh BASE</code>. AdH 4.31 and later read a 2D mesh from
@@ -118,7 +127,7 @@ class GenerateMesh(ScatterParameterNames, BoundaryParameterNames, FilterParamete
         add_scatter_parameters(self)
         add_boundary_parameters(self)
         add_filter_parameters(self)
-        add_shoreline_parameters(self)
+        add_shoreline_parameters(self, model_area=True, depth_raster=True)
         add_quality_parameters(self)
         add_numbering_parameter(self)
         add_adh_parameters(self)
@@ -144,6 +153,10 @@ class GenerateMesh(ScatterParameterNames, BoundaryParameterNames, FilterParamete
         points = read_scatter(self, parameters, context, steps)
         target = points.crs
         shoreline = read_shoreline(self, parameters, target, context, steps)
+        if parameters.get(self.DEPTH_RASTER) and not quality:
+            feedback.pushInfo("DEPTH_RASTER is read with NODES=1 only: with NODES=0 the nodes are the soundings")
+        raster = read_depth_raster(self, parameters, context, target,
+                                   [points.xyz, shoreline.extent if shoreline else None], steps) if quality else None
         breaklines = read_breaklines(self, parameters, target, context)
         lines, specs = read_open_boundaries(self, parameters, self.OPEN_BOUNDARIES, target, context)
         if lines and not adh_path:
@@ -160,7 +173,8 @@ class GenerateMesh(ScatterParameterNames, BoundaryParameterNames, FilterParamete
         if quality:
             feedback.pushInfo(f"soundings mesh: {mesh.summary()} ({time.perf_counter() - stage:.1f} s)")
             mesh = quality_mesh(mesh, options=quality, material=material, numbering=numbering,
-                                progress=progress.step(0.3, 1.0), breaklines=breaklines)
+                                progress=progress.step(0.3, 1.0), breaklines=breaklines, shoreline=shoreline,
+                                reach=reach_choice(self, parameters, context), raster=raster)
         feedback.pushInfo(f"mesh: {mesh.summary()} ({time.perf_counter() - stage:.1f} s)")
         open_boundaries = make_open_boundaries(mesh, lines, specs, tolerance=snap, duration_s=duration,
                                                water_surface=surface) if adh_path else []

@@ -14,7 +14,7 @@ from qgis.core import (
 from ..core import adh
 from . import compat
 from .adapter.crs import crs_for_core, qgis_crs
-from .adapter.writers import NODE_FIELDS, fields_of, triangle_output, write_nodes
+from .adapter.writers import FILE_NODE_FIELDS, fields_of, triangle_output, write_nodes
 from .base import AutoMeshAlgorithm
 from .styles import style_mesh_triangles, style_on_load
 
@@ -60,8 +60,9 @@ class ImportAdh(AutoMeshAlgorithm):
                               if crs.isValid() else "no CRS given and no .prj found: the layers have no CRS")
         feedback.pushInfo(mesh.summary())
         mesh_id = triangle_output(self, parameters, self.OUTPUT_MESH, context, mesh, crs, feedback)
-        node_sink, nodes_id = self.sink(parameters, self.OUTPUT_NODES, context, fields_of(NODE_FIELDS), compat.WKB_POINT_Z, crs)
-        write_nodes(node_sink, mesh)
+        node_sink, nodes_id = self.sink(parameters, self.OUTPUT_NODES, context, fields_of(FILE_NODE_FIELDS),
+                                        compat.WKB_POINT_Z, crs)
+        write_nodes(node_sink, mesh, sources=False)
         style_on_load(context, mesh_id, style_mesh_triangles)
         return {self.OUTPUT_MESH: mesh_id, self.OUTPUT_NODES: nodes_id,
                 "NODE_COUNT": int(mesh.nodes.shape[0]), "ELEMENT_COUNT": int(mesh.triangles.shape[0])}

@@ -315,40 +315,6 @@ def check_quality_parameters(alg, parameters, context):
     return True, ""
 
 
-SHORELINE_HELP = """
-<li><b>Water</b> (WATER, optional polygons) and <b>land</b> (LAND, optional polygons): a shoreline
-you already have (a national shoreline, OpenStreetMap land or water polygons). The water domain is
-the detected one inside WATER and outside LAND: points on land are dropped (reason: on land), and
-elements whose centroid is on land are removed; with NODES=1 the shoreline is the mesh's
-boundary. Layers in another CRS are transformed; invalid polygons are refused (run 'Fix
-geometries').</li>
-<li><b>Breaklines</b> (BREAKLINES, optional lines, Z optional): lines the element edges follow
-(channel edges, levee and jetty crests). With NODES=0 they are constrained edges between the
-soundings and the line's vertices (needs PythonCDT: <code>python3 -m pip install pythoncdt</code>);
-with NODES=1 they are embedded in the quality mesh. A vertex takes its z from the line where the
-line has Z (in the DEPTH_CONVENTION of the points), else from the soundings.</li>
-"""
-
-
-class ShorelineParameterNames:
-    """The names of the shoreline and breakline parameters."""
-
-    WATER = "WATER"
-    LAND = "LAND"
-    BREAKLINES = "BREAKLINES"
-
-
-def add_shoreline_parameters(alg, breaklines: bool = True) -> None:
-    """Optional WATER and LAND polygon layers and (where asked) a BREAKLINES line layer."""
-    alg.addParameter(QgsProcessingParameterFeatureSource(
-        alg.WATER, alg.tr("Water polygons (the mesh stays inside them)"), [compat.SOURCE_POLYGON], optional=True))
-    alg.addParameter(QgsProcessingParameterFeatureSource(
-        alg.LAND, alg.tr("Land polygons (the mesh stays outside them)"), [compat.SOURCE_POLYGON], optional=True))
-    if breaklines:
-        alg.addParameter(QgsProcessingParameterFeatureSource(
-            alg.BREAKLINES, alg.tr("Breaklines (element edges follow them)"), [compat.SOURCE_LINE], optional=True))
-
-
 def check_mesh_parameters(alg, parameters, context):
     """``(ok, message)`` of the algorithms that mesh soundings: the quality options, then the
     engine that breaklines need."""

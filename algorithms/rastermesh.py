@@ -27,7 +27,6 @@ from .parameters import (
     QUALITY_HELP,
     AdhParameterNames,
     QualityParameterNames,
-    ShorelineParameterNames,
     add_adh_parameters,
     add_numbering_parameter,
     add_quality_parameters,
@@ -36,6 +35,7 @@ from .parameters import (
     numbering_choice,
     quality_choice,
 )
+from .shoreline_parameters import ShorelineParameterNames
 
 HELP = """
 <p>Meshes the water of a bathymetry or topobathy raster (GEBCO, NOAA coastal relief or CUDEM

@@ -2,9 +2,11 @@
 
     .venv/bin/python tools/build_model.py      (needs QGIS; run after changing the step algorithms)
 
-The model takes every input parameter of automesh:generatemesh (cloned from its definitions, so
-defaults and ranges are the same), so it gives the same mesh; the boundary of the first step is
-an intermediate the model makes temporary, and its outputs carry generatemesh's names.
+The model takes the input parameters of automesh:generatemesh (cloned from its definitions, so
+defaults and ranges are the same), so it gives the same mesh, but for the model area (EXTENT,
+REACH): its mesh step meshes the boundary detected by the first (cut by the shoreline), which
+the user may edit between the steps. The boundary of the first step is an intermediate the model
+makes temporary, and its outputs carry generatemesh's names.
 """
 
 import sys
@@ -19,13 +21,16 @@ OUT = ROOT / "models" / "automesh_step_by_step.model3"
 OUTPUTS = (("mesh", "OUTPUT_BOUNDARY", "Boundary"), ("mesh", "OUTPUT_MESH", "Mesh"),
            ("mesh", "OUTPUT_DROPPED", "Dropped nodes"), ("mesh", "OUTPUT_NODES", "Mesh nodes (AdH id and input row)"),
            ("adh", "OUTPUT", "AdH mesh file"))
-# Which of the model's parameters (all of generatemesh's inputs) each step takes.
+# generatemesh's model area: the steps mesh the boundary detected (or edited) instead.
+GENERATEMESH_ONLY = ("EXTENT", "REACH")
+# Which of the model's parameters (generatemesh's other inputs) each step takes.
 STEPS = {
     "boundary": ("automesh:detectboundary", ("INPUT", "Z_FIELD", "TARGET_CRS", "BOUNDARY_METHOD", "TIGHTNESS", "WATER",
                                              "LAND")),
     "mesh": ("automesh:meshwithinboundary", ("INPUT", "Z_FIELD", "TARGET_CRS", "FILTER", "MATERIAL", "WATER", "LAND",
-                                             "BREAKLINES", "NODES", "ELEMENT_SIZE", "SIZE_MODE", "MIN_SIZE", "MAX_SIZE",
-                                             "SHORE_SIZE", "GRADING", "CHANNEL_ELEMENTS", "DEPTH_METHOD", "NUMBERING")),
+                                             "DEPTH_RASTER", "DEPTH_RASTER_CONVENTION", "BREAKLINES", "NODES",
+                                             "ELEMENT_SIZE", "SIZE_MODE", "MIN_SIZE", "MAX_SIZE", "SHORE_SIZE",
+                                             "GRADING", "CHANNEL_ELEMENTS", "DEPTH_METHOD", "NUMBERING")),
     "adh": ("automesh:exportadh", ("MATERIAL", "DEPTH_CONVENTION", "WATER_SURFACE", "OPEN_BOUNDARIES",
                                    "SNAP_TOLERANCE", "DURATION", "TIME_STEP")),
 }
@@ -51,7 +56,10 @@ def build(out: Path = OUT) -> Path:
     model.setHelpContent({
         "ALG_DESC": "The CHETN-VI-47 pipeline as three steps: Detect scatter set boundary, Mesh nodes within "
                     "a boundary (the soundings as nodes, or with NODES=1 a quality mesh at ELEMENT_SIZE), Export "
-                    "AdH mesh. It takes the parameters of Generate mesh from scatter set and gives the same mesh; "
+                    "AdH mesh. It takes the parameters of Generate mesh from scatter set and gives the same mesh, but "
+                    "for the model area (EXTENT, REACH): with a shoreline and NODES=1 its mesh fills the detected "
+                    "boundary cut by the shoreline, not the water out to the shore (edit the boundary between the "
+                    "steps, or use Generate mesh); "
                     "its outputs are mesh:OUTPUT_BOUNDARY, mesh:OUTPUT_MESH, mesh:OUTPUT_DROPPED, mesh:OUTPUT_NODES "
                     "(optional) and adh:OUTPUT_ADH. Open it in the graphical modeller to insert your own steps (for "
                     "example editing or simplifying the boundary) between them.",
@@ -59,7 +67,8 @@ def build(out: Path = OUT) -> Path:
     })
     whole = GenerateMesh()
     whole.initAlgorithm()
-    inputs = [definition.clone() for definition in whole.parameterDefinitions() if not definition.isDestination()]
+    inputs = [definition.clone() for definition in whole.parameterDefinitions()
+              if not definition.isDestination() and definition.name() not in GENERATEMESH_ONLY]
     for y, parameter in enumerate(inputs):
         component = QgsProcessingModelParameter(parameter.name())
         component.setPosition(component.position().__class__(120, 60 + 50 * y))

@@ -13,40 +13,54 @@ from .crs import choose_target_crs
 MAX_RASTER_CELLS = 250_000_000  # about 2 GB as float64, 10 GB by the end of a cell mesh
 
 
-def read_raster(layer, band: int, feedback):
+def read_raster(layer, band: int, feedback, name: str = "INPUT", window=None):
     """``(values (rows, cols) float64 with NaN for nodata, (x0, y0, dx, dy))`` of ``band`` of a
-    raster layer, read whole through GDAL; a clear error for what cannot be meshed."""
+    raster layer read through GDAL (whole, or the cells over ``window``: (xmin, ymin, xmax, ymax)
+    in the raster's CRS); a clear error, naming the parameter ``name``, for what cannot be read."""
     from osgeo import gdal
 
     if layer is None or not layer.isValid():
-        raise QgsProcessingException("the INPUT raster could not be opened; choose a raster layer")
+        raise QgsProcessingException(f"the {name} raster could not be opened; choose a raster layer")
     source = layer.source()
     dataset = gdal.Open(source.split("|")[0]) if layer.providerType() == "gdal" else None
     if dataset is None:
-        raise QgsProcessingException(f"the raster {layer.name()!r} is not a file GDAL can read (provider "
+        raise QgsProcessingException(f"the {name} raster {layer.name()!r} is not a file GDAL can read (provider "
                                      f"{layer.providerType()}); save it as a GeoTIFF first (Export > Save As)")
     if not 1 <= band <= dataset.RasterCount:
         raise QgsProcessingException(f"BAND {band} does not exist; the raster has {dataset.RasterCount} band(s)")
-    cells = dataset.RasterXSize * dataset.RasterYSize
-    if cells > MAX_RASTER_CELLS:
-        raise QgsProcessingException(
-            f"the raster has {cells / 1e6:.0f} million cells (more than {MAX_RASTER_CELLS / 1e6:.0f} million, "
-            f"{8 * cells / 2 ** 30:.0f} GB as numbers); clip it to the water you want ('Clip raster by extent') "
-            "or resample it to larger cells ('Warp (reproject)' with a target resolution)")
     x0, dx, rx, y0, ry, dy = dataset.GetGeoTransform()
     if rx or ry or dy >= 0:
-        raise QgsProcessingException("the raster is rotated or south-up; warp it north-up first ('Warp (reproject)')")
+        raise QgsProcessingException(f"the {name} raster is rotated or south-up; warp it north-up first "
+                                     "('Warp (reproject)')")
+    column, row, columns, rows = 0, 0, dataset.RasterXSize, dataset.RasterYSize
+    if window is not None:
+        first = np.clip(np.floor([(window[0] - x0) / dx, (y0 - window[3]) / -dy]).astype(int) - 1, 0, None)
+        last = np.minimum(np.ceil([(window[2] - x0) / dx, (y0 - window[1]) / -dy]).astype(int) + 1,
+                          [dataset.RasterXSize, dataset.RasterYSize])
+        column, row = int(first[0]), int(first[1])
+        columns, rows = max(int(last[0]) - column, 0), max(int(last[1]) - row, 0)
+        if columns == 0 or rows == 0:
+            raise QgsProcessingException(f"the {name} raster does not cover the points; check that it is the right "
+                                         "raster and that its CRS is right")
+    cells = columns * rows
+    if cells > MAX_RASTER_CELLS:
+        raise QgsProcessingException(
+            f"the {name} raster has {cells / 1e6:.0f} million cells (more than {MAX_RASTER_CELLS / 1e6:.0f} million, "
+            f"{8 * cells / 2 ** 30:.0f} GB as numbers) over the area to mesh; clip it to the water you want "
+            "('Clip raster by extent') or resample it to larger cells ('Warp (reproject)' with a target resolution)")
     raster_band = dataset.GetRasterBand(band)
-    feedback.pushInfo(f"reading {dataset.RasterXSize} x {dataset.RasterYSize} cells of band {band}")
-    values = raster_band.ReadAsArray().astype(np.float64)
+    feedback.pushInfo(f"reading {columns} x {rows} cells of band {band}" +
+                      (f" (of {dataset.RasterXSize} x {dataset.RasterYSize})" if cells < dataset.RasterXSize *
+                       dataset.RasterYSize else ""))
+    values = raster_band.ReadAsArray(column, row, columns, rows).astype(np.float64)
     nodata = raster_band.GetNoDataValue()
     if nodata is not None:
         values[values == nodata] = np.nan
     mask_flags = raster_band.GetMaskFlags()
     if not mask_flags & gdal.GMF_ALL_VALID and not mask_flags & gdal.GMF_NODATA:
-        values[raster_band.GetMaskBand().ReadAsArray() == 0] = np.nan
+        values[raster_band.GetMaskBand().ReadAsArray(column, row, columns, rows) == 0] = np.nan
     values[~np.isfinite(values)] = np.nan
-    return values, (x0, y0, dx, -dy)
+    return values, (x0 + column * dx, y0 + row * dy, dx, -dy)
 
 
 def raster_target_crs(layer, requested: QgsCoordinateReferenceSystem, feedback) -> QgsCoordinateReferenceSystem:
@@ -55,3 +69,42 @@ def raster_target_crs(layer, requested: QgsCoordinateReferenceSystem, feedback) 
     corners = np.array([[extent.xMinimum(), extent.yMinimum()], [extent.xMaximum(), extent.yMinimum()],
                         [extent.xMaximum(), extent.yMaximum()], [extent.xMinimum(), extent.yMaximum()]])
     return choose_target_crs(layer.crs(), corners, requested, feedback, what="the raster")
+
+
+DEPTH_RASTER_MARGIN = 0.25  # of the span of the points (or EXTENT): the DEM read round them, for the model area
+
+
+def read_depth_raster(alg, parameters, context, target: QgsCoordinateReferenceSystem, areas, feedback):
+    """The ``sample(points) -> depth`` of ``alg``'s optional DEPTH_RASTER (points in ``target``,
+    depth positive down, NaN where the raster has no data), or None. Only its cells round the
+    ``areas`` are read: ``(k, 2+)`` arrays of points in ``target`` (the soundings) or shapely
+    geometries (the EXTENT, a boundary polygon), None where absent."""
+    from qgis.core import QgsCoordinateTransform, QgsRectangle
+
+    from ...core.raster import Grid
+    from .crs import crs_for_core
+
+    if not parameters.get(alg.DEPTH_RASTER):
+        return None
+    layer = alg.parameterAsRasterLayer(parameters, alg.DEPTH_RASTER, context)
+    if layer is not None and not layer.crs().isValid():
+        raise QgsProcessingException("the DEPTH_RASTER has no CRS; set the CRS its cells are in, in the layer's "
+                                     "properties")
+    corners = [np.reshape(a.bounds, (2, 2)) if hasattr(a, "bounds") else np.asarray(a)[:, :2]
+               for a in areas if a is not None]
+    area = np.vstack(corners)
+    low, high = area.min(axis=0), area.max(axis=0)
+    margin = DEPTH_RASTER_MARGIN * float((high - low).max()) + 1.0
+    box = QgsRectangle(*(low - margin), *(high + margin))
+    if layer is not None and layer.crs() != target:
+        box = QgsCoordinateTransform(target, layer.crs(), context.transformContext()).transformBoundingBox(box)
+    window = (box.xMinimum(), box.yMinimum(), box.xMaximum(), box.yMaximum())
+    values, (x0, y0, dx, dy) = read_raster(layer, 1, feedback, "DEPTH_RASTER", window)
+    is_depth = alg.parameterAsEnum(parameters, alg.DEPTH_RASTER_CONVENTION, context) == 0
+    try:
+        grid = Grid(values=values, x0=x0, y0=y0, dx=dx, dy=dy, crs=crs_for_core(layer.crs()))
+    except ValueError as error:
+        raise QgsProcessingException(f"DEPTH_RASTER: {error}") from None
+    feedback.pushInfo(f"DEPTH_RASTER: {int(np.isfinite(values).sum()):,} cells with data, as "
+                      f"{'depths' if is_depth else 'elevations'}")
+    return grid.depth_sampler(crs_for_core(target), is_depth)

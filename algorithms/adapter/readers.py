@@ -72,14 +72,14 @@ def read_shoreline(alg, parameters, target: QgsCoordinateReferenceSystem, contex
     from ...core.shoreline import Shoreline
 
     layers = {}
-    for name in (alg.WATER, alg.LAND):
-        if parameters.get(name):
+    for name in (alg.WATER, alg.LAND, getattr(alg, "EXTENT", None)):
+        if name and parameters.get(name):
             layers[name] = read_polygons(alg.parameterAsSource(parameters, name, context), target, context, name,
                                          feedback)
     if not layers:
         return None
     try:
-        return Shoreline(water=layers.get(alg.WATER), land=layers.get(alg.LAND))
+        return Shoreline(water=layers.get(alg.WATER), land=layers.get(alg.LAND), extent=layers.get("EXTENT"))
     except ValueError as error:
         raise QgsProcessingException(str(error)) from None
 

@@ -19,7 +19,7 @@ from qgis.core import (
 )
 
 from ...core.bulk import collector_paused
-from ...core.mesh import Mesh
+from ...core.mesh import DEPTH_SOURCE_NAMES, Mesh
 from ...core.scatter import NO_GEOMETRY
 from .. import compat
 from .crs import crs_for_core
@@ -60,7 +60,8 @@ DROPPED_FIELDS = (("node_id", compat.FIELD_LONG), ("fid", compat.FIELD_LONG), ("
                   ("reason", compat.FIELD_STRING))
 
 
-NODE_FIELDS = (("node_id", compat.FIELD_LONG), ("input_row", compat.FIELD_LONG), ("z", compat.FIELD_DOUBLE))
+NODE_FIELDS = (("node_id", compat.FIELD_LONG), ("input_row", compat.FIELD_LONG), ("z", compat.FIELD_DOUBLE),
+               ("depth_source", compat.FIELD_STRING), ("data_distance", compat.FIELD_DOUBLE))
 
 
 def _add_all(sink, features: List[QgsFeature], name: str) -> None:
@@ -174,11 +175,20 @@ def _write_points(sink, xyz: np.ndarray, attributes: Sequence[list], name: str) 
     return len(attributes)
 
 
-def write_nodes(sink, mesh: Mesh, name: str = "nodes") -> int:
+FILE_NODE_FIELDS = NODE_FIELDS[:3]  # the nodes of a mesh read from a file: where its z came from is not known
+
+
+def write_nodes(sink, mesh: Mesh, name: str = "nodes", sources: bool = True) -> int:
     """One PointZ per node of ``mesh`` with its AdH id, the 1-based input row it came from (NULL
-    for a node the mesher made) and z: the map between AdH ids and input rows, both ways."""
-    rows = [[i, row + 1 if row >= 0 else None, z] for i, row, z in
-            zip(range(1, mesh.nodes.shape[0] + 1), mesh.node_rows.tolist(), mesh.nodes[:, 2].tolist())]
+    for a node the mesher made), z and (``sources``: NODE_FIELDS, else FILE_NODE_FIELDS) where z
+    came from and how far the nearest data is: the map between AdH ids and input rows, both
+    ways, and how far each depth can be trusted."""
+    source, distance = mesh.sources()
+    rows = [[i, row + 1 if row >= 0 else None, z, DEPTH_SOURCE_NAMES[k], _finite_or_none(d)] for i, row, z, k, d in
+            zip(range(1, mesh.nodes.shape[0] + 1), mesh.node_rows.tolist(), mesh.nodes[:, 2].tolist(),
+                source.tolist(), distance.tolist())]
+    if not sources:
+        rows = [row[:3] for row in rows]
     return _write_points(sink, mesh.nodes, rows, name)
 
 

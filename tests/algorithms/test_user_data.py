@@ -2,6 +2,8 @@
 
 import numpy as np
 import pytest
+import shapely
+import shapely.affinity
 from qgis.core import (
     QgsFeature,
     QgsGeometry,
@@ -200,3 +202,54 @@ def test_rastermesh_reads_elevations_by_default(automesh_provider, tmp_path):
     by_depth, _ = run("automesh:rastermesh", {"INPUT": depths, "DEPTH_CONVENTION": 0, "OUTPUT_MESH": "memory:"})
     by_default, _ = run("automesh:rastermesh", {"INPUT": elevations, "OUTPUT_MESH": "memory:"})
     assert by_default["ELEMENT_COUNT"] == by_depth["ELEMENT_COUNT"] > 0
+
+
+def chart_layers(tmp_path):
+    """The chart-like case of tools/charts.py at X0, Y0: its soundings, LAND and a DEM of the bay's
+    southern half (elevations: 5 m deep) as a GeoTIFF."""
+    import charts
+
+    case = charts.chart()
+    xyz = case.xyz + [X0, Y0, 0.0]
+    land = polygon_layer([shapely_wkt(shapely.affinity.translate(case.land, X0, Y0))])
+    dem = np.full((80, 100), np.nan)
+    dem[40:, :] = -5.0  # rows run north to south: the southern half, 4 km of it
+    return case, xyz, land, write_tiff(tmp_path / "dem.tif", dem, x0=X0, y0=Y0 + 8000.0, cell=100.0)
+
+
+def shapely_wkt(geometry):
+    return shapely.to_wkt(geometry, rounding_precision=-1)
+
+
+@needs_gmsh
+def test_the_shoreline_water_meshed_with_depths_from_every_source_through_generatemesh(automesh_provider, tmp_path):
+    from .helpers import LogRecorder
+
+    case, xyz, land, dem = chart_layers(tmp_path)
+    extent = polygon_layer([shapely_wkt(shapely.box(X0, Y0 + 1000.0, X0 + 10000.0, Y0 + 8000.0))])
+    log = LogRecorder()
+    result, context = run("automesh:generatemesh", {
+        "INPUT": memory_points(xyz), "LAND": land, "EXTENT": extent, "DEPTH_RASTER": dem, "NODES": 1,
+        "ELEMENT_SIZE": case.element_size, "OUTPUT_MESH": "memory:", "OUTPUT_DROPPED": "memory:",
+        "OUTPUT_NODES": "memory:"}, feedback=log)
+    nodes = list(layer_of(result, "OUTPUT_NODES", context).getFeatures())
+    sources = {f["depth_source"] for f in nodes}
+    assert {"soundings_linear", "raster", "shore"} <= sources <= {"soundings_linear", "soundings_mean", "raster",
+                                                                 "shore", "across_gap", "nearest"}
+    from_dem = [f for f in nodes if f["depth_source"] == "raster"]
+    assert all(abs(f["z"] - 5.0) < 1e-6 and f["data_distance"] == 0.0 for f in from_dem)
+    assert all(f["data_distance"] >= 0.0 for f in nodes)
+    reasons = {f["reason"] for f in layer_of(result, "OUTPUT_DROPPED", context).getFeatures()}
+    assert reasons == {"outside the model area (EXTENT)"}, "the soundings south of the EXTENT, and no other"
+    assert any(line.startswith("model area: the EXTENT given") for line in log.infos)
+    assert any("more than 5 elements from any data" in line for line in log.warnings)
+
+
+def test_a_depth_raster_with_the_soundings_as_nodes_is_said_to_be_unused(automesh_provider, tmp_path):
+    from .helpers import LogRecorder
+
+    _, xyz, land, dem = chart_layers(tmp_path)
+    log = LogRecorder()
+    run("automesh:generatemesh", {"INPUT": memory_points(xyz), "LAND": land, "DEPTH_RASTER": dem,
+                                  "OUTPUT_MESH": "memory:"}, feedback=log)
+    assert any("DEPTH_RASTER is read with NODES=1 only" in line for line in log.infos)

@@ -109,7 +109,9 @@ def test_the_model_takes_generatemesh_parameters_and_names_its_outputs_without_s
     model = set(re.findall(r"^(\S+): ", text, re.M))
     whole = json.loads(run_qgis_process("--json", "help", "automesh:generatemesh").stdout)["parameters"]
     inputs = {name for name, p in whole.items() if not name.startswith("OUTPUT")}
-    assert inputs <= set(model), f"missing from the model: {sorted(inputs - set(model))}"
+    model_area = {"EXTENT", "REACH"}  # generatemesh's model area: the model meshes the boundary its first step detects
+    assert inputs - model_area <= set(model), f"missing from the model: {sorted(inputs - model_area - set(model))}"
+    assert not model_area & set(model)
     outputs = {name for name in model if ":" in name}
     assert outputs == {"mesh:OUTPUT_BOUNDARY", "mesh:OUTPUT_MESH", "mesh:OUTPUT_DROPPED", "mesh:OUTPUT_NODES",
                        "adh:OUTPUT_ADH"}
