@@ -162,6 +162,15 @@ def test_width_limit_follows_the_channel_and_ignores_open_water():
     assert np.isinf(limit[2]) and np.isinf(limit[3]), "open water, even at its shore"
 
 
+def test_a_corner_of_the_water_is_no_channel_but_a_sharp_wedge_is():
+    box = shapely.box(0, 0, 2000, 2000)
+    wedge = shapely.Polygon([(0, 0), (2000, 0), (2000, 2000 * np.tan(np.radians(20.0)))])  # a 20 degree tip
+    for water, point, narrow in ((box, [8.0, 8.0], False), (wedge, [60.0, 8.0], True)):
+        samples, _ = shore_samples(water, 2.0)
+        limit = width_limit(np.array([point]), shore_disks(samples, water), 3, cap=3 * 400.0)
+        assert np.isfinite(limit[0]) == narrow, (water.wkt[:30], limit)
+
+
 def test_water_too_narrow_for_three_elements_gets_one_across_and_the_rest_is_left_alone():
     from automesh.core.remesh.sizing import channel_disks, narrow_water_limit
 
