@@ -19,14 +19,16 @@ import numpy as np
 import shapely
 from scipy import ndimage
 
+from .contour import KEPT_REASON, contour_water, kept_bodies, level_water
 from .crs import is_geographic, transform_xy
-from .mesh import NO_ROW, Mesh
+from .mesh import NO_ROW, RASTER, SHORE, Mesh
 from .progress import Progress, as_progress
 
-SMALL_WATER = "in a water body smaller than MIN_AREA cells"
 MAX_PINCH_ROUNDS = 50
 MAX_BACKGROUND_SAMPLES = 1_000_000  # raster cells the quality mesh's size function is built on, at most
-NEAR_RING = 0.35  # with STRIDE > 1, centres nearer the rings than this many node spacings are left out
+NEAR_RING = 0.35  # with STRIDE > 1 or a contour, centres nearer the rings than this many node spacings are left out
+SHORES = ("contour", "cells")
+CONTOUR_TOLERANCE = 0.02  # of a cell, times the stride: the contour simplified (a straight shore loses its vertices)
 
 
 @dataclass(frozen=True)
@@ -112,19 +114,19 @@ class WetMask:
     """The water of a raster. ``wet (rows, cols) bool``: the cells meshed; ``values``: the
     raster's values with the filled cells (noise islands, corner joins) given the nearest wet
     value where they had none; ``dropped (d,)`` flat indices of wet cells of water bodies too
-    small to mesh; ``notes``: what was removed or joined, for the log."""
+    small to mesh (or left out by KEEP), for ``dropped_reason``; ``notes``: what was removed or
+    joined, for the log."""
 
     wet: np.ndarray
     values: np.ndarray
     dropped: np.ndarray
+    dropped_reason: str
     notes: Tuple[str, ...]
 
 
-def wet_mask(grid: Grid, shoreline_level: float = 0.0, z_is_depth: bool = True, min_area_cells: int = 4) -> WetMask:
-    """The cells below ``shoreline_level`` (bed elevation: ``-value`` when the values are
-    depths), without water bodies smaller than ``min_area_cells`` (dropped) and with islands
-    that small filled; cells that meet only at a corner are joined through one of the dry cells
-    beside them, so that the water is one polygon wherever it connects."""
+def bed_elevation(grid: Grid, shoreline_level: float = 0.0, z_is_depth: bool = True) -> np.ndarray:
+    """``(rows, cols)``: the bed's elevation (``-value`` where the values are depths; NaN without
+    data); a ``ValueError`` with the fix where the level leaves no water or no land."""
     values = grid.values
     finite = np.isfinite(values)
     if not finite.any():
@@ -137,26 +139,74 @@ def wet_mask(grid: Grid, shoreline_level: float = 0.0, z_is_depth: bool = True, 
         raise ValueError(f"SHORELINE_LEVEL {shoreline_level:g} is {side} elevation in the raster ({low:g} to "
                          f"{high:g}; {what}); give a level inside that range (0 for a raster whose 0 is the "
                          "shoreline), or check DEPTH_CONVENTION")
+    return elevation
+
+
+def raster_land(grid: Grid, z_is_depth: bool, target_crs: Optional[str] = None, level: float = 0.0,
+                min_island_cells: int = 4):
+    """The land of a raster given for the depths (a DEPTH_RASTER): where its bed is at or above
+    ``level``, bounded by the level's contour (as :func:`raster_mesh`'s shore), without its cells
+    without data (unknown, not land) and without land smaller than ``min_island_cells``; a shapely
+    (Multi)Polygon in ``target_crs`` (default: the grid's), or None where the raster shows none."""
+    finite = np.isfinite(grid.values)
+    if not finite.any():
+        return None
+    elevation = np.where(finite, -grid.values if z_is_depth else grid.values, np.nan)
+    if not float(np.nanmax(elevation)) >= level:
+        return None
+    rows, cols = grid.values.shape
+    extent = shapely.box(grid.x0, grid.y0 - rows * grid.dy, grid.x0 + cols * grid.dx, grid.y0)
+    land = shapely.difference(extent, level_water(elevation, level, grid.x0, grid.y0, grid.dx, grid.dy))
+    if not finite.all():  # no data: its edge half-way to the data, as the water's
+        unknown = level_water(np.where(finite, 1.0, -1.0), 0.0, grid.x0, grid.y0, grid.dx, grid.dy)
+        land = shapely.difference(land, unknown)
+        # Where water meets no data, both edges lie half-way: the hair of land between them goes.
+        hair = 1e-3 * min(grid.dx, grid.dy)
+        land = shapely.buffer(shapely.buffer(land, -hair, join_style="mitre"), hair, join_style="mitre")
+    parts = [p for p in shapely.get_parts(land) if p.geom_type == "Polygon" and p.area >= min_island_cells * grid.dx * grid.dy]
+    if not parts:
+        return None
+    land = shapely.multipolygons(parts) if len(parts) > 1 else parts[0]
+    target = target_crs or grid.crs
+    if _reprojected(grid, target):
+        forward, _ = _to_target(grid, target)
+        land = shapely.make_valid(shapely.transform(shapely.segmentize(land, 4 * max(grid.dx, grid.dy)), forward))
+    return shapely.normalize(land)
+
+
+def wet_mask(grid: Grid, shoreline_level: float = 0.0, z_is_depth: bool = True, min_area_cells: int = 4,
+             min_island_cells: Optional[int] = None, keep: str = "all") -> WetMask:
+    """The cells below ``shoreline_level`` (bed elevation: ``-value`` when the values are
+    depths), without water bodies smaller than ``min_area_cells`` or left out by ``keep``
+    (:func:`.contour.kept_bodies`; dropped) and with islands
+    smaller than ``min_island_cells`` (default: the same) filled; cells that meet only at a
+    corner are joined through one of the dry cells beside them, so that the water is one polygon
+    wherever it connects."""
+    min_island_cells = min_area_cells if min_island_cells is None else min_island_cells
+    values = grid.values
+    finite = np.isfinite(values)
+    elevation = bed_elevation(grid, shoreline_level, z_is_depth)
     wet = finite & (elevation < shoreline_level)
     notes: List[str] = []
     labels, count = ndimage.label(wet)
     sizes = np.bincount(labels.ravel(), minlength=count + 1)
-    small = sizes < min_area_cells
-    small[0] = False
+    edge_labels = np.unique(np.concatenate([labels[0], labels[-1], labels[:, 0], labels[:, -1]]))
+    small = np.zeros(count + 1, dtype=bool)
+    small[1:] = ~kept_bodies(sizes[1:], np.isin(np.arange(1, count + 1), edge_labels), min_area_cells, keep)
     dropped = np.flatnonzero(small[labels].ravel())
     if dropped.size:
-        notes.append(f"{int(small.sum())} water bodies smaller than {min_area_cells} cells left out "
-                     f"({dropped.size} cells)")
+        why = f"smaller than {min_area_cells} cells" if keep == "all" else f"left out by KEEP={keep}"
+        notes.append(f"{int(small.sum())} water bodies {why} left out ({dropped.size} cells)")
         wet = wet & ~small[labels]
     dry_labels, dry_count = ndimage.label(~wet, structure=np.ones((3, 3), dtype=bool))
     dry_sizes = np.bincount(dry_labels.ravel(), minlength=dry_count + 1)
     edge = np.unique(np.concatenate([dry_labels[0], dry_labels[-1], dry_labels[:, 0], dry_labels[:, -1]]))
-    fill = dry_sizes < min_area_cells
+    fill = dry_sizes < min_island_cells
     fill[0] = False
     fill[edge] = False
     filled = fill[dry_labels]
     if filled.any():
-        notes.append(f"{int(fill.sum())} islands smaller than {min_area_cells} cells meshed over "
+        notes.append(f"{int(fill.sum())} islands smaller than {min_island_cells} cells meshed over "
                      f"({int(filled.sum())} cells)")
         wet = wet | filled
     joined = np.zeros_like(wet)
@@ -177,7 +227,7 @@ def wet_mask(grid: Grid, shoreline_level: float = 0.0, z_is_depth: bool = True, 
     if no_value.any():
         _, (nr, nc) = ndimage.distance_transform_edt(~(wet & finite), return_indices=True)
         values[no_value] = values[nr[no_value], nc[no_value]]
-    return WetMask(wet=wet, values=values, dropped=dropped, notes=tuple(notes))
+    return WetMask(wet=wet, values=values, dropped=dropped, dropped_reason=KEPT_REASON[keep], notes=tuple(notes))
 
 
 def mask_polygon(grid: Grid, wet: np.ndarray):
@@ -278,78 +328,147 @@ def _ring_nodes(polygon, spacing: float) -> Tuple[np.ndarray, np.ndarray]:
 
 
 def raster_mesh(grid: Grid, *, shoreline_level: float = 0.0, z_is_depth: bool = True, min_area_cells: int = 4,
-                stride: int = 1, quality=None, target_crs: Optional[str] = None, material=1,
-                numbering: str = "bandwidth", engine: str = "auto", progress: Optional[Progress] = None,
+                min_island_cells: Optional[int] = None, keep: str = "all", shore: str = "contour", stride: int = 1,
+                quality=None, target_crs: Optional[str] = None, material=1, numbering: str = "bandwidth",
+                engine: str = "auto", progress: Optional[Progress] = None,
                 breaklines: Optional[Sequence[np.ndarray]] = None) -> Mesh:
     """The mesh of the water of ``grid``, in ``target_crs`` (default: the grid's; a geographic
-    grid needs one in metres). ``quality`` None: the wet cell centres (every ``stride``-th row
-    and column) and the ring vertices are the nodes; a ``QualityOptions``: the quality mesh of
-    the wet polygon (Gmsh), depths bilinear from the raster. ``dropped_rows`` are flat cell
-    indices (``row * cols + col``) of the wet cells left out. ``breaklines`` (quality mesh
-    only, in ``target_crs``): lines the element edges follow."""
+    grid needs one in metres). ``shore`` "contour": the water is bounded by the level's contour
+    of the bilinear surface through the cell centres (:mod:`.contour`), its nodes at the level;
+    "cells": by the wet cells' edges. ``quality`` None: the wet cell centres (every
+    ``stride``-th row and column) and the rings' vertices are the nodes; a ``QualityOptions``:
+    the quality mesh of the water (Gmsh), depths bilinear from the raster. Water bodies under
+    ``min_area_cells`` (and others by ``keep``, see :func:`.contour.kept_bodies`) are left out,
+    islands under ``min_island_cells`` (default: ``min_area_cells``) meshed over.
+    ``dropped_rows`` are flat cell indices (``row * cols + col``) of the wet cells left out.
+    ``breaklines`` (quality mesh only, in ``target_crs``): lines the element edges follow."""
     progress = as_progress(progress)
     if int(stride) != stride or stride < 1:
         raise ValueError(f"STRIDE must be a whole number of at least 1, not {stride!r}")
-    if min_area_cells < 1:
-        raise ValueError(f"MIN_AREA must be at least 1 cell, not {min_area_cells!r}")
+    min_island_cells = min_area_cells if min_island_cells is None else min_island_cells
+    if min_area_cells < 1 or min_island_cells < 1:
+        raise ValueError(f"MIN_AREA and MIN_ISLAND must be at least 1 cell, not {min_area_cells!r} and "
+                         f"{min_island_cells!r}")
+    if shore not in SHORES:
+        raise ValueError(f"unknown shore {shore!r}; choose one of {', '.join(SHORES)}")
     target = target_crs or grid.crs
     if target and is_geographic(target):
         raise ValueError("a raster in degrees is meshed in a projected CRS in metres: give TARGET_CRS, or leave it "
                          "empty to let AutoMesh pick the UTM zone")
-    mask = wet_mask(grid, shoreline_level, z_is_depth, min_area_cells)
-    progress.report(0.05, f"wet mask: {int(mask.wet.sum())} of {mask.wet.size} cells below {shoreline_level:g}")
-    for note in mask.notes:
-        progress.report(0.05, note)
     forward, backward = _to_target(grid, target)
-    polygon = mask_polygon(grid, mask.wet)
+    cell = _cell_size_in_target(grid, forward)
+    if shore == "cells":
+        water = wet_mask(grid, shoreline_level, z_is_depth, min_area_cells, min_island_cells, keep)
+        progress.report(0.05, f"wet mask: {int(water.wet.sum())} of {water.wet.size} cells below {shoreline_level:g}")
+        polygon = mask_polygon(grid, water.wet)
+    else:
+        elevation = bed_elevation(grid, shoreline_level, z_is_depth)
+        water = contour_water(grid.values, elevation, shoreline_level, grid.x0, grid.y0, grid.dx, grid.dy,
+                              min_area_cells, min_island_cells, keep, area_scale=cell * cell / (grid.dx * grid.dy))
+        progress.report(0.05, f"the {shoreline_level:g} contour: {int(water.wet.sum())} of {water.wet.size} cell "
+                              "centres in the water")
+        # Simplified a little: straight shores lose the vertex on every cell edge they cross.
+        polygon = shapely.simplify(water.polygon, CONTOUR_TOLERANCE * stride * max(grid.dx, grid.dy),
+                                   preserve_topology=True)
+    for note in water.notes:
+        progress.report(0.05, note)
     if _reprojected(grid, target):  # cell edges are short: a few points along each keep the shape
         polygon = shapely.make_valid(shapely.transform(shapely.segmentize(polygon, 4 * max(grid.dx, grid.dy)), forward))
     parts = list(getattr(polygon, "geoms", [polygon]))
     progress.report(0.15, f"water polygon: {len(parts)} parts, {sum(len(p.interiors) for p in parts)} islands")
-    cell = _cell_size_in_target(grid, forward)
     cols = grid.values.shape[1]
-    dropped_rows = mask.dropped.astype(np.int64)
+    dropped_rows = water.dropped.astype(np.int64)
     dr, dc = np.divmod(dropped_rows, cols)
     dropped_xyz = np.column_stack([forward(grid.centres(dr, dc)), grid.values[dr, dc]]) if dropped_rows.size else \
         np.zeros((0, 3))
+    level_value = -shoreline_level if z_is_depth else shoreline_level
+    surface = _Surface(grid, water, level_value if shore == "contour" else None, forward, backward)
     if quality is None:
         if breaklines:
             raise ValueError("BREAKLINES with a raster are followed by the quality mesh (NODES=1) only")
-        mesh = _cell_mesh(grid, mask, polygon, stride, cell, (forward, backward), engine, material,
-                          progress.step(0.15, 0.95))
+        mesh = _cell_mesh(grid, water, polygon, stride, cell, surface, forward, engine, material,
+                          near_rings=shore == "contour", progress=progress.step(0.15, 0.95))
     else:
         from .remesh import bed_mesh
 
-        bed = _raster_bed(grid, mask, (forward, backward), cell, stride, z_is_depth, quality.element_size)
-        # The quality mesh's rings are resampled at the element size: the stair steps of the
-        # cells below half a cell are noise to it (and cost every buffer of the size function).
-        domain = shapely.simplify(polygon, 0.5 * cell, preserve_topology=True)
+        bed = _raster_bed(grid, water, surface, forward, cell, stride, z_is_depth, quality.element_size)
+        if shore == "cells":
+            # The quality mesh's rings are resampled at the element size: the stair steps of the
+            # cells below half a cell are noise to it (and cost every buffer of the size function).
+            domain = shapely.simplify(polygon, 0.5 * cell, preserve_topology=True)
+        else:
+            domain = polygon
         mesh = bed_mesh(bed, domain, quality, crs=target, z_is_depth=z_is_depth, material=material,
-                        numbering=numbering, progress=progress.step(0.15, 0.95), breaklines=breaklines)
+                        numbering=numbering, progress=progress.step(0.15, 0.95), breaklines=breaklines,
+                        shore=surface.shore_of(domain))
 
     mesh = replace(mesh, crs=target, z_is_depth=z_is_depth, dropped_rows=dropped_rows, dropped_xyz=dropped_xyz,
-                   dropped_reasons=(SMALL_WATER,) * dropped_rows.size, boundary=polygon)
+                   dropped_reasons=(water.dropped_reason,) * dropped_rows.size, boundary=polygon)
     return mesh.numbered(numbering) if quality is None else mesh
 
 
-def _cell_mesh(grid: Grid, mask: WetMask, polygon, stride: int, cell: float, transforms, engine: str, material,
-               progress: Progress) -> Mesh:
+class _Surface:
+    """The depths of the raster's water at points of the target CRS: bilinear between the cell
+    centres, on every cell with data (``level_value`` set: the contour's surface, land cells
+    and all, and the level itself on the shore) or on the wet cells only (the cells' shore)."""
+
+    def __init__(self, grid: Grid, water, level_value: Optional[float], forward, backward) -> None:
+        self.grid = Grid(values=water.values, x0=grid.x0, y0=grid.y0, dx=grid.dx, dy=grid.dy, crs=grid.crs)
+        self.valid = np.isfinite(water.values) if level_value is not None else water.wet
+        self.level_value = level_value
+        self.forward, self.backward = forward, backward
+        rows, cols = grid.values.shape
+        self.extent = (grid.x0, grid.y0 - rows * grid.dy, grid.x0 + cols * grid.dx, grid.y0)
+        self.margin = 1e-3 * min(grid.dx, grid.dy)
+
+    def at(self, points: np.ndarray, on_shore: Optional[np.ndarray] = None) -> np.ndarray:
+        """``(q,)``: the values at ``points (q, 2)``; with a level, ``on_shore (q,) bool`` (default:
+        :meth:`off_the_edge`) take the level's value."""
+        values = self.grid.sample(self.backward(points), self.valid)
+        if self.level_value is not None:
+            values[self.off_the_edge(points) if on_shore is None else on_shore] = self.level_value
+        return values
+
+    def off_the_edge(self, points: np.ndarray) -> np.ndarray:
+        """``(q,) bool``: with a level, the ring points ``points (q, 2)`` not on the raster's edge
+        (on the contour); none for the cells' shore."""
+        if self.level_value is None:
+            return np.zeros(points.shape[0], dtype=bool)
+        local = self.backward(points)
+        x0, y0, x1, y1 = self.extent
+        m = self.margin
+        return ((local[:, 0] > x0 + m) & (local[:, 0] < x1 - m) & (local[:, 1] > y0 + m) & (local[:, 1] < y1 - m))
+
+    def shore_of(self, domain):
+        """The rings of ``domain`` (target CRS) that are the level's contour, as lines (None for
+        the cells' shore, whose nodes take the cells' depths)."""
+        if self.level_value is None:
+            return None
+        edge = shapely.segmentize(shapely.box(*self.extent).boundary, 4 * max(self.grid.dx, self.grid.dy))
+        edge_lines = shapely.linestrings(self.forward(shapely.get_coordinates(edge)))
+        return shapely.difference(shapely.boundary(domain), shapely.buffer(edge_lines, 10 * self.margin))
+
+
+def _cell_mesh(grid: Grid, water, polygon, stride: int, cell: float, surface: _Surface, forward, engine: str,
+               material, near_rings: bool, progress: Progress) -> Mesh:
     """The wet cell centres (every ``stride``-th) and the rings' vertices as nodes, triangulated
-    inside the rings."""
+    inside the rings; the centres nearer the rings than NEAR_RING of the node spacing left out
+    with a stride or a contour shore (they would make slivers)."""
     from .engine import constrained_delaunay, pythoncdt_version, resolve
     from .triangulate import centre_of, triangulate
 
-    forward, back = transforms
     spacing = stride * cell
     ring_xy, ring_edges = _ring_nodes(polygon, spacing)
-    r, c = _strided(mask.wet, stride)
+    r, c = _strided(water.wet, stride)
     centres = forward(grid.centres(r, c))
-    if stride > 1:  # a centre much nearer the rings than the node spacing would make slivers
+    if stride > 1 or near_rings:
         near = _near_rings(polygon, centres, NEAR_RING * spacing)
         centres, r, c = centres[~near], r[~near], c[~near]
-    ring_z = grid.sample(back(ring_xy), mask.wet)
+    on_shore = surface.off_the_edge(ring_xy)
+    ring_z = surface.at(ring_xy, on_shore)
     xy = np.vstack([ring_xy, centres])
-    z = np.concatenate([ring_z, mask.values[r, c]])
+    z = np.concatenate([ring_z, water.values[r, c]])
+    shore = np.concatenate([on_shore, np.zeros(centres.shape[0], dtype=bool)])
     progress.report(0.1, f"{centres.shape[0]} cell centres and {ring_xy.shape[0]} ring vertices")
     if resolve(engine) == "pythoncdt":
         centre = centre_of(xy)
@@ -359,7 +478,8 @@ def _cell_mesh(grid: Grid, mask: WetMask, polygon, stride: int, cell: float, tra
         if vertices.shape[0] > xy.shape[0]:  # rings never cross; a split would only come from rounding
             extra = vertices[xy.shape[0]:] + centre
             xy = np.vstack([xy, extra])
-            z = np.concatenate([z, grid.sample(back(extra), mask.wet)])
+            z = np.concatenate([z, surface.at(extra)])
+            shore = np.concatenate([shore, surface.off_the_edge(extra)])
         how = f"PythonCDT {pythoncdt_version()}, constrained by the rings"
     else:
         triangulated = triangulate(xy, engine)
@@ -375,13 +495,18 @@ def _cell_mesh(grid: Grid, mask: WetMask, polygon, stride: int, cell: float, tra
     # million elements would take most of the run.
     rings = boundary_rings(xy, triangles[keep], boundary_edges_of(triangles, neighbours, keep))
     mesh = Mesh.from_input(np.column_stack([xy, z]), triangles[keep], material=material, rings=rings)
-    return replace(mesh, node_rows=np.full(mesh.nodes.shape[0], NO_ROW, dtype=np.int64))
+    used = np.zeros(xy.shape[0], dtype=bool)  # from_input keeps the nodes of the elements, in order
+    used[np.unique(triangles[keep])] = True
+    source = np.where(shore[used], SHORE, RASTER).astype(np.int8)
+    return replace(mesh, node_rows=np.full(mesh.nodes.shape[0], NO_ROW, dtype=np.int64), depth_source=source,
+                   data_distance=np.zeros(source.size))
 
 
 def _near_rings(polygon, points: np.ndarray, distance: float) -> np.ndarray:
     """``(q,) bool``: ``points (q, 2)`` within ``distance`` of the rings of ``polygon``: the
     candidates found by a KD-tree of the rings' points every half ``distance``, then measured
-    exactly (GEOS's distance to a whole coastline per point is far slower)."""
+    exactly against the ring segments near them (GEOS's distance to a whole coastline per point
+    is far slower)."""
     from scipy.spatial import cKDTree
 
     shore = shapely.boundary(polygon)
@@ -390,33 +515,38 @@ def _near_rings(polygon, points: np.ndarray, distance: float) -> np.ndarray:
     candidates = np.flatnonzero(np.isfinite(found))
     near = np.zeros(points.shape[0], dtype=bool)
     if candidates.size:
-        near[candidates] = shapely.distance(shore, shapely.points(points[candidates])) <= distance
+        coords, index = shapely.get_coordinates(shapely.get_parts(shore), return_index=True)
+        same_ring = index[1:] == index[:-1]
+        segments = shapely.linestrings(np.stack([coords[:-1][same_ring], coords[1:][same_ring]], axis=1))
+        hits, _ = shapely.STRtree(segments).query(shapely.points(points[candidates]), predicate="dwithin",
+                                                  distance=distance)
+        near[candidates[np.unique(hits)]] = True
     return near
 
 
-def _raster_bed(grid: Grid, mask: WetMask, transforms, cell: float, stride: int, z_is_depth: bool,
+def _raster_bed(grid: Grid, water, surface: _Surface, forward, cell: float, stride: int, z_is_depth: bool,
                 element_size: float = 0.0):
     """The :class:`..remesh.Bed` of the raster: wet cell centres as the size function's samples,
-    about two per element (at most MAX_BACKGROUND_SAMPLES of them), depths bilinear."""
-    from .mesh import RASTER
+    about two per element (at most MAX_BACKGROUND_SAMPLES of them), depths from ``surface``."""
     from .remesh.bed import Bed, NodeDepths
 
-    wet_count = int(mask.wet.sum())
+    wet_count = int(water.wet.sum())
     per_element = max(int(0.5 * (element_size or stride * cell) / cell), 1)
     step = max(per_element, int(math.ceil(math.sqrt(wet_count / MAX_BACKGROUND_SAMPLES))))
-    r, c = _strided(mask.wet, step)
+    r, c = _strided(water.wet, step)
     if r.size < 3:
-        r, c = np.nonzero(mask.wet)
-    forward, backward = transforms
+        r, c = np.nonzero(water.wet)
     sign = 1.0 if z_is_depth else -1.0  # the Bed speaks depth, positive down
-    filled = Grid(values=mask.values, x0=grid.x0, y0=grid.y0, dx=grid.dx, dy=grid.dy, crs=grid.crs)
-    samples = np.column_stack([forward(grid.centres(r, c)), sign * mask.values[r, c]])
+    samples = np.column_stack([forward(grid.centres(r, c)), sign * water.values[r, c]])
+    contour = surface.level_value is not None
 
     def depths(points: np.ndarray, element_size: np.ndarray, on_shore: np.ndarray) -> NodeDepths:
-        value = sign * filled.sample(backward(points), mask.wet)
-        return NodeDepths(depth=value, source=np.full(points.shape[0], RASTER, dtype=np.int8),
-                          distance=np.zeros(points.shape[0]),
-                          note=f"depths: {points.shape[0]} nodes sampled bilinearly from the raster's wet cells")
+        value = sign * surface.at(points, on_shore if contour else None)
+        source = np.where(on_shore & contour, SHORE, RASTER).astype(np.int8)
+        note = f"depths: {points.shape[0]} nodes sampled bilinearly from the raster"
+        if contour:
+            note += f", {int(on_shore.sum())} on the contour at the level"
+        return NodeDepths(depth=value, source=source, distance=np.zeros(points.shape[0]), note=note)
 
     return Bed(samples=samples, spacing=np.full(r.size, step * cell), count=max(wet_count // (stride * stride), 3),
                depths=depths)

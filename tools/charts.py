@@ -116,3 +116,27 @@ def survey_with_gaps(seed: int = 11) -> Case:
 
 CASES = {"chart with soundings short of the shore": chart, "ship tracks off a coast": ship_tracks,
          "survey with gaps": survey_with_gaps}
+
+
+def estuary(narrow: float = 1000.0):
+    """A known smooth shoreline (the raster-contour benchmark and its tests): a sinuous channel
+    ``narrow`` wide into a round bay 8 ``narrow`` across, with a round island 2.4 ``narrow``
+    across; the water as a shapely Polygon."""
+    t = np.linspace(0.0, 1.0, 400)
+    channel = shapely.LineString(np.column_stack([t * 10 * narrow, 2 * narrow * np.sin(3 * np.pi * t)]))
+    bay = shapely.Point(12 * narrow, 0.0).buffer(4 * narrow, quad_segs=64)
+    island = shapely.Point(13 * narrow, narrow).buffer(1.2 * narrow, quad_segs=64)
+    return shapely.difference(shapely.union(channel.buffer(narrow / 2, quad_segs=32), bay), island)
+
+
+def elevation_raster(water, cell: float, pad: int = 3):
+    """``(elevation (rows, cols), x0, y0)``: a bed rising a metre per metre from the shore of
+    ``water`` (below 0 in it), sampled at the centres of ``cell`` square cells covering it and
+    ``pad`` cells round it (north-up, ``x0``, ``y0`` the top-left corner)."""
+    west, south, east, north = water.bounds
+    x0, y0 = west - pad * cell, north + pad * cell
+    cols, rows = int(np.ceil((east - x0) / cell)) + pad, int(np.ceil((y0 - south) / cell)) + pad
+    r, c = np.mgrid[0:rows, 0:cols]
+    x, y = (x0 + (c + 0.5) * cell).ravel(), (y0 - (r + 0.5) * cell).ravel()
+    distance = shapely.distance(water.boundary, shapely.points(x, y))
+    return np.where(shapely.contains_xy(water, x, y), -distance, distance).reshape(rows, cols), x0, y0

@@ -115,16 +115,25 @@ LABELS = {"shinnecock": "Shinnecock Inlet", "mississippi": "Mississippi at New O
           "apes": "Albemarle-Pamlico Sounds"}
 
 
+def projected_case(name: str) -> Optional[Tuple[np.ndarray, np.ndarray]]:
+    """``(nodes (n, 3) in UTM metres with depth, triangles (m, 3))`` of a real human mesh, or None
+    if absent."""
+    case = read_case(name)
+    if case is None:
+        return None
+    nodes, triangles = case
+    return np.column_stack([project(nodes[:, :2], UTM_OF[name]), nodes[:, 2]]), triangles
+
+
 def human_meshes():
     """``(label, nodes (n, 3) in UTM metres with depth, triangles (m, 3))`` of each real human
     mesh present; prints why one is skipped."""
     for name, label in LABELS.items():
-        case = read_case(name)
+        case = projected_case(name)
         if case is None:
             print(f"\n({label}: skipped, {missing_reason(*CASES[name])})")
             continue
-        nodes, triangles = case
-        yield label, np.column_stack([project(nodes[:, :2], UTM_OF[name]), nodes[:, 2]]), triangles
+        yield (label, *case)
 
 
 def coos_bay_sets():
@@ -194,3 +203,55 @@ def rasterised(xyz: np.ndarray, triangles: np.ndarray, columns: int):
         row = interpolate(cx, np.full(columns, (rows - r - 0.5) * cell))
         values[r] = np.ma.filled(row, LAND_DEPTH)
     return values, (float(x0), float(y0), float(cell))
+
+
+def tin_water(xyz: np.ndarray, triangles: np.ndarray):
+    """The water of a mesh, ``xyz (n, 3)`` with depth positive down: where its bed, linear on each
+    triangle, is below 0, exactly (each triangle cut where the depth crosses 0 along its edges,
+    the crossing on a shared edge computed once from its lower node); a shapely (Multi)Polygon."""
+    import shapely
+
+    depth = xyz[:, 2]
+    wet = depth[triangles] > 0
+    count = wet.sum(axis=1)
+
+    def crossing(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        low, high = np.minimum(a, b), np.maximum(a, b)
+        t = depth[low] / (depth[low] - depth[high])
+        return xyz[low, :2] + t[:, None] * (xyz[high, :2] - xyz[low, :2])
+
+    pieces = [shapely.polygons(xyz[triangles[count == 3], :2])]
+    for wet_count in (1, 2):
+        rows = triangles[count == wet_count]
+        flags = wet[count == wet_count]
+        # Rotate each triangle so that its odd corner (the one wet, or the one dry) comes first.
+        odd = np.argmax(flags if wet_count == 1 else ~flags, axis=1)
+        order = (odd[:, None] + np.arange(3)) % 3
+        first, second, third = (np.take_along_axis(rows, order[:, k:k + 1], axis=1)[:, 0] for k in range(3))
+        a, b = crossing(first, second), crossing(first, third)
+        if wet_count == 1:
+            rings = np.stack([xyz[first, :2], a, b], axis=1)
+        else:
+            rings = np.stack([a, xyz[second, :2], xyz[third, :2], b], axis=1)
+        pieces.append(shapely.polygons(rings))
+    return shapely.coverage_union_all(np.concatenate(pieces))
+
+
+def gdal_level_water(elevation: np.ndarray, x0: float, y0: float, cell: float, level: float = 0.0):
+    """GDAL's own polygon of the water below ``level`` in a north-up raster of square cells
+    (``gdal.ContourGenerateEx`` with POLYGONIZE, pixel centres the surface's nodes): the polygon
+    that holds the lowest cell's centre."""
+    import shapely
+    from osgeo import gdal, ogr
+
+    rows, cols = elevation.shape
+    raster = gdal.GetDriverByName("MEM").Create("", cols, rows, 1, gdal.GDT_Float64)
+    raster.SetGeoTransform((x0, cell, 0.0, y0, 0.0, -cell))
+    raster.GetRasterBand(1).WriteArray(elevation)
+    source = ogr.GetDriverByName("Memory").CreateDataSource("")  # kept: its layer dies with it
+    layer = source.CreateLayer("contour", geom_type=ogr.wkbMultiPolygon)
+    gdal.ContourGenerateEx(raster.GetRasterBand(1), layer, options=[f"FIXED_LEVELS={level}", "POLYGONIZE=YES"])
+    polygons = [shapely.from_wkb(bytes(feature.GetGeometryRef().ExportToWkb())) for feature in layer]
+    lowest = np.unravel_index(np.nanargmin(elevation), elevation.shape)
+    point = shapely.Point(x0 + (lowest[1] + 0.5) * cell, y0 - (lowest[0] + 0.5) * cell)
+    return next(p for p in polygons if p.covers(point))

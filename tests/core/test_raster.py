@@ -1,13 +1,15 @@
-"""Meshes from a bathymetry raster: the wet mask is the boundary (core.raster)."""
+"""Meshes from a bathymetry raster (core.raster): with SHORE=cells the wet mask is the boundary,
+exactly; the contour's shore is tested in test_contour.py."""
 
 import numpy as np
 import pytest
 import realdata
 import shapely
 
+from automesh.core.contour import SMALL_WATER
 from automesh.core.engine import pythoncdt_version
 from automesh.core.mesh import NO_ROW
-from automesh.core.raster import SMALL_WATER, Grid, mask_polygon, raster_mesh, wet_mask
+from automesh.core.raster import Grid, mask_polygon, raster_mesh, wet_mask
 from automesh.core.remesh import QualityOptions, gmsh_version
 from automesh.core.topology import signed_areas
 
@@ -67,14 +69,14 @@ def test_water_that_meets_only_at_a_corner_is_joined_into_one_simple_polygon(fli
     assert not diagonal.any() and w.sum() == 51
     polygon = mask_polygon(grid_of(depth), w)
     assert polygon.geom_type == "Polygon" and polygon.is_valid
-    mesh = raster_mesh(grid_of(depth))
+    mesh = raster_mesh(grid_of(depth), shore="cells")
     assert len(mesh.rings) == 1
 
 
 @pytest.mark.parametrize("engine", ["auto", "qhull"])
 def test_a_cell_mesh_fills_the_wet_cells_exactly_with_every_island_open(engine):
     depth = basin()
-    mesh = raster_mesh(grid_of(depth), engine=engine)
+    mesh = raster_mesh(grid_of(depth), engine=engine, shore="cells")
     truth = cells_polygon(wet_mask(grid_of(depth), 0.0, True, 4).wet)
     meshed = shapely.union_all(shapely.polygons(mesh.nodes[mesh.triangles][:, :, :2]))
     iou = shapely.area(shapely.intersection(meshed, truth)) / shapely.area(shapely.union(meshed, truth))
@@ -94,8 +96,8 @@ def test_a_cell_mesh_fills_the_wet_cells_exactly_with_every_island_open(engine):
 
 def test_a_stride_thins_the_nodes_and_keeps_the_shape():
     depth = basin(90, 120)
-    full = raster_mesh(grid_of(depth))
-    thin = raster_mesh(grid_of(depth), stride=3)
+    full = raster_mesh(grid_of(depth), shore="cells")
+    thin = raster_mesh(grid_of(depth), stride=3, shore="cells")
     assert thin.nodes.shape[0] < 0.3 * full.nodes.shape[0]
     a = shapely.union_all(shapely.polygons(full.nodes[full.triangles][:, :, :2]))
     b = shapely.union_all(shapely.polygons(thin.nodes[thin.triangles][:, :, :2]))
@@ -145,7 +147,7 @@ def test_a_quality_mesh_of_a_raster_takes_bilinear_depths():
     depth = 2.0 + 0.1 * c + 0.05 * r  # linear: bilinear sampling is exact inside
     depth[20:30, 30:40] = -3.0
     grid = grid_of(depth)
-    mesh = raster_mesh(grid, quality=QualityOptions(element_size=40.0))
+    mesh = raster_mesh(grid, quality=QualityOptions(element_size=40.0), shore="cells")
     x, y = mesh.nodes[:, 0], mesh.nodes[:, 1]
     expected = 2.0 + 0.1 * ((x - X0) / CELL - 0.5) + 0.05 * ((Y0 - y) / CELL - 0.5)
     far = shapely.distance(shapely.boundary(mesh.boundary), shapely.points(mesh.nodes[:, :2])) > 1.5 * CELL
@@ -158,16 +160,14 @@ def test_a_quality_mesh_of_a_raster_takes_bilinear_depths():
 
 
 def test_a_real_mesh_rasterised_is_recovered():
-    case = realdata.read_case("shinnecock")
+    case = realdata.projected_case("shinnecock")
     if case is None:
         pytest.skip(realdata.missing_reason(*realdata.CASES["shinnecock"]))
-    nodes, triangles = case
-    xyz = np.column_stack([realdata.project(nodes[:, :2], realdata.UTM_OF["shinnecock"]), nodes[:, 2]])
-    values, (x0, y0, cell) = realdata.rasterised(xyz, triangles, 400)
+    values, (x0, y0, cell) = realdata.rasterised(*case, 400)
     rows, cols = np.nonzero(values > 0)
     truth = shapely.coverage_union_all(shapely.box(x0 + cols * cell, y0 - (rows + 1) * cell, x0 + (cols + 1) * cell,
                                                    y0 - rows * cell))
-    mesh = raster_mesh(Grid(values=values, x0=x0, y0=y0, dx=cell, dy=cell))
+    mesh = raster_mesh(Grid(values=values, x0=x0, y0=y0, dx=cell, dy=cell), shore="cells")
     meshed = shapely.union_all(shapely.polygons(mesh.nodes[mesh.triangles][:, :, :2]))
     iou = shapely.area(shapely.intersection(meshed, truth)) / shapely.area(shapely.union(meshed, truth))
     web = shapely.area(shapely.difference(meshed, truth)) / truth.area

@@ -111,11 +111,10 @@ def test_mesh_within_boundary_takes_the_shoreline_too():
 
 @pytest.mark.parametrize("name", ["shinnecock", "mississippi", "apes"])
 def test_the_human_outline_as_water_or_land_recovers_the_human_mesh(name):
-    case = realdata.read_case(name)
+    case = realdata.projected_case(name)
     if case is None:
         pytest.skip(realdata.missing_reason(*realdata.CASES[name]))
-    nodes, triangles = case
-    xyz = np.column_stack([realdata.project(nodes[:, :2], realdata.UTM_OF[name]), nodes[:, 2]])
+    xyz, triangles = case
     truth = union_of(xyz, triangles)
     land = shapely.difference(shapely.box(*shapely.bounds(truth)).buffer(1000.0), truth)
     for shoreline in (Shoreline(water=truth), Shoreline(land=land)):
@@ -160,11 +159,10 @@ def test_breaklines_without_pythoncdt_say_how_to_install_it():
 @needs_cdt
 def test_breaklines_follow_real_coordinates_and_add_no_web_over_land():
     name = "shinnecock"
-    case = realdata.read_case(name)
+    case = realdata.projected_case(name)
     if case is None:
         pytest.skip(realdata.missing_reason(*realdata.CASES[name]))
-    nodes, _ = case
-    xyz = np.column_stack([realdata.project(nodes[:, :2], realdata.UTM_OF[name]), nodes[:, 2]])
+    xyz, _ = case
     west, south = xyz[:, :2].min(axis=0)
     east, north = xyz[:, :2].max(axis=0)
     lines = [np.array([[west + 0.1 * (east - west), south + 0.1 * (north - south)],
