@@ -155,8 +155,9 @@ class GenerateMesh(ScatterParameterNames, BoundaryParameterNames, FilterParamete
         shoreline = read_shoreline(self, parameters, target, context, steps)
         if parameters.get(self.DEPTH_RASTER) and not quality:
             feedback.pushInfo("DEPTH_RASTER is read with NODES=1 only: with NODES=0 the nodes are the soundings")
-        raster = read_depth_raster(self, parameters, context, target,
-                                   [points.xyz, shoreline.extent if shoreline else None], steps) if quality else None
+        raster, shoreline = read_depth_raster(self, parameters, context, target,
+                                              [points.xyz, shoreline.extent if shoreline else None], shoreline,
+                                              steps) if quality else (None, shoreline)
         breaklines = read_breaklines(self, parameters, target, context)
         lines, specs = read_open_boundaries(self, parameters, self.OPEN_BOUNDARIES, target, context)
         if lines and not adh_path:

@@ -97,7 +97,8 @@ class MeshWithinBoundary(ScatterParameterNames, FilterParameterNames, ShorelineP
         shoreline = read_shoreline(self, parameters, points.crs, context, steps)
         if parameters.get(self.DEPTH_RASTER) and not quality:
             feedback.pushInfo("DEPTH_RASTER is read with NODES=1 only: with NODES=0 the nodes are the soundings")
-        raster = read_depth_raster(self, parameters, context, points.crs, [points.xyz, polygon], steps) if quality else None
+        raster, shoreline = read_depth_raster(self, parameters, context, points.crs, [points.xyz, polygon], shoreline,
+                                              steps) if quality else (None, shoreline)
         breaklines = read_breaklines(self, parameters, points.crs, context)
         steps.setCurrentStep(1)
         progress = core_progress(steps)

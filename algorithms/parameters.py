@@ -217,7 +217,7 @@ DEPTH_METHOD_OPTIONS = (
 
 
 QUALITY_DEFAULTS = remesh.QualityOptions()
-QUALITY_HELP = f"""
+QUALITY_HELP = """
 <li><b>Mesh nodes</b> (NODES): 0 = the soundings are the nodes (CHETN-VI-47, default); 1 = a quality
 mesh of the water domain at the element size asked for, each node's depth from the soundings
 (linear on their TIN where the mesh is finer than the data, the mean of the soundings round the
@@ -226,6 +226,8 @@ water feed the depths and are not dropped; the log says how many did.</li>
 <li><b>Element size</b> (ELEMENT_SIZE, m): 0 = the size at which a uniform mesh of the water would have as many
 nodes as there are soundings (their mean density); the refinement at the shore and in channels, the
 grading and SIZE_MODE add nodes to that, and the log gives the count.</li>
+"""
+QUALITY_ADVANCED_HELP = f"""
 <li>Advanced, NODES=1 only: SIZE_MODE 0 = constant, 1 = the local spacing of the data, 2 = growing
 with the square root of depth; MIN_SIZE and MAX_SIZE (m; 0 = {remesh.MIN_SIZE_FRACTION:g} and
 {remesh.MAX_SIZE_FACTOR:g} times the element size, or the data's 1st and 99th percentile spacing);
@@ -236,6 +238,7 @@ DEPTH_METHOD 0 = automatic, 1 = linear, 2 = mean. Water narrower than {2 * OPENI
 and islands or water bodies smaller than {MIN_PART_ELEMENTS:g} elements are left out and reported in
 the log.</li>
 """
+QUALITY_HELP += QUALITY_ADVANCED_HELP
 
 
 class QualityParameterNames:

@@ -4,6 +4,7 @@ REACH), a DEM for the depths the soundings do not give (DEPTH_RASTER) and BREAKL
 from __future__ import annotations
 
 from qgis.core import (
+    QgsProcessingParameterBoolean,
     QgsProcessingParameterEnum,
     QgsProcessingParameterFeatureSource,
     QgsProcessingParameterNumber,
@@ -42,8 +43,12 @@ that are meshed, and gaps between survey lines up to twice that are filled).</li
 DEPTH_RASTER_HELP = f"""
 <li><b>Depth raster</b> (DEPTH_RASTER, optional, NODES=1): a DEM (CUDEM, GEBCO, a lidar survey) for
 the depths where the soundings do not reach; DEPTH_RASTER_CONVENTION 0 = depths, 1 = elevations
-(default). Where neither reaches, a node at the shore takes the shore level (depth 0) and one
-between the soundings and the shore the linear interpolation between them. OUTPUT_NODES gives
+(default). Without WATER or LAND, its land (where its bed is at or above 0 m, bounded by the
+0 m contour of the surface bilinear between its cell centres, as <i>Generate mesh from bathymetry
+raster</i> draws it; its cells without data are not land) is the LAND, and the log says so
+(DEPTH_RASTER_LAND, advanced, false: the depths only). Where neither reaches, a node at the shore
+takes the shore level (depth 0) and one between the soundings and the shore the linear
+interpolation between them. OUTPUT_NODES gives
 each node's depth_source and data_distance; the log warns about nodes more than
 {FAR_ELEMENTS:g} elements from any data.</li>
 """
@@ -66,6 +71,7 @@ class ShorelineParameterNames:
     REACH = "REACH"
     DEPTH_RASTER = "DEPTH_RASTER"
     DEPTH_RASTER_CONVENTION = "DEPTH_RASTER_CONVENTION"
+    DEPTH_RASTER_LAND = "DEPTH_RASTER_LAND"
     BREAKLINES = "BREAKLINES"
 
 
@@ -89,6 +95,9 @@ def add_shoreline_parameters(alg, breaklines: bool = True, model_area: bool = Fa
         advanced.append(QgsProcessingParameterEnum(
             alg.DEPTH_RASTER_CONVENTION, alg.tr("Values of the depth raster"),
             [label for _, label in DEPTH_RASTER_OPTIONS], defaultValue=1))
+        advanced.append(QgsProcessingParameterBoolean(
+            alg.DEPTH_RASTER_LAND, alg.tr("Without WATER or LAND, the depth raster's land (above 0 m) is the LAND"),
+            defaultValue=True))
     for parameter in advanced:
         parameter.setFlags(parameter.flags() | compat.PARAMETER_ADVANCED)
         alg.addParameter(parameter)

@@ -74,18 +74,22 @@ def raster_target_crs(layer, requested: QgsCoordinateReferenceSystem, feedback) 
 DEPTH_RASTER_MARGIN = 0.25  # of the span of the points (or EXTENT): the DEM read round them, for the model area
 
 
-def read_depth_raster(alg, parameters, context, target: QgsCoordinateReferenceSystem, areas, feedback):
-    """The ``sample(points) -> depth`` of ``alg``'s optional DEPTH_RASTER (points in ``target``,
-    depth positive down, NaN where the raster has no data), or None. Only its cells round the
-    ``areas`` are read: ``(k, 2+)`` arrays of points in ``target`` (the soundings) or shapely
-    geometries (the EXTENT, a boundary polygon), None where absent."""
+def read_depth_raster(alg, parameters, context, target: QgsCoordinateReferenceSystem, areas, shoreline, feedback):
+    """``(sample, shoreline)``: the ``sample(points) -> depth`` of ``alg``'s optional DEPTH_RASTER
+    (points in ``target``, depth positive down, NaN where the raster has no data), or None; and
+    the ``shoreline`` given, or where it has no WATER or LAND (and DEPTH_RASTER_LAND is on) the
+    raster's land as its LAND. Only its cells round the ``areas`` are read: ``(k, 2+)`` arrays of
+    points in ``target`` (the soundings) or shapely geometries (the EXTENT, a boundary polygon),
+    None where absent."""
     from qgis.core import QgsCoordinateTransform, QgsRectangle
 
-    from ...core.raster import Grid
+    from ...core.raster import Grid, raster_land
+    from ...core.shoreline import Shoreline
+    from ...core.units import area_text
     from .crs import crs_for_core
 
     if not parameters.get(alg.DEPTH_RASTER):
-        return None
+        return None, shoreline
     layer = alg.parameterAsRasterLayer(parameters, alg.DEPTH_RASTER, context)
     if layer is not None and not layer.crs().isValid():
         raise QgsProcessingException("the DEPTH_RASTER has no CRS; set the CRS its cells are in, in the layer's "
@@ -107,4 +111,19 @@ def read_depth_raster(alg, parameters, context, target: QgsCoordinateReferenceSy
         raise QgsProcessingException(f"DEPTH_RASTER: {error}") from None
     feedback.pushInfo(f"DEPTH_RASTER: {int(np.isfinite(values).sum()):,} cells with data, as "
                       f"{'depths' if is_depth else 'elevations'}")
-    return grid.depth_sampler(crs_for_core(target), is_depth)
+    sample = grid.depth_sampler(crs_for_core(target), is_depth)
+    if (shoreline is not None and shoreline.has_shore) or not alg.parameterAsBool(parameters, alg.DEPTH_RASTER_LAND,
+                                                                                   context):
+        return sample, shoreline
+    land = raster_land(grid, is_depth, crs_for_core(target))
+    if land is None:
+        feedback.pushInfo("DEPTH_RASTER: no land (no cell at or above 0 m): it gives the depths only")
+        return sample, shoreline
+    parts = list(getattr(land, "geoms", [land]))
+    feedback.pushInfo(f"DEPTH_RASTER: its land, bounded by its 0 m contour ({len(parts):,} parts, "
+                      f"{area_text(float(land.area))}), is the LAND, as no WATER or LAND is given "
+                      "(DEPTH_RASTER_LAND=false: the depths only)")
+    try:
+        return sample, Shoreline(land=land, extent=shoreline.extent if shoreline is not None else None)
+    except ValueError as error:
+        raise QgsProcessingException(f"DEPTH_RASTER: {error}") from None

@@ -20,7 +20,7 @@ from automesh.core.remesh import gmsh_version
 
 from ..adh_rules import check_bc
 from ..conftest import memory_points
-from .helpers import layer_of, run
+from .helpers import LogRecorder, layer_of, run
 
 needs_gmsh = pytest.mark.skipif(gmsh_version()[0] is None, reason=f"Gmsh cannot run here ({gmsh_version()[1]})")
 needs_cdt = pytest.mark.skipif(pythoncdt_version() is None, reason="PythonCDT is not installed (tools/setup.sh does)")
@@ -81,10 +81,43 @@ def test_rastermesh_meshes_the_wet_cells_with_valid_outputs_and_adh_files(autome
     feature = next(boundary.getFeatures())
     assert feature["holes"] == 1  # the island
     wet = (bay() > 0).sum()
-    assert abs(feature.geometry().area() - wet * 100.0) < 1e-3
+    # The level's contour lies between the last wet centre and the first dry one: within half a
+    # cell of the staircase of the wet cells on every shore, and not on it.
+    staircase = wet * 100.0
+    assert 1.0 < abs(feature.geometry().area() - staircase) < 0.5 * 10.0 * feature["perimeter"]
     assert QgsMeshLayer(str(target), "bay", "mdal").isValid()
     hot = target.with_suffix(".hot").read_text().splitlines()
     assert f"ND {written.nodes.shape[0]}" in hot  # an initial depth for every node
+    nodes = layer_of(result, "OUTPUT_NODES", context)
+    sources = {f["depth_source"] for f in nodes.getFeatures()}
+    assert sources == {"shore", "raster"}
+    cells, context = run("automesh:rastermesh", {"INPUT": tiff, "DEPTH_CONVENTION": 0, "SHORE": 1,
+                                                 "OUTPUT_BOUNDARY": "memory:", "OUTPUT_MESH": "memory:"})
+    exact = next(layer_of(cells, "OUTPUT_BOUNDARY", context).getFeatures())
+    assert abs(exact.geometry().area() - staircase) < 1e-3
+
+
+def test_rastermesh_keeps_the_islands_and_water_bodies_asked_for(automesh_provider, tmp_path):
+    depth = bay()
+    depth[20:22, 20:22] = -1.0  # a 4-cell island
+    depth[2:8, 2:8] = 2.0  # a pond of 36 cells on land
+    tiff = write_tiff(tmp_path / "ponds.tif", depth)
+    feedback = LogRecorder()
+    result, context = run("automesh:rastermesh", {"INPUT": tiff, "DEPTH_CONVENTION": 0, "MIN_AREA": 40, "MIN_ISLAND": 5,
+                                                  "OUTPUT_BOUNDARY": "memory:", "OUTPUT_DROPPED": "memory:",
+                                                  "OUTPUT_MESH": "memory:"},
+                          feedback=feedback)
+    parts = list(layer_of(result, "OUTPUT_BOUNDARY", context).getFeatures())
+    assert len(parts) == 1 and parts[0]["holes"] == 1  # the pond left out, the 4-cell island meshed over
+    dropped = list(layer_of(result, "OUTPUT_DROPPED", context).getFeatures())
+    assert len(dropped) == 36 and {f["reason"] for f in dropped} == {"in a water body smaller than MIN_AREA cells"}
+    text = "\n".join(feedback.infos)
+    assert "1 water body meshed, 1 island open in it" in text and "(MIN_ISLAND)" in text and "(MIN_AREA)" in text
+    largest, context = run("automesh:rastermesh", {"INPUT": tiff, "DEPTH_CONVENTION": 0, "KEEP": 1,
+                                                   "OUTPUT_BOUNDARY": "memory:", "OUTPUT_DROPPED": "memory:",
+                                                   "OUTPUT_MESH": "memory:"})
+    assert len(list(layer_of(largest, "OUTPUT_BOUNDARY", context).getFeatures())) == 1
+    assert layer_of(largest, "OUTPUT_DROPPED", context).featureCount() == 36
 
 
 def test_rastermesh_in_degrees_is_meshed_in_utm(automesh_provider, tmp_path):
@@ -217,6 +250,11 @@ def chart_layers(tmp_path):
     return case, xyz, land, write_tiff(tmp_path / "dem.tif", dem, x0=X0, y0=Y0 + 8000.0, cell=100.0)
 
 
+def mesh_area(layer):
+    """The union of a mesh layer's elements, as shapely."""
+    return shapely.union_all([shapely.force_2d(shapely.from_wkb(bytes(f.geometry().asWkb()))) for f in layer.getFeatures()])
+
+
 def shapely_wkt(geometry):
     return shapely.to_wkt(geometry, rounding_precision=-1)
 
@@ -253,3 +291,40 @@ def test_a_depth_raster_with_the_soundings_as_nodes_is_said_to_be_unused(automes
     run("automesh:generatemesh", {"INPUT": memory_points(xyz), "LAND": land, "DEPTH_RASTER": dem,
                                   "OUTPUT_MESH": "memory:"}, feedback=log)
     assert any("DEPTH_RASTER is read with NODES=1 only" in line for line in log.infos)
+
+
+@needs_gmsh
+def test_a_topobathy_depth_raster_gives_the_shore_when_no_shoreline_is_given(automesh_provider, tmp_path):
+    import charts
+
+    case = charts.chart()
+    xyz = case.xyz + [X0, Y0, 0.0]
+    cell = 50.0
+    west, south, east, north = shapely.bounds(case.water)
+    r, c = np.mgrid[0:int((north - south) / cell) + 20, 0:int((east - west) / cell) + 20]
+    x, y = west - 10 * cell + (c + 0.5) * cell, north + 10 * cell - (r + 0.5) * cell
+    distance = shapely.distance(case.land.boundary, shapely.points(x.ravel(), y.ravel())).reshape(x.shape)
+    on_land = shapely.contains_xy(case.land, x, y)
+    elevation = np.where(on_land, distance, -distance) * 0.01  # a metre per 100 m from the shore
+    dem = write_tiff(tmp_path / "topobathy.tif", elevation, x0=X0 + west - 10 * cell, y0=Y0 + north + 10 * cell,
+                     cell=cell)
+    parameters = {"INPUT": memory_points(xyz), "DEPTH_RASTER": dem, "NODES": 1, "ELEMENT_SIZE": case.element_size,
+                  "OUTPUT_MESH": "memory:", "OUTPUT_NODES": "memory:"}
+    log = LogRecorder()
+    result, context = run("automesh:generatemesh", parameters, feedback=log)
+    assert any("is the LAND, as no WATER or LAND is given" in line for line in log.infos)
+    land = shapely.affinity.translate(case.land, X0, Y0)
+    meshed = mesh_area(layer_of(result, "OUTPUT_MESH", context))
+    assert shapely.area(shapely.intersection(meshed, land)) < 0.002 * meshed.area
+    nodes = list(layer_of(result, "OUTPUT_NODES", context).getFeatures())
+    xy = np.array([[f.geometry().asPoint().x(), f.geometry().asPoint().y()] for f in nodes])
+    # On the DEM's 0 m contour (within a cell of the true shore); where no sounding is near, the
+    # DEM's depth there, about 0.
+    on_shore = shapely.dwithin(land.boundary, shapely.points(xy), cell)
+    from_dem = [abs(nodes[k]["z"]) for k in np.flatnonzero(on_shore) if nodes[k]["depth_source"] == "raster"]
+    assert on_shore.sum() > 50 and len(from_dem) > 10 and max(from_dem) < 0.6
+    depths_only, context = run("automesh:generatemesh", {**parameters, "DEPTH_RASTER_LAND": False})
+    meshed_anyway = mesh_area(layer_of(depths_only, "OUTPUT_MESH", context))
+    # Without it the soundings' outline is all there is: it stops short of the shore.
+    assert meshed.area > 1.05 * meshed_anyway.area
+    assert not any("is the LAND" in line for line in log.infos[len(log.infos):])
