@@ -1,13 +1,16 @@
 """What the user already has: bathymetry rasters, shorelines (WATER, LAND) and breaklines, on
 the real meshes of ../shared/data/real.
 
-    .venv/bin/python bench/bench_user_data.py [--pictures docs/images] [--columns 1500] [--speed 4000]
+    .venv/bin/python bench/bench_user_data.py [--pictures docs/images] [--columns 100,1500] [--speed 4000]
 
 Tables:
   raster      each real mesh rasterised (its bed linear on its triangles, land 5 m above the
-              shoreline outside it); ``rastermesh`` NODES=0 against the polygon of the wet cells
-              (GDAL's Polygonize, an independent tracing): iou, web, islands at least two cells
-              wide left open, elements, seconds; NODES=1 at 8 cells: elements, quality, seconds
+              shoreline outside it) at 100 and 1500 cells across; ``rastermesh`` NODES=0 with the
+              contour and the cells' shore against the mesh's own shore (its TIN's 0) and GDAL's
+              0 m contour of the raster: iou, islands and water bodies of GDAL's open and meshed,
+              elements, seconds; NODES=1 at 8 cells: elements, quality, seconds
+  estuary     a known smooth shoreline rasterised at 5-50 cells across its channel: iou of both
+              shores, and NODES=1's ring vertex spacing
   shoreline   the human mesh's outline as WATER, and its complement as LAND, on its own nodes
               (NODES=0, adaptive): iou and web against the human mesh, beside no shoreline
   breaklines  lines across each real mesh (its long axis and diagonals): share of their length
@@ -32,6 +35,7 @@ ROOT = HERE.parent
 sys.path.insert(0, str(HERE))
 sys.path.insert(0, str(ROOT / "tools"))
 
+import charts  # noqa: E402
 import realdata  # noqa: E402
 from bench_fidelity import domain_of, picture, score  # noqa: E402
 from machine import machine_line  # noqa: E402
@@ -41,23 +45,6 @@ from automesh.core import generate_mesh  # noqa: E402
 from automesh.core.raster import Grid, raster_mesh  # noqa: E402
 from automesh.core.remesh import QualityOptions, quality_mesh  # noqa: E402
 from automesh.core.shoreline import Shoreline  # noqa: E402
-
-
-def wet_cells_polygon(values: np.ndarray, x0: float, y0: float, cell: float):
-    """The wet cells (depth > 0) as polygons, traced by GDAL's Polygonize (4-connected)."""
-    from osgeo import gdal, ogr
-
-    rows, cols = values.shape
-    raster = gdal.GetDriverByName("MEM").Create("", cols, rows, 1, gdal.GDT_Byte)
-    raster.SetGeoTransform((x0, cell, 0.0, y0, 0.0, -cell))
-    band = raster.GetRasterBand(1)
-    band.WriteArray((values > 0).astype(np.uint8))
-    vector = ogr.GetDriverByName("Memory").CreateDataSource("")
-    layer = vector.CreateLayer("wet")
-    layer.CreateField(ogr.FieldDefn("wet", ogr.OFTInteger))
-    gdal.Polygonize(band, band, layer, 0)
-    polygons = [shapely.from_wkb(bytes(f.GetGeometryRef().ExportToWkb())) for f in layer if f.GetField(0) == 1]
-    return shapely.union_all(polygons)
 
 
 def wide_islands(truth, cell: float) -> list:
@@ -72,30 +59,88 @@ def peak_mb() -> float:
     return max(own, child) / 1024.0
 
 
-def raster_table(out, columns: int, pictures) -> None:
-    out(f"Rasters made from the real meshes ({columns} cells across)\n")
-    out("| case | cells | wet | NODES=0: iou | web | wide islands open | elements | s | NODES=1 (8 cells): "
-          "elements | min angle | s |")
-    out("|---|---|---|---|---|---|---|---|---|---|---|")
+def iou(a, b) -> float:
+    return float(shapely.area(shapely.intersection(a, b)) / shapely.area(shapely.union(a, b)))
+
+
+def parts_and_holes(polygon, least: float):
+    """``(parts, holes)``: the parts and holes of ``polygon`` of at least ``least`` in area."""
+    parts = [p for p in shapely.get_parts(polygon) if p.area >= least]
+    holes = [shapely.Polygon(r) for p in shapely.get_parts(polygon) for r in p.interiors]
+    return parts, [h for h in holes if h.area >= least]
+
+
+def raster_table(out, columns_list, pictures) -> None:
+    out("Rasters made from the real meshes (the bed linear on the human mesh's triangles at each cell centre, land "
+        "5 m up outside it), meshed with the two SHOREs. The truth is the mesh's own shore, where its TIN crosses 0 "
+        "(`realdata.tin_water`; compared inside the mesh's outline, beyond which the raster's land is made up), "
+        "and GDAL's 0 m contour of the raster (`ContourGenerateEx`, an independent implementation of the same "
+        "surface); islands and water bodies are GDAL's of at least 4 cells (the "
+        "MIN_ISLAND and MIN_AREA defaults), open or meshed in the contour's NODES=0 mesh\n")
+    out("| case | cells across | cell m | TIN shore: contour iou | cells iou | GDAL contour: contour iou | cells iou | "
+        "islands open | water bodies | NODES=0 elements | s | NODES=1: element (cells) | elements | >= 25 deg | s |")
+    out("|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|")
     for label, xyz, triangles in realdata.human_meshes():
-        values, (x0, y0, cell) = realdata.rasterised(xyz, triangles, columns)
-        truth = wet_cells_polygon(values, x0, y0, cell)
+        shore = realdata.tin_water(xyz, triangles)
+        outline = domain_of(xyz[:, :2], triangles)  # beyond it the raster's land is made up: not compared
+        for columns in columns_list:
+            values, (x0, y0, cell) = realdata.rasterised(xyz, triangles, columns)
+            theirs = realdata.gdal_level_water(-values, x0, y0, cell)
+            grid = Grid(values=values, x0=x0, y0=y0, dx=cell, dy=cell, crs=None)
+            started = time.perf_counter()
+            mesh = raster_mesh(grid)
+            seconds = time.perf_counter() - started
+            cells = raster_mesh(grid, shore="cells")
+            domain = domain_of(mesh.nodes[:, :2], mesh.triangles)
+            domains = (domain, domain_of(cells.nodes[:, :2], cells.triangles))
+            ious = [iou(shapely.intersection(each, outline), shore) for each in domains]
+            ious += [iou(each, theirs) for each in domains]
+            parts, holes = parts_and_holes(theirs, 4 * cell * cell)
+            opened = sum(not domain.covers(h.representative_point()) for h in holes)
+            meshed = sum(domain.covers(p.representative_point()) for p in parts)
+            element = 8 if columns > 200 else 2  # cells: coarse cells leave narrow water a few cells wide
+            started = time.perf_counter()
+            quality = raster_mesh(grid, quality=QualityOptions(element_size=element * cell))
+            q_seconds = time.perf_counter() - started
+            out(f"| {label} | {columns} | {cell:.0f} | {ious[0]:.5f} | {ious[1]:.5f} | {ious[2]:.5f} | {ious[3]:.5f} | "
+                f"{opened}/{len(holes)} | {meshed}/{len(parts)} | {mesh.triangles.shape[0]:,} | {seconds:.1f} | "
+                f"{element} | {quality.triangles.shape[0]:,} | {angle_share(quality)} | {q_seconds:.1f} |")
+            if pictures and columns == columns_list[0]:
+                picture(pictures / f"raster_{label.split()[0].lower()}.png",
+                        f"{label}, raster of {cell:.0f} m cells, its 0 m contour", mesh.nodes[:, :2], mesh.triangles,
+                        shore, domain, what="rastermesh NODES=0")
+
+
+def estuary_table(out, pictures=None) -> None:
+    out("A known smooth shoreline (`charts.estuary`: a sinuous channel 1 km wide into a round bay with a round "
+        "island), its bed a metre per metre from the shore, rasterised at coarse cells; iou of the mesh against the "
+        "true shoreline; NODES=1 at a fifth of the channel's width: the ring vertices on the shore, their spacing "
+        "over the element size\n")
+    out("| cells across the channel | cell m | contour iou | cells iou | NODES=1: contour iou | ring spacing median "
+        "| min | cells: ring spacing median | min |")
+    out("|---|---|---|---|---|---|---|---|---|")
+    water = charts.estuary(1000.0)
+    element = 200.0
+    for across in (5, 10, 20, 50):
+        cell = 1000.0 / across
+        values, x0, y0 = charts.elevation_raster(water, cell)
         grid = Grid(values=values, x0=x0, y0=y0, dx=cell, dy=cell, crs=None)
-        started = time.perf_counter()
-        mesh = raster_mesh(grid)
-        seconds = time.perf_counter() - started
-        metrics, domain = score(mesh.nodes[:, :2], mesh.triangles, truth)
-        islands = wide_islands(truth, cell)
-        opened = sum(shapely.area(shapely.intersection(h, domain)) < 0.5 * h.area for h in islands)
-        started = time.perf_counter()
-        quality = raster_mesh(grid, quality=QualityOptions(element_size=8 * cell))
-        q_seconds = time.perf_counter() - started
-        out(f"| {label} | {values.size:,} | {int((values > 0).sum()):,} | {metrics['iou']:.5f} | {metrics['web']:.5f} "
-              f"| {opened}/{len(islands)} | {mesh.triangles.shape[0]:,} | {seconds:.1f} | "
-              f"{quality.triangles.shape[0]:,} | {quality.quality['min_angle'].min():.1f} | {q_seconds:.1f} |")
-        if pictures:
-            picture(pictures / f"raster_{label.split()[0].lower()}.png", f"{label}, raster of {cell:.0f} m cells",
-                    mesh.nodes[:, :2], mesh.triangles, truth, domain, what="rastermesh NODES=0")
+        row = [str(across), f"{cell:.0f}"]
+        for shore in ("contour", "cells"):
+            mesh = raster_mesh(grid, z_is_depth=False, shore=shore)
+            row.append(f"{score(mesh.nodes[:, :2], mesh.triangles, water)[0]['iou']:.5f}")
+        for shore in ("contour", "cells"):
+            quality = raster_mesh(grid, z_is_depth=False, shore=shore, quality=QualityOptions(element_size=element))
+            if shore == "contour":
+                row.append(f"{score(quality.nodes[:, :2], quality.triangles, water)[0]['iou']:.5f}")
+            gaps = np.concatenate([np.hypot(*np.diff(quality.nodes[np.append(r, r[0]), :2], axis=0).T)
+                                   for r in quality.rings]) / element
+            row += [f"{np.median(gaps):.2f}", f"{gaps.min():.2f}"]
+            if pictures and across == 10:
+                picture(pictures / f"raster_estuary_{shore}.png", f"A known shoreline, {cell:.0f} m cells",
+                        quality.nodes[:, :2], quality.triangles, water,
+                        domain_of(quality.nodes[:, :2], quality.triangles), what=f"NODES=1, SHORE={shore}")
+        out("| " + " | ".join(row) + " |")
 
 
 def shoreline_table(out) -> None:
@@ -205,6 +250,10 @@ def breakline_table(out, pictures=None) -> None:
                                ("NODES=1, the lines embedded", quality)], lines)
 
 
+def angle_share(mesh) -> str:
+    return f"{100 * (mesh.quality['min_angle'] >= 25).mean():.2f}%"
+
+
 def speed_table(out, size: int) -> None:
     out(f"A {size} x {size} raster ({size * size / 1e6:.0f}M cells)\n")
     label, xyz, triangles = max(realdata.human_meshes(), key=lambda case: shapely.area(
@@ -213,35 +262,39 @@ def speed_table(out, size: int) -> None:
     values = values[:size]
     grid = Grid(values=values, x0=x0, y0=y0, dx=cell, dy=cell, crs=None)
     out(f"{label}, {values.shape[0]} x {values.shape[1]} cells of {cell:.1f} m, {int((values > 0).sum()):,} wet\n")
-    out("| mesh | elements | min angle | s | peak MB |")
-    out("|---|---|---|---|---|")
+    out("| mesh | elements | min angle | >= 25 deg | s | peak MB |")
+    out("|---|---|---|---|---|---|")
     for cells in (16, 8):
         started = time.perf_counter()
         mesh = raster_mesh(grid, quality=QualityOptions(element_size=cells * cell))
         seconds = time.perf_counter() - started
         out(f"| NODES=1, element size {cells} cells ({cells * cell:.0f} m) | {mesh.triangles.shape[0]:,} | "
-            f"{mesh.quality['min_angle'].min():.1f} | {seconds:.1f} | {peak_mb():.0f} |")
+            f"{mesh.quality['min_angle'].min():.1f} | {angle_share(mesh)} | {seconds:.1f} | {peak_mb():.0f} |")
     for stride in (2, 1):
         started = time.perf_counter()
         mesh = raster_mesh(grid, stride=stride)
         seconds = time.perf_counter() - started
         out(f"| NODES=0, STRIDE={stride} | {mesh.triangles.shape[0]:,} | {mesh.quality['min_angle'].min():.1f} | "
-            f"{seconds:.1f} | {peak_mb():.0f} |")
+            f"{angle_share(mesh)} | {seconds:.1f} | {peak_mb():.0f} |")
 
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--pictures", type=Path, help="folder for the raster pictures")
-    parser.add_argument("--columns", type=int, default=1500, help="raster cells across each real mesh")
+    parser.add_argument("--columns", default="100,1500", help="raster cells across each real mesh (a list)")
     parser.add_argument("--speed", type=int, default=0, help="also mesh an N x N raster with NODES=1")
-    parser.add_argument("--tables", default="raster,shoreline,breaklines")
+    parser.add_argument("--tables", default="raster,estuary,shoreline,breaklines")
     add_write_option(parser)
     args = parser.parse_args()
     print(machine_line())
     tables = set(args.tables.split(","))
     if "raster" in tables:
-        with Table("user/raster", write=args.write and args.columns == 1500) as out:
-            raster_table(out, args.columns, args.pictures)
+        columns = [int(c) for c in args.columns.split(",")]
+        with Table("user/raster", write=args.write and columns == [100, 1500]) as out:
+            raster_table(out, columns, args.pictures)
+    if "estuary" in tables:
+        with Table("user/raster-estuary", write=args.write) as out:
+            estuary_table(out, args.pictures)
     if "shoreline" in tables:
         with Table("user/shoreline", write=args.write) as out:
             shoreline_table(out)
