@@ -47,6 +47,11 @@ class SizeField:
     values: np.ndarray
 
     @functools.cached_property
+    def _constant(self):
+        """The one size, where every node has it; else None."""
+        return float(self.values[0]) if self.values.size and (self.values == self.values[0]).all() else None
+
+    @functools.cached_property
     def _locator(self):
         from .depths import Locator
 
@@ -55,6 +60,8 @@ class SizeField:
     def at(self, xy: np.ndarray) -> np.ndarray:
         """``(q,)``: the size at ``xy (q, 2)``; the nearest node's outside the triangles."""
         xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+        if self._constant is not None:  # a constant size (MIN_SIZE = MAX_SIZE): no point to locate
+            return np.full(xy.shape[0], self._constant)
         element, weights = self._locator.locate(xy)
         out = np.empty(xy.shape[0])
         inside = element >= 0

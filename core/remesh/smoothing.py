@@ -52,6 +52,7 @@ def odt_smoothed(xy: np.ndarray, triangles: np.ndarray, node_sizes: np.ndarray, 
     h = node_sizes[triangles].mean(axis=1)
     density = 1.0 / np.maximum(h, 1e-12) ** 4
     free = ~fixed & (np.bincount(triangles.ravel(), minlength=n) > 0)
+    round_node = _incidence(triangles, n)
     for _ in range(rounds):
         corners = current[triangles]
         weight = np.abs(signed_areas(current, triangles)) * density
@@ -62,17 +63,39 @@ def odt_smoothed(xy: np.ndarray, triangles: np.ndarray, node_sizes: np.ndarray, 
         moving = free & (total > 0)
         proposed = current.copy()
         proposed[moving] = target[moving] / total[moving, None]
-        before = triangle_quality(current, triangles)["min_angle"]
+        floor = np.minimum(_min_angles(current, triangles), MIN_ANGLE) - 1e-9
+        checked = np.arange(triangles.shape[0])
         while True:  # take back the moves round any element they spoil, until none is
-            after = triangle_quality(proposed, triangles)["min_angle"]
-            spoiled = (signed_areas(proposed, triangles) <= 0) | (after < np.minimum(before, MIN_ANGLE) - 1e-9)
-            back = np.unique(triangles[spoiled])
+            # Only the elements round the nodes taken back can change: the others were checked.
+            subset = triangles[checked]
+            spoiled = (signed_areas(proposed, subset) <= 0) | (_min_angles(proposed, subset) < floor[checked])
+            back = np.unique(subset[spoiled])
             back = back[(proposed[back] != current[back]).any(axis=1)]
             if back.size == 0:
                 break
             proposed[back] = current[back]
+            checked = round_node(back)
         current = proposed
     return current + origin
+
+
+def _min_angles(xy: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """``(m,)``: the smallest angle of each triangle, degrees (as :func:`..mesh.triangle_quality`)."""
+    return triangle_quality(xy, triangles)["min_angle"]
+
+
+def _incidence(triangles: np.ndarray, n: int):
+    """``round_node(nodes (k,)) -> (t,)``: the distinct triangles that have a corner in ``nodes``."""
+    corners = triangles.ravel()
+    order = np.argsort(corners, kind="stable")
+    starts = np.searchsorted(corners[order], np.arange(n + 1))
+
+    def round_node(nodes: np.ndarray) -> np.ndarray:
+        counts = starts[nodes + 1] - starts[nodes]
+        offset = np.arange(int(counts.sum())) - np.repeat(np.cumsum(counts) - counts, counts)
+        return np.unique(order[np.repeat(starts[nodes], counts) + offset] // 3)
+
+    return round_node
 
 
 __all__ = ["circumcentres", "odt_smoothed"]

@@ -424,3 +424,23 @@ def test_element_size_0_says_what_it_is_and_how_many_nodes_came_of_it(soundings)
     ratio = quality.nodes.shape[0] / mesh.nodes.shape[0]
     assert f"{quality.nodes.shape[0]:,} nodes ({ratio:.2f} times the {mesh.nodes.shape[0]:,} data points)" in count
     assert 0.8 < ratio < 2.0
+
+
+def test_smoothing_a_random_mesh_takes_back_every_move_that_spoils_an_element():
+    from scipy.spatial import Delaunay
+
+    from automesh.core.remesh.smoothing import MIN_ANGLE, odt_smoothed
+    from automesh.core.topology import boundary_rings, orient_counter_clockwise
+
+    xy = np.random.default_rng(4).random((3000, 2)) * 1000.0  # random Delaunay: thin elements everywhere
+    triangles = orient_counter_clockwise(xy, Delaunay(xy).simplices)
+    fixed = np.zeros(xy.shape[0], dtype=bool)
+    for ring in boundary_rings(xy, triangles):
+        fixed[ring] = True
+    moved = odt_smoothed(xy, triangles, np.full(xy.shape[0], 18.0), fixed)
+    before = triangle_quality(xy, triangles)["min_angle"]
+    after = triangle_quality(moved, triangles)["min_angle"]
+    assert (signed_areas(moved, triangles) > 0).all()
+    assert (after >= np.minimum(before, MIN_ANGLE) - 1e-9).all()
+    stayed = (moved == xy).all(axis=1) & ~fixed
+    assert stayed.any() and (~stayed & ~fixed).any(), "moves taken back and moves kept, both"

@@ -40,3 +40,18 @@ def test_two_pieces_and_a_bow_tie_give_simple_rings():
     for ring in rings:
         assert len(set(ring.tolist())) == ring.size, "each ring visits a node once"
     assert sum(len(r) for r in rings) == len(boundary_edges(tris))
+
+
+def test_boundary_edges_are_the_edges_of_one_triangle_only_in_their_direction():
+    from collections import Counter
+
+    from scipy.spatial import Delaunay
+
+    xy = np.random.default_rng(2).random((400, 2))
+    tris = orient_counter_clockwise(xy, Delaunay(xy).simplices)
+    tris = tris[np.random.default_rng(3).random(tris.shape[0]) > 0.2]  # holes: inner boundaries too
+    directed = [(int(t[k]), int(t[(k + 1) % 3])) for t in tris for k in range(3)]
+    count = Counter(tuple(sorted(e)) for e in directed)
+    expected = [e for e in directed if count[tuple(sorted(e))] == 1]
+    found = boundary_edges(tris)
+    assert sorted(map(tuple, found.tolist())) == sorted(expected)
