@@ -50,6 +50,7 @@ bench: setup
 	$(PY) bench/bench_speed.py --method adaptive
 	$(PY) bench/bench_fidelity.py
 	$(PY) bench/bench_user_data.py
+	$(PY) bench/bench_stages.py
 
 screenshots: setup
 	$(PY) tools/desktop.py out/desktop > /dev/null
