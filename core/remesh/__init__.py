@@ -33,9 +33,10 @@ MIN_SIZE_FRACTION = 0.2  # MIN_SIZE 0: a fifth of the element size
 MAX_SIZE_FACTOR = 10.0  # MAX_SIZE 0: ten times the element size
 NODE_AREA = 0.5 * math.sqrt(3.0)  # water per node of a mesh of equilateral triangles of edge 1
 GRADING_RANGE = (0.05, 2.0)
+ENGINES = ("gmsh", "lattice")  # the quality mesh's mesher: Gmsh's Frontal-Delaunay, or lattices on PythonCDT
 CHANNEL_ELEMENTS_RANGE = (0, 20)
 
-__all__ = ["DEPTH_METHODS", "INSTALL_HINT", "SIZE_MODES", "Bed", "QualityOptions", "bed_mesh", "chosen_sizes",
+__all__ = ["DEPTH_METHODS", "ENGINES", "INSTALL_HINT", "SIZE_MODES", "Bed", "QualityOptions", "bed_mesh", "chosen_sizes",
            "data_spacing", "gmsh_version", "quality_mesh", "require_gmsh", "soundings_bed"]
 
 
@@ -55,9 +56,12 @@ class QualityOptions:
     grading: float = 0.25
     channel_elements: int = 3
     depth_method: str = "auto"
+    engine: str = "gmsh"
 
     def check(self) -> None:
         """Raise ``ValueError`` naming the parameter that is out of range."""
+        if self.engine not in ENGINES:
+            raise ValueError(f"unknown mesh engine {self.engine!r}; choose one of {', '.join(ENGINES)}")
         if self.size_mode not in SIZE_MODES:
             raise ValueError(f"unknown size mode {self.size_mode!r}; choose one of {', '.join(SIZE_MODES)}")
         if self.depth_method not in DEPTH_METHODS:
@@ -127,7 +131,8 @@ def quality_mesh(soundings: Mesh, domain=None, options: Optional[QualityOptions]
     depths and is not dropped; the soundings mesh's other drops are carried over."""
     options = options or QualityOptions()
     options.check()
-    require_gmsh()
+    if options.engine == "gmsh":
+        require_gmsh()
     progress = as_progress(progress)
     outline = shapely.force_2d(soundings.boundary if domain is None else domain)
     area = float(shapely.area(outline))  # the data's density is taken over their own outline
@@ -164,7 +169,8 @@ def bed_mesh(bed: Bed, domain, options: QualityOptions, *, crs: Optional[str] = 
     ``shore``: the shoreline's lines, whose nodes take the shore depth where no data reach."""
     progress = as_progress(progress)
     options.check()
-    require_gmsh()
+    if options.engine == "gmsh":
+        require_gmsh()
     domain = shapely.force_2d(domain)
     area = float(shapely.area(domain)) if data_area is None else data_area
     base, min_size, max_size = chosen_sizes(bed.spacing, area, options, bed.count)
@@ -202,10 +208,16 @@ def bed_mesh(bed: Bed, domain, options: QualityOptions, *, crs: Optional[str] = 
         notes.append(line_note)
     for note in notes:
         progress.report(0.15, note)
-    nodes_xy, triangles = mesh_domain(resampled, size, min_size=min_size, max_size=max_size,
-                                      progress=progress.step(0.15, 0.9), lines=lines)
+    if options.engine == "lattice":
+        from .lattice import lattice_mesh
+
+        nodes_xy, triangles = lattice_mesh(resampled, size, lines=lines, progress=progress.step(0.15, 0.9))
+    else:
+        nodes_xy, triangles = mesh_domain(resampled, size, min_size=min_size, max_size=max_size,
+                                          progress=progress.step(0.15, 0.9), lines=lines)
     triangles = orient_counter_clockwise(nodes_xy - nodes_xy.mean(axis=0), triangles)
-    progress.report(0.9, f"Gmsh {gmsh_version()[0]}: {triangles.shape[0]} elements")
+    engine = f"Gmsh {gmsh_version()[0]}" if options.engine == "gmsh" else "lattice engine (PythonCDT)"
+    progress.report(0.9, f"{engine}: {triangles.shape[0]} elements")
     rings = boundary_rings(nodes_xy, triangles)
     nodes_xy = odt_smoothed(nodes_xy, triangles, size.at(nodes_xy), _fixed_nodes(nodes_xy, rings, lines))
     progress.report(0.93, "nodes smoothed towards the size function")

@@ -444,3 +444,50 @@ def test_smoothing_a_random_mesh_takes_back_every_move_that_spoils_an_element():
     assert (after >= np.minimum(before, MIN_ANGLE) - 1e-9).all()
     stayed = (moved == xy).all(axis=1) & ~fixed
     assert stayed.any() and (~stayed & ~fixed).any(), "moves taken back and moves kept, both"
+
+
+@pytest.mark.parametrize("mode", ["constant", "depth"])
+def test_the_lattice_engine_meshes_without_gmsh_as_well_shaped_and_graded(soundings, mode, monkeypatch):
+    # Gmsh absent: the lattice engine needs only PythonCDT.
+    monkeypatch.setattr(gmsh_mesher, "gmsh_version", lambda: (None, "not installed (test)"))
+    xyz, nodes_mesh = soundings
+    options = QualityOptions(element_size=60.0, size_mode=mode, engine="lattice", depth_method="linear")
+    mesh = quality_mesh(nodes_mesh, options=options)
+    xy = mesh.nodes[:, :2]
+    assert (signed_areas(xy - xy.mean(axis=0), mesh.triangles) > 0).all(), "counter-clockwise"
+    polygons = shapely.polygons(xy[mesh.triangles])
+    assert shapely.area(polygons).sum() == pytest.approx(shapely.union_all(polygons).area, rel=1e-9), "no overlaps"
+    shape = rp.shape_report(mesh)
+    assert shape["share_25"] >= 0.99 and shape["under_10"] == 0 and shape["median_angle"] >= 55
+    assert rp.size_report(mesh, 0.25)["graded_pairs"] >= 0.97
+    if mode == "constant":
+        assert abs(rp.size_report(mesh, 0.25)["median_edge"] / 60.0 - 1) < 0.1
+    channels = rp.channel_report(mesh, nodes_mesh.boundary, 12.0)
+    assert channels["share_across"] >= 0.95
+    fit = rp.fit_report(mesh, nodes_mesh.boundary)
+    assert fit["fit_max_elements"] <= 0.5 and fit["area_outside"] < 0.01
+    assert len(mesh.rings) == 2
+    error = np.abs(mesh.nodes[:, 2] - linear_bed(xy))
+    assert np.median(error) < 1e-6
+    again = quality_mesh(nodes_mesh, options=options)
+    assert np.array_equal(again.nodes, mesh.nodes) and np.array_equal(again.triangles, mesh.triangles)
+
+
+def test_the_lattice_engine_follows_breaklines_and_is_cancelled_between_rounds(soundings):
+    _, nodes_mesh = soundings
+    line = np.array([[300.0, 300.0], [1700.0, 500.0]]) + ORIGIN
+    mesh = quality_mesh(nodes_mesh, options=QualityOptions(element_size=60.0, engine="lattice"), breaklines=[line])
+    edges = {tuple(sorted(e)) for t in mesh.triangles.tolist() for e in ((t[0], t[1]), (t[1], t[2]), (t[2], t[0]))}
+    on = np.flatnonzero(shapely.dwithin(shapely.LineString(line), shapely.points(mesh.nodes[:, :2]), 1e-6))
+    along = on[np.argsort(mesh.nodes[on, 0])]
+    assert along.size > 10 and all(tuple(sorted(p)) in edges for p in zip(along[:-1], along[1:]))
+    calls = []
+
+    def cancel_in_the_mesher(fraction, message):
+        calls.append(message)
+        if message and message.startswith("lattice engine:"):
+            raise Cancelled()
+
+    with pytest.raises(Cancelled):
+        quality_mesh(nodes_mesh, options=QualityOptions(element_size=60.0, engine="lattice"),
+                     progress=Progress(cancel_in_the_mesher))

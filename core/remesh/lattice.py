@@ -1,0 +1,234 @@
+"""A quality mesh without Gmsh: triangular lattices at the sizes the size function asks, joined
+and smoothed (the "lattice" engine, beside Gmsh's).
+
+The sizes from the smallest to the largest are cut into levels a factor STEP apart; each level's
+lattice (equilateral, its spacing the level's size, aligned to the origin so that pieces of it
+agree) fills the water where the size asked lies between its spacing and the next level's, and keeps out of the rings and
+lines (EDGE_CLEARANCE of the size) and of the finer levels' points (SEAM_CLEARANCE). Inside a
+level the elements are equilateral; at the seams between levels and at the shore a few rounds of
+constrained Delaunay triangulation (PythonCDT) and one ODT move each set the nodes right. The
+rings and lines, resampled at the size already, are the constrained edges.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Optional, Sequence, Tuple
+
+import numpy as np
+import shapely
+from scipy.spatial import cKDTree
+
+from ..progress import Progress, as_progress
+from .sizing import SizeField
+
+STEP = 1.15  # size ratio between neighbouring lattice levels (under the grading asked)
+EDGE_CLEARANCE = 0.6  # of the local size: no lattice point nearer the rings or lines
+SEAM_CLEARANCE = 0.7  # of the local size: no point nearer a finer level's point
+ROUNDS = 3  # triangulations; an ODT move between each two
+SETTLED_ANGLE = 55.0  # degrees: an element whose smallest angle is at least this needs no move
+
+
+def lattice_mesh(domain, size: SizeField, *, lines: Sequence[np.ndarray] = (),
+                 progress: Optional[Progress] = None) -> Tuple[np.ndarray, np.ndarray]:
+    """``(nodes (N, 2), triangles (M, 3))``: the lattice engine's mesh of ``domain`` (a shapely
+    (Multi)Polygon whose rings are resampled at the element size: they become the boundary
+    nodes, one element edge per segment), sized by ``size``; ``lines`` ``(k, 2+)`` polylines
+    inside it (vertices at the element size) are chains of element edges. Counter-clockwise."""
+    from ..engine import constrained_delaunay
+
+    progress = as_progress(progress)
+    fixed_xy, edges = _constraints(domain, lines)
+    progress.report(0.05, f"lattice engine: {fixed_xy.shape[0]:,} ring and line nodes")
+    inner = _lattice_points(domain, size, fixed_xy, edges, progress.step(0.05, 0.4))
+    progress.report(0.4, f"lattice engine: {inner.shape[0]:,} lattice nodes")
+    centre = 0.5 * (fixed_xy.min(axis=0) + fixed_xy.max(axis=0))
+    points = np.vstack([fixed_xy, inner]) - centre
+    for round_number in range(ROUNDS):
+        triangles, _, vertices = constrained_delaunay(points, edges, inside_rings=True, what="the rings and lines")
+        progress.report(0.4 + 0.6 * (round_number + 1) / ROUNDS)
+        if round_number == ROUNDS - 1:
+            break
+        fixed = np.zeros(vertices.shape[0], dtype=bool)
+        fixed[:fixed_xy.shape[0]] = True
+        fixed[points.shape[0]:] = True  # points the triangulation added on a constraint
+        moved = _smoothed_where_needed(vertices, triangles, size, centre, fixed)
+        used = np.zeros(vertices.shape[0], dtype=bool)
+        used[triangles.ravel()] = True
+        used[:fixed_xy.shape[0]] = True
+        points = moved[used]  # the constraints' indices are unchanged: they come first
+    nodes = vertices + centre
+    used = np.zeros(nodes.shape[0], dtype=bool)
+    used[triangles.ravel()] = True
+    renumber = np.cumsum(used) - 1
+    return nodes[used], renumber[triangles]
+
+
+def _smoothed_where_needed(xy: np.ndarray, triangles: np.ndarray, size: SizeField, centre: np.ndarray,
+                           fixed: np.ndarray) -> np.ndarray:
+    """``xy`` after one ODT move of the nodes of the elements that are not equilateral yet (the
+    seams and the shore) and of their neighbours; a lattice's inside is left as it is."""
+    from ..mesh import triangle_quality
+    from .smoothing import odt_smoothed
+
+    rough = triangle_quality(xy, triangles)["min_angle"] < SETTLED_ANGLE
+    active = np.zeros(xy.shape[0], dtype=bool)
+    active[triangles[rough].ravel()] = True
+    near = active[triangles].any(axis=1)  # the elements round them
+    local = np.flatnonzero(near)
+    nodes = np.unique(triangles[local])
+    index = np.full(xy.shape[0], -1, dtype=np.int64)
+    index[nodes] = np.arange(nodes.size)
+    moved = xy.copy()
+    if nodes.size:
+        held = fixed[nodes] | ~active[nodes]
+        moved[nodes] = odt_smoothed(xy[nodes], index[triangles[local]], size.at(xy[nodes] + centre), held, rounds=1)
+    return moved
+
+
+def ring_segments(domain) -> Tuple[np.ndarray, np.ndarray]:
+    """``(points (p, 2), edges (p, 2))``: the vertices of every ring of ``domain`` and its
+    segments as index pairs."""
+    pieces, segments, offset = [], [], 0
+    for part in shapely.get_parts(domain):
+        for ring in (part.exterior, *part.interiors):
+            coords = np.asarray(ring.coords)[:-1, :2]
+            k = coords.shape[0]
+            pieces.append(coords)
+            segments.append(offset + np.column_stack([np.arange(k), (np.arange(k) + 1) % k]))
+            offset += k
+    return np.concatenate(pieces), np.concatenate(segments)
+
+
+def _constraints(domain, lines: Sequence[np.ndarray]) -> Tuple[np.ndarray, np.ndarray]:
+    """``(points (p, 2), edges (e, 2))``: the rings' and lines' vertices (each once) and their
+    segments as index pairs."""
+    ring_points, ring_edges = ring_segments(domain)
+    pieces, segments, offset = [ring_points], [ring_edges], ring_points.shape[0]
+    for line in lines:
+        coords = np.asarray(line)[:, :2]
+        k = coords.shape[0]
+        pieces.append(coords)
+        segments.append(offset + np.column_stack([np.arange(k - 1), np.arange(1, k)]))
+        offset += k
+    points = np.concatenate(pieces)
+    edges = np.concatenate(segments)
+    unique, first, inverse = np.unique(points, axis=0, return_index=True, return_inverse=True)
+    order = np.argsort(first)  # each point once, in the order first given (a line ends on a ring vertex)
+    rank = np.empty(order.size, dtype=np.int64)
+    rank[order] = np.arange(order.size)
+    edges = rank[inverse.ravel()][edges]
+    edges = edges[edges[:, 0] != edges[:, 1]]
+    return unique[order], edges
+
+
+def _lattice_points(domain, size: SizeField, fixed_xy: np.ndarray, edges: np.ndarray, progress: Progress) -> np.ndarray:
+    """``(q, 2)``: the lattice nodes inside ``domain``, level by level from the finest."""
+    low, high = float(size.values.min()), float(size.values.max())
+    count = max(int(math.ceil(math.log(high / low) / math.log(STEP) - 1e-9)) + 1, 1) if high > low else 1
+    # Anchored at the largest size: a constant size (most of a mesh of constant size mode) is a
+    # level's spacing exactly.
+    levels = high / STEP ** np.arange(count)[::-1]
+    segments = fixed_xy[edges]
+    dense = _densified(segments, 0.25 * low)
+    boundary_tree = cKDTree(dense)
+    shapely.prepare(domain)
+    kept = []
+    kept_tree = None
+    for number, spacing in enumerate(levels):
+        progress.report(number / len(levels))
+        # A level's spacing is never more than the size asked there (up to STEP finer).
+        lower = 0.0 if number == 0 else spacing
+        upper = math.inf if number == len(levels) - 1 else spacing * STEP
+        candidates, h = _level_candidates(size, spacing, lower, upper)
+        if candidates.shape[0] == 0:
+            continue
+        inside = shapely.contains_xy(domain, candidates[:, 0], candidates[:, 1])
+        candidates, h = candidates[inside], h[inside]
+        reach = float(h.max()) if h.size else 0.0
+        clear = boundary_tree.query(candidates, k=1, distance_upper_bound=EDGE_CLEARANCE * reach,
+                                    workers=-1)[0] > EDGE_CLEARANCE * h
+        candidates, h = candidates[clear], h[clear]
+        if kept_tree is not None and candidates.shape[0]:
+            # Sizes grow from level to level, so only the finer level just made meets this one.
+            clear = kept_tree.query(candidates, k=1, distance_upper_bound=SEAM_CLEARANCE * reach,
+                                    workers=-1)[0] > SEAM_CLEARANCE * h
+            candidates = candidates[clear]
+        if candidates.shape[0]:
+            kept.append(candidates)
+            kept_tree = cKDTree(candidates)
+    return np.concatenate(kept) if kept else np.zeros((0, 2))
+
+
+def _level_candidates(size: SizeField, spacing: float, lower: float, upper: float) -> Tuple[np.ndarray, np.ndarray]:
+    """``(points (c, 2), sizes (c,))``: the nodes of the lattice of ``spacing`` (rows ``spacing *
+    sqrt(3) / 2`` apart, every other one shifted half a spacing) where the size function (linear
+    in each background triangle) lies in ``[lower, upper)``, each once, with the size there.
+    Found row by row in each background triangle: the stretch of the row inside it where the
+    size is in the band, so no node outside the band is ever made."""
+    values = size.values[size.triangles]
+    reach = (values.max(axis=1) >= lower) & (values.min(axis=1) < upper)
+    if not reach.any():
+        return np.zeros((0, 2)), np.zeros(0)
+    corners = size.points[size.triangles[reach]]  # (t, 3, 2)
+    values = values[reach]
+    # The plane of the sizes over each triangle: value = base + slope_x * x + slope_y * y.
+    e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
+    d1, d2 = values[:, 1] - values[:, 0], values[:, 2] - values[:, 0]
+    det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        slope_x = np.where(det != 0, (d1 * e2[:, 1] - d2 * e1[:, 1]) / det, 0.0)
+        slope_y = np.where(det != 0, (d2 * e1[:, 0] - d1 * e2[:, 0]) / det, 0.0)
+    base = values[:, 0] - slope_x * corners[:, 0, 0] - slope_y * corners[:, 0, 1]
+    row_step = spacing * math.sqrt(3.0) / 2.0
+    south, north = corners[:, :, 1].min(axis=1), corners[:, :, 1].max(axis=1)
+    first, last = np.ceil(south / row_step).astype(np.int64), np.floor(north / row_step).astype(np.int64)
+    rows_per = np.maximum(last - first + 1, 0)
+    tri = np.repeat(np.arange(rows_per.size), rows_per)
+    row = first[tri] + np.arange(int(rows_per.sum())) - np.repeat(np.cumsum(rows_per) - rows_per, rows_per)
+    y = row * row_step
+    # The row's stretch inside the triangle: between its crossings of the triangle's edges.
+    left, right = np.full(y.size, np.inf), np.full(y.size, -np.inf)
+    for i, j in ((0, 1), (1, 2), (2, 0)):
+        a, b = corners[tri, i], corners[tri, j]
+        low_y, high_y = np.minimum(a[:, 1], b[:, 1]), np.maximum(a[:, 1], b[:, 1])
+        crosses = (y >= low_y) & (y <= high_y) & (high_y > low_y)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            x = a[:, 0] + (y - a[:, 1]) / (b[:, 1] - a[:, 1]) * (b[:, 0] - a[:, 0])
+        left = np.where(crosses, np.minimum(left, x), left)
+        right = np.where(crosses, np.maximum(right, x), right)
+    # And where the size along it is in the band.
+    along = base[tri] + slope_y[tri] * y  # the size at x = 0 on this row
+    sx = slope_x[tri]
+    with np.errstate(divide="ignore", invalid="ignore"):
+        at_lower, at_upper = (lower - along) / sx, (upper - along) / sx
+    flat = sx == 0
+    band_left = np.where(flat, np.where((along >= lower) & (along < upper), -np.inf, np.inf),
+                         np.minimum(at_lower, at_upper))
+    band_right = np.where(flat, np.where((along >= lower) & (along < upper), np.inf, -np.inf),
+                          np.maximum(at_lower, at_upper))
+    left, right = np.maximum(left, band_left), np.minimum(right, band_right)
+    shift = 0.5 * (row % 2)
+    c0 = np.ceil(left / spacing - shift).astype(np.int64)
+    c1 = np.floor(right / spacing - shift).astype(np.int64)
+    cols_per = np.where(np.isfinite(left) & np.isfinite(right), np.maximum(c1 - c0 + 1, 0), 0)
+    owner = np.repeat(np.arange(cols_per.size), cols_per)
+    col = c0[owner] + np.arange(int(cols_per.sum())) - np.repeat(np.cumsum(cols_per) - cols_per, cols_per)
+    row = row[owner]
+    if row.size == 0:
+        return np.zeros((0, 2)), np.zeros(0)
+    key = (row - row.min()) * (int(col.max() - col.min()) + 1) + (col - col.min())
+    _, once = np.unique(key, return_index=True)  # a node on an edge two triangles share
+    owner, row, col = owner[once], row[once], col[once]
+    x, y = (col + 0.5 * (row % 2)) * spacing, row * row_step
+    sizes = base[tri[owner]] + slope_x[tri[owner]] * x + slope_y[tri[owner]] * y
+    return np.column_stack([x, y]), sizes
+
+
+def _densified(segments: np.ndarray, spacing: float) -> np.ndarray:
+    """``(d, 2)``: points along ``segments (e, 2, 2)`` at most ``spacing`` apart, ends included."""
+    a, b = segments[:, 0], segments[:, 1]
+    count = np.maximum(np.ceil(np.hypot(*(b - a).T) / spacing).astype(np.int64), 1)
+    owner = np.repeat(np.arange(count.size), count)
+    t = (np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)) / count[owner]
+    return np.vstack([a[owner] + t[:, None] * (b - a)[owner], b])
