@@ -2,6 +2,7 @@
 
     .venv/bin/python bench/bench_quality.py [--cases a,b] [--modes constant,data,depth] [--pictures docs/images]
     .venv/bin/python bench/bench_quality.py --speed 1000000
+    .venv/bin/python bench/bench_quality.py --engine lattice  (the lattice engine's tables, beside)
 
 Cases: the human meshes in ../shared/data/real (their nodes are the soundings) and the Coos Bay
 grid and survey. Each is meshed as the plugin does: the nodes-as-soundings mesh first (its
@@ -49,7 +50,7 @@ from machine import machine_line  # noqa: E402
 from report import Table, add_write_option  # noqa: E402
 
 from automesh.core import generate_mesh  # noqa: E402
-from automesh.core.remesh import QualityOptions, chosen_sizes, data_spacing, quality_mesh  # noqa: E402
+from automesh.core.remesh import ENGINES, QualityOptions, chosen_sizes, data_spacing, quality_mesh  # noqa: E402
 from automesh.core.remesh import report as rp  # noqa: E402
 from automesh.core.triangulate import triangulate  # noqa: E402
 
@@ -155,6 +156,7 @@ def main() -> int:
     parser.add_argument("--modes", default="constant,data,depth")
     parser.add_argument("--pictures", type=Path, help="folder for the Coos Bay pictures")
     parser.add_argument("--speed", type=int, help="elements of the one speed run")
+    parser.add_argument("--engine", default="gmsh", choices=ENGINES, help="the quality mesh's mesher")
     add_write_option(parser)
     args = parser.parse_args()
     if args.speed:
@@ -164,7 +166,8 @@ def main() -> int:
         if args.cases and not any(w.lower() in label.lower() for w in args.cases.split(",")):
             continue
         soundings_mesh = generate_mesh(xyz)
-        with Table(f"quality/{label}", write=args.write and args.modes == "constant,data,depth") as out:
+        suffix = "" if args.engine == "gmsh" else f" ({args.engine} engine)"
+        with Table(f"quality/{label}{suffix}", write=args.write and args.modes == "constant,data,depth") as out:
             out(f"**{label}** ({xyz.shape[0]:,} soundings; nodes-as-soundings mesh "
                 f"{soundings_mesh.triangles.shape[0]:,} elements)\n")
             out("| size | elements | >=25 | <10 (sharp) | median | edge | graded | across | fit | out | rmse / p99 | "
@@ -172,7 +175,8 @@ def main() -> int:
             out("|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
             if human is not None:
                 human_row(out, xyz, human)
-            meshes = {mode: measure(out, label, xyz, mode, soundings_mesh, QualityOptions(size_mode=mode))
+            meshes = {mode: measure(out, label, xyz, mode, soundings_mesh,
+                                    QualityOptions(size_mode=mode, engine=args.engine))
                       for mode in args.modes.split(",")}
         if args.pictures and "survey" in label and "constant" in meshes:
             panels = [("NODES=0 (soundings as nodes)", soundings_mesh), ("NODES=1 (quality, constant)",

@@ -9,7 +9,8 @@ at the smallest count, also graded by depth. The stages are timed between the pr
 that end them:
 
   size function   the shore, channel and narrow-water samples, their triangulation, grading
-  Gmsh            the rings resampled at the size, the strips, the Gmsh processes and the join
+  mesher          the rings resampled at the size, then Gmsh (the strips, its processes, the
+                  join) or the lattice engine (lattices, PythonCDT, a move between rounds)
   smoothing       the ODT moves towards the size function
   depths          every node's depth from the soundings
   rest            orientation, rings, numbering and the quality report
@@ -42,10 +43,12 @@ from report import Table, add_write_option  # noqa: E402
 from automesh.core import generate_mesh  # noqa: E402
 from automesh.core.mesh import triangle_quality  # noqa: E402
 from automesh.core.progress import Progress  # noqa: E402
-from automesh.core.remesh import QualityOptions, quality_mesh  # noqa: E402
+from automesh.core.remesh import ENGINES, QualityOptions, quality_mesh  # noqa: E402
+from automesh.core.remesh import report as rp  # noqa: E402
+from automesh.core.remesh.lattice import ring_segments  # noqa: E402
 
-STAGES = (("size function on", "size function"), ("Gmsh", "Gmsh"), ("nodes smoothed", "smoothing"),
-          ("depths:", "depths"))
+STAGES = ((("size function on",), "size function"), (("Gmsh", "lattice engine (PythonCDT):"), "mesher"),
+          (("nodes smoothed",), "smoothing"), (("depths:",), "depths"))
 
 
 def peak_mb() -> float:
@@ -61,8 +64,8 @@ def timed_quality_mesh(soundings_mesh, options: QualityOptions):
 
     def report(fraction, message):
         if message:
-            for prefix, stage in STAGES:
-                if message.startswith(prefix) and stage not in ends:
+            for prefixes, stage in STAGES:
+                if message.startswith(prefixes) and stage not in ends:
                     ends[stage] = time.perf_counter() - started
 
     mesh = quality_mesh(soundings_mesh, options=options, progress=Progress(report))
@@ -90,18 +93,11 @@ def triangle_run(domain, elements: int):
         import triangle
     except ImportError:
         return None
-    vertices, segments, holes, offset = [], [], [], 0
-    for part in shapely.get_parts(domain):
-        for ring in (part.exterior, *part.interiors):
-            coords = np.asarray(ring.coords)[:-1, :2]
-            k = coords.shape[0]
-            vertices.append(coords)
-            segments.append(offset + np.column_stack([np.arange(k), (np.arange(k) + 1) % k]))
-            offset += k
-        for ring in part.interiors:
-            holes.append(shapely.Polygon(ring).representative_point().coords[0])
-    origin = np.concatenate(vertices).mean(axis=0)
-    data = {"vertices": np.concatenate(vertices) - origin, "segments": np.concatenate(segments)}
+    vertices, segments = ring_segments(domain)
+    holes = [shapely.Polygon(ring).representative_point().coords[0] for part in shapely.get_parts(domain)
+             for ring in part.interiors]
+    origin = vertices.mean(axis=0)
+    data = {"vertices": vertices - origin, "segments": segments}
     if holes:
         data["holes"] = np.asarray(holes) - origin
     area = float(shapely.area(domain)) / elements
@@ -132,26 +128,32 @@ def main() -> int:
     runs = [(count, "constant") for count in counts] + [(counts[0], "depth")]
     with Table(f"quality/stages-{args.case}", write=args.write and counts == [30000, 300000, 1000000]) as out:
         out(f"{realdata.LABELS[args.case]}, its soundings mesh's outline ({area / 1e6:,.0f} km2) as the domain\n")
-        out("| mesher | size mode | elements | size function s | Gmsh s | smoothing s | depths s | rest s | total s | "
-            ">= 30 deg | median angle | median edge / size | peak MB |")
-        out("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+        out("| mesher | size mode | elements | size function s | mesher s | smoothing s | depths s | rest s | total s | "
+            ">= 30 deg | median angle | median edge / size | graded | peak MB |")
+        out("|---|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
         for count, mode in runs:
             size = float(np.sqrt(area / (count * np.sqrt(3.0) / 4.0)))
-            if mode == "constant":
-                options = QualityOptions(element_size=size, min_size=size, max_size=size)
-            else:
-                options = QualityOptions(element_size=size, size_mode="depth")
-            mesh, seconds, total = timed_quality_mesh(soundings_mesh, options)
-            stage_columns = " | ".join(f"{seconds[stage]:.2f}" for stage in ("size function", "Gmsh", "smoothing",
-                                                                              "depths", "rest"))
-            out(f"| AutoMesh NODES=1 | {mode} | {mesh.triangles.shape[0]:,} | {stage_columns} | {total:.2f} | "
-                f"{quality_columns(mesh.nodes[:, :2], mesh.triangles, size)} | {peak_mb():,.0f} |")
+            totals = []
+            for engine in ENGINES:
+                if mode == "constant":
+                    options = QualityOptions(element_size=size, min_size=size, max_size=size, engine=engine)
+                else:
+                    options = QualityOptions(element_size=size, size_mode="depth", engine=engine)
+                mesh, seconds, total = timed_quality_mesh(soundings_mesh, options)
+                totals.append(total)
+                stage_columns = " | ".join(f"{seconds[stage]:.2f}" for stage in ("size function", "mesher", "smoothing",
+                                                                                  "depths", "rest"))
+                graded = rp.size_report(mesh, options.grading)["graded_pairs"]
+                out(f"| AutoMesh NODES=1, {engine} | {mode} | {mesh.triangles.shape[0]:,} | {stage_columns} | "
+                    f"{total:.2f} | {quality_columns(mesh.nodes[:, :2], mesh.triangles, size)} | {100 * graded:.1f}% | "
+                    f"{peak_mb():,.0f} |")
             if mode == "constant":
                 reference = triangle_run(domain, mesh.triangles.shape[0])
                 if reference is not None:
                     xy, triangles, tri_seconds = reference
-                    out(f"| Triangle pq30 (reference) | constant | {triangles.shape[0]:,} | | | | | | {tri_seconds:.2f} "
-                        f"({total / tri_seconds:.0f}x) | {quality_columns(xy, triangles, size)} | |")
+                    ratios = ", ".join(f"{t / tri_seconds:.0f}x" for t in totals)
+                    out(f"| Triangle pq30 (reference; AutoMesh {ratios}) | constant | {triangles.shape[0]:,} | | | | | | "
+                        f"{tri_seconds:.2f} | {quality_columns(xy, triangles, size)} | | |")
     return 0
 
 
