@@ -8,6 +8,7 @@ import pytest
 import shapely
 
 from automesh.core import generate_mesh
+from automesh.core.engine import pythoncdt_version
 from automesh.core.mesh import NO_ROW, triangle_quality
 from automesh.core.progress import Cancelled, Progress
 from automesh.core.remesh import QualityOptions, gmsh_mesher, gmsh_version, quality_mesh
@@ -446,6 +447,10 @@ def test_smoothing_a_random_mesh_takes_back_every_move_that_spoils_an_element():
     assert stayed.any() and (~stayed & ~fixed).any(), "moves taken back and moves kept, both"
 
 
+needs_cdt = pytest.mark.skipif(pythoncdt_version() is None, reason="PythonCDT is not installed (tools/setup.sh does)")
+
+
+@needs_cdt
 @pytest.mark.parametrize("mode", ["constant", "depth"])
 def test_the_lattice_engine_meshes_without_gmsh_as_well_shaped_and_graded(soundings, mode, monkeypatch):
     # Gmsh absent: the lattice engine needs only PythonCDT.
@@ -473,6 +478,7 @@ def test_the_lattice_engine_meshes_without_gmsh_as_well_shaped_and_graded(soundi
     assert np.array_equal(again.nodes, mesh.nodes) and np.array_equal(again.triangles, mesh.triangles)
 
 
+@needs_cdt
 def test_the_lattice_engine_follows_breaklines_and_is_cancelled_between_rounds(soundings):
     _, nodes_mesh = soundings
     line = np.array([[300.0, 300.0], [1700.0, 500.0]]) + ORIGIN
