@@ -230,7 +230,8 @@ KEPT_REASON = {"all": SMALL_WATER, "largest": NOT_LARGEST, "edge": OFF_THE_EDGE}
 @dataclass(frozen=True)
 class LevelWater:
     """The water of a raster below a level, as a mesh is made of it. ``polygon``: the water
-    (shapely, the raster's CRS); ``wet (rows, cols)``: the cells whose centre is in it;
+    (shapely, the raster's CRS; None from :func:`.raster.wet_mask`, whose cells are traced
+    after); ``wet (rows, cols)``: the cells whose centre is in it (the cells meshed);
     ``values``: the raster's values, those of the cells in the islands meshed over and of the
     cells without data in the water given the nearest wet cell's; ``dropped``: flat indices of
     the wet cells of the water bodies left out, for ``dropped_reason``; ``notes``: what was

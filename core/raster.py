@@ -19,7 +19,7 @@ import numpy as np
 import shapely
 from scipy import ndimage
 
-from .contour import KEPT_REASON, contour_water, kept_bodies, level_water
+from .contour import KEPT_REASON, LevelWater, contour_water, kept_bodies, level_water
 from .crs import is_geographic, transform_xy
 from .mesh import NO_ROW, RASTER, SHORE, Mesh
 from .progress import Progress, as_progress
@@ -109,29 +109,17 @@ class Grid:
         return sample
 
 
-@dataclass(frozen=True)
-class WetMask:
-    """The water of a raster. ``wet (rows, cols) bool``: the cells meshed; ``values``: the
-    raster's values with the filled cells (noise islands, corner joins) given the nearest wet
-    value where they had none; ``dropped (d,)`` flat indices of wet cells of water bodies too
-    small to mesh (or left out by KEEP), for ``dropped_reason``; ``notes``: what was removed or
-    joined, for the log."""
-
-    wet: np.ndarray
-    values: np.ndarray
-    dropped: np.ndarray
-    dropped_reason: str
-    notes: Tuple[str, ...]
+def _elevation(grid: Grid, z_is_depth: bool) -> np.ndarray:
+    """``(rows, cols)``: the bed's elevation, ``-value`` where the values are depths (NaN kept)."""
+    return -grid.values if z_is_depth else grid.values.copy()
 
 
 def bed_elevation(grid: Grid, shoreline_level: float = 0.0, z_is_depth: bool = True) -> np.ndarray:
     """``(rows, cols)``: the bed's elevation (``-value`` where the values are depths; NaN without
     data); a ``ValueError`` with the fix where the level leaves no water or no land."""
-    values = grid.values
-    finite = np.isfinite(values)
-    if not finite.any():
+    if not np.isfinite(grid.values).any():
         raise ValueError("the raster has no data (every cell is nodata); check the band and its nodata value")
-    elevation = np.where(finite, -values if z_is_depth else values, np.nan)
+    elevation = _elevation(grid, z_is_depth)
     low, high = float(np.nanmin(elevation)), float(np.nanmax(elevation))
     if not (low < shoreline_level <= high):
         side = "at or below the lowest bed" if shoreline_level <= low else "above the highest bed"
@@ -151,7 +139,7 @@ def raster_land(grid: Grid, z_is_depth: bool, target_crs: Optional[str] = None, 
     finite = np.isfinite(grid.values)
     if not finite.any():
         return None
-    elevation = np.where(finite, -grid.values if z_is_depth else grid.values, np.nan)
+    elevation = _elevation(grid, z_is_depth)
     if not float(np.nanmax(elevation)) >= level:
         return None
     rows, cols = grid.values.shape
@@ -167,21 +155,19 @@ def raster_land(grid: Grid, z_is_depth: bool, target_crs: Optional[str] = None, 
     if not parts:
         return None
     land = shapely.multipolygons(parts) if len(parts) > 1 else parts[0]
-    target = target_crs or grid.crs
-    if _reprojected(grid, target):
-        forward, _ = _to_target(grid, target)
-        land = shapely.make_valid(shapely.transform(shapely.segmentize(land, 4 * max(grid.dx, grid.dy)), forward))
-    return shapely.normalize(land)
+    return shapely.normalize(_in_target(grid, land, target_crs or grid.crs))
 
 
 def wet_mask(grid: Grid, shoreline_level: float = 0.0, z_is_depth: bool = True, min_area_cells: int = 4,
-             min_island_cells: Optional[int] = None, keep: str = "all") -> WetMask:
+             min_island_cells: Optional[int] = None, keep: str = "all") -> LevelWater:
     """The cells below ``shoreline_level`` (bed elevation: ``-value`` when the values are
     depths), without water bodies smaller than ``min_area_cells`` or left out by ``keep``
     (:func:`.contour.kept_bodies`; dropped) and with islands
     smaller than ``min_island_cells`` (default: the same) filled; cells that meet only at a
     corner are joined through one of the dry cells beside them, so that the water is one polygon
-    wherever it connects."""
+    wherever it connects. A :class:`.contour.LevelWater` without its polygon (``values``: the
+    filled cells, noise islands and corner joins, given the nearest wet value where they had
+    none)."""
     min_island_cells = min_area_cells if min_island_cells is None else min_island_cells
     values = grid.values
     finite = np.isfinite(values)
@@ -227,7 +213,8 @@ def wet_mask(grid: Grid, shoreline_level: float = 0.0, z_is_depth: bool = True, 
     if no_value.any():
         _, (nr, nc) = ndimage.distance_transform_edt(~(wet & finite), return_indices=True)
         values[no_value] = values[nr[no_value], nc[no_value]]
-    return WetMask(wet=wet, values=values, dropped=dropped, dropped_reason=KEPT_REASON[keep], notes=tuple(notes))
+    return LevelWater(polygon=None, wet=wet, values=values, dropped=dropped, dropped_reason=KEPT_REASON[keep],
+                      notes=tuple(notes))
 
 
 def mask_polygon(grid: Grid, wet: np.ndarray):
@@ -280,6 +267,15 @@ def _runs(change: np.ndarray, side: np.ndarray, ends) -> np.ndarray:
 
 def _reprojected(grid: Grid, target: Optional[str]) -> bool:
     return bool(target and grid.crs and target != grid.crs)
+
+
+def _in_target(grid: Grid, polygon, target: Optional[str]):
+    """``polygon`` (the grid's CRS) in ``target``: its edges cut every four cells first, so that
+    the transformed shape keeps its curves."""
+    if not _reprojected(grid, target):
+        return polygon
+    forward, _ = _to_target(grid, target)
+    return shapely.make_valid(shapely.transform(shapely.segmentize(polygon, 4 * max(grid.dx, grid.dy)), forward))
 
 
 def _to_target(grid: Grid, target: Optional[str]):
@@ -372,8 +368,7 @@ def raster_mesh(grid: Grid, *, shoreline_level: float = 0.0, z_is_depth: bool = 
                                    preserve_topology=True)
     for note in water.notes:
         progress.report(0.05, note)
-    if _reprojected(grid, target):  # cell edges are short: a few points along each keep the shape
-        polygon = shapely.make_valid(shapely.transform(shapely.segmentize(polygon, 4 * max(grid.dx, grid.dy)), forward))
+    polygon = _in_target(grid, polygon, target)
     parts = list(getattr(polygon, "geoms", [polygon]))
     progress.report(0.15, f"water polygon: {len(parts)} parts, {sum(len(p.interiors) for p in parts)} islands")
     cols = grid.values.shape[1]
