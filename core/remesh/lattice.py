@@ -129,9 +129,8 @@ def _lattice_points(domain, size: SizeField, fixed_xy: np.ndarray, edges: np.nda
     # Anchored at the largest size: a constant size (most of a mesh of constant size mode) is a
     # level's spacing exactly.
     levels = high / STEP ** np.arange(count)[::-1]
-    segments = fixed_xy[edges]
-    dense = _densified(segments, 0.25 * low)
-    boundary_tree = cKDTree(dense)
+    dense = shapely.segmentize(shapely.linestrings(fixed_xy[edges]), 0.25 * low)
+    boundary_tree = cKDTree(shapely.get_coordinates(dense))
     shapely.prepare(domain)
     kept = []
     kept_tree = None
@@ -223,12 +222,3 @@ def _level_candidates(size: SizeField, spacing: float, lower: float, upper: floa
     x, y = (col + 0.5 * (row % 2)) * spacing, row * row_step
     sizes = base[tri[owner]] + slope_x[tri[owner]] * x + slope_y[tri[owner]] * y
     return np.column_stack([x, y]), sizes
-
-
-def _densified(segments: np.ndarray, spacing: float) -> np.ndarray:
-    """``(d, 2)``: points along ``segments (e, 2, 2)`` at most ``spacing`` apart, ends included."""
-    a, b = segments[:, 0], segments[:, 1]
-    count = np.maximum(np.ceil(np.hypot(*(b - a).T) / spacing).astype(np.int64), 1)
-    owner = np.repeat(np.arange(count.size), count)
-    t = (np.arange(int(count.sum())) - np.repeat(np.cumsum(count) - count, count)) / count[owner]
-    return np.vstack([a[owner] + t[:, None] * (b - a)[owner], b])
