@@ -227,16 +227,20 @@ def mesh_from_corners(corner_xyz: np.ndarray, corner_ids: Optional[np.ndarray] =
     return mesh, notes
 
 
-def triangle_quality(xy: np.ndarray, triangles: np.ndarray) -> dict:
-    """Per-triangle ``area``, ``min_angle`` (degrees) and ``aspect_ratio`` (longest edge over the
-    shortest altitude; 1.15 for an equilateral triangle), each ``(m,) float64``."""
+def _edge_squares(xy: np.ndarray, triangles: np.ndarray):
+    """``(sa, sb, sc, signed_area)``: the squared lengths of the edges opposite each corner and
+    the signed area (> 0 counter-clockwise), each ``(m,)``; every coordinate gathered once."""
     x, y = xy[:, 0], xy[:, 1]
-    a, b, c = triangles[:, 0], triangles[:, 1], triangles[:, 2]
-    # Squared lengths of the edges opposite each corner.
-    sa = (x[c] - x[b]) ** 2 + (y[c] - y[b]) ** 2
-    sb = (x[a] - x[c]) ** 2 + (y[a] - y[c]) ** 2
-    sc = (x[b] - x[a]) ** 2 + (y[b] - y[a]) ** 2
-    area = 0.5 * np.abs((x[b] - x[a]) * (y[c] - y[a]) - (y[b] - y[a]) * (x[c] - x[a]))
+    xa, xb, xc = x[triangles[:, 0]], x[triangles[:, 1]], x[triangles[:, 2]]
+    ya, yb, yc = y[triangles[:, 0]], y[triangles[:, 1]], y[triangles[:, 2]]
+    sa = (xc - xb) ** 2 + (yc - yb) ** 2
+    sb = (xa - xc) ** 2 + (ya - yc) ** 2
+    sc = (xb - xa) ** 2 + (yb - ya) ** 2
+    return sa, sb, sc, 0.5 * ((xb - xa) * (yc - ya) - (yb - ya) * (xc - xa))
+
+
+def _smallest_angle(sa: np.ndarray, sb: np.ndarray, sc: np.ndarray):
+    """``(min_angle (m,) degrees, shortest (m,), longest (m,))`` from the squared edge lengths."""
     shortest = np.minimum(np.minimum(sa, sb), sc)
     longest = np.maximum(np.maximum(sa, sb), sc)
     middle = sa + sb + sc - shortest - longest
@@ -244,8 +248,29 @@ def triangle_quality(xy: np.ndarray, triangles: np.ndarray) -> dict:
         # The smallest angle is opposite the shortest edge (law of cosines).
         cosine = (middle + longest - shortest) / (2.0 * np.sqrt(middle * longest))
         min_angle = np.degrees(np.arccos(np.clip(cosine, -1.0, 1.0)))
+    return np.nan_to_num(min_angle), shortest, longest
+
+
+def min_angles(xy: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """``(m,)``: the smallest angle of each triangle, degrees (``triangle_quality``'s, cheaper)."""
+    return _smallest_angle(*_edge_squares(xy, triangles)[:3])[0]
+
+
+def areas_and_min_angles(xy: np.ndarray, triangles: np.ndarray):
+    """``(signed_area (m,), min_angle (m,) degrees)`` of each triangle, the coordinates gathered once."""
+    sa, sb, sc, signed = _edge_squares(xy, triangles)
+    return signed, _smallest_angle(sa, sb, sc)[0]
+
+
+def triangle_quality(xy: np.ndarray, triangles: np.ndarray) -> dict:
+    """Per-triangle ``area``, ``min_angle`` (degrees) and ``aspect_ratio`` (longest edge over the
+    shortest altitude; 1.15 for an equilateral triangle), each ``(m,) float64``."""
+    sa, sb, sc, signed = _edge_squares(xy, triangles)
+    area = np.abs(signed)
+    min_angle, _, longest = _smallest_angle(sa, sb, sc)
+    with np.errstate(invalid="ignore", divide="ignore"):
         aspect = longest / (2.0 * area)
-    return {"area": area, "min_angle": np.nan_to_num(min_angle), "aspect_ratio": aspect}
+    return {"area": area, "min_angle": min_angle, "aspect_ratio": aspect}
 
 
 def quality_summary(quality: dict) -> str:

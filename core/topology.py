@@ -13,8 +13,10 @@ import shapely
 
 def signed_areas(xy: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """``(m,)``: the signed area of each triangle (> 0 counter-clockwise)."""
-    a, b, c = xy[triangles[:, 0]], xy[triangles[:, 1]], xy[triangles[:, 2]]
-    return 0.5 * ((b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0]))
+    x, y = xy[:, 0], xy[:, 1]  # gathered from columns: faster than rows of xy
+    xa, xb, xc = x[triangles[:, 0]], x[triangles[:, 1]], x[triangles[:, 2]]
+    ya, yb, yc = y[triangles[:, 0]], y[triangles[:, 1]], y[triangles[:, 2]]
+    return 0.5 * ((xb - xa) * (yc - ya) - (yb - ya) * (xc - xa))
 
 
 class Corners:

@@ -16,7 +16,6 @@ from typing import Callable, Optional, Tuple
 
 import numpy as np
 import shapely
-from scipy.spatial import cKDTree
 
 from ..mesh import (
     ACROSS_GAP,
@@ -107,16 +106,18 @@ def soundings_bed(samples: np.ndarray, triangles: np.ndarray, spacing: np.ndarra
     where it has none) and ``shore_depth`` (the depth at the shore, where a shoreline is given)
     fill in where the soundings do not reach; without either, every node takes its depth from
     the soundings as it always did (the nearest triangle's, clipped, just outside their TIN)."""
-    tree = cKDTree(samples[:, :2])
+    locator = Locator(samples[:, :2], triangles)
     layered = raster is not None or shore_depth is not None
 
     def depths(points: np.ndarray, element_size: np.ndarray, on_shore: np.ndarray) -> NodeDepths:
-        distance, nearest = tree.query(points, k=1, workers=-1)
+        distance, nearest = locator.tree.query(points, k=1, workers=-1)
         depth = np.empty(points.shape[0])
         source = np.full(points.shape[0], NEAREST, dtype=np.int8)
-        inside = Locator(samples[:, :2], triangles).locate(points)[0] >= 0
+        element, weights = locator.locate(points)
+        inside = element >= 0
         own = inside | (distance <= SOUNDINGS_REACH * spacing[nearest]) if layered else np.ones_like(inside)
-        value, averaged, fed = node_depths(samples, triangles, points[own], element_size[own], spacing, depth_method)
+        value, averaged, fed = node_depths(samples, triangles, points[own], element_size[own], spacing, depth_method,
+                                           locator=locator, located=(element[own], weights[own]))
         depth[own] = value
         source[own] = np.where(averaged, SOUNDINGS_MEAN, SOUNDINGS_LINEAR)
         rest = np.flatnonzero(~own)

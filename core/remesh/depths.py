@@ -9,7 +9,7 @@ again).
 
 from __future__ import annotations
 
-from typing import Tuple
+from typing import Optional, Tuple
 
 import numpy as np
 from scipy.spatial import cKDTree
@@ -30,26 +30,41 @@ class Locator:
         self._order = np.argsort(corners, kind="stable")  # the triangles round each vertex
         self._starts = np.searchsorted(corners[self._order], np.arange(xy.shape[0] + 1))
         self.tree = cKDTree(xy)
+        # Each triangle's first corner and the inverse of its edge matrix [b - a, c - a]: a
+        # point's weights are then one small product, gathered per candidate from one row.
+        a, b, c = xy[triangles[:, 0]], xy[triangles[:, 1]], xy[triangles[:, 2]]
+        e1, e2 = b - a, c - a
+        det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            self._frames = np.column_stack([a, e2[:, 1] / det, -e2[:, 0] / det, -e1[:, 1] / det, e1[:, 0] / det])
 
     def _triangles_round(self, vertex: np.ndarray, owner_of: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
         """``(owner (c,), triangle (c,))``: every triangle round each of ``vertex (k,)``, with the
-        ``owner_of (k,)`` entry of the vertex it is round."""
+        ``owner_of (k,)`` entry of the vertex it is round (in the order of ``vertex``)."""
         counts = self._starts[vertex + 1] - self._starts[vertex]
         owner = np.repeat(owner_of, counts)
         offset = np.arange(owner.size) - np.repeat(np.cumsum(counts) - counts, counts)  # 0.. per vertex
         return owner, self._order[np.repeat(self._starts[vertex], counts) + offset] // 3
 
-    def locate(self, points: np.ndarray, searches: Tuple[int, ...] = (6, 32)) -> Tuple[np.ndarray, np.ndarray]:
+    def weights(self, element: np.ndarray, points: np.ndarray) -> np.ndarray:
+        """``(q, 3)``: the barycentric weights of ``points (q, 2)`` in the triangles ``element (q,)``
+        (NaN in a degenerate one)."""
+        frame = self._frames[element]
+        dx, dy = points[:, 0] - frame[:, 0], points[:, 1] - frame[:, 1]
+        w1 = frame[:, 2] * dx + frame[:, 3] * dy
+        w2 = frame[:, 4] * dx + frame[:, 5] * dy
+        return np.column_stack([1.0 - w1 - w2, w1, w2])
+
+    def locate(self, points: np.ndarray, searches: Tuple[int, ...] = (1, 6, 32)) -> Tuple[np.ndarray, np.ndarray]:
         """``(element (q,), weights (q, 3))``: the triangle holding each of ``points (q, 2)``
         and its barycentric weights; element -1 outside. Looked for among the triangles round
-        the nearest vertices: the first ``searches[0]`` of them, then, for the points not found
-        yet, up to ``searches[1]`` (long triangles between survey tracks)."""
-        xy, triangles = self.xy, self.triangles
+        the nearest vertex, then, for the points not found yet, round the next ones up to
+        ``searches[1]``, then ``searches[2]`` (long triangles between survey tracks)."""
         element = np.full(points.shape[0], -1, dtype=np.int64)
         weights = np.zeros((points.shape[0], 3))
         done = 0
         for k in searches:
-            k = min(k, xy.shape[0])
+            k = min(k, self.xy.shape[0])
             todo = np.flatnonzero(element < 0)
             if todo.size == 0 or k <= done:
                 break
@@ -60,11 +75,13 @@ class Locator:
                 if not left.any():
                     break
                 owner, candidate = self._triangles_round(nearest[left, rank], todo[left])
-                w = _barycentric(xy, triangles[candidate], points[owner])
-                inside = (w >= -1e-9).all(axis=1)  # on an edge, whatever the rounding
-                found_owner, first = np.unique(owner[inside], return_index=True)
-                element[found_owner] = candidate[inside][first]
-                found = np.clip(w[inside][first], 0.0, None)
+                w = self.weights(candidate, points[owner])
+                inside = np.flatnonzero((w >= -1e-9).all(axis=1))  # on an edge, whatever the rounding
+                # Owners come in increasing order: the first candidate inside per owner wins.
+                first = inside[np.concatenate([[True], owner[inside][1:] != owner[inside][:-1]])] if inside.size else inside
+                found_owner = owner[first]
+                element[found_owner] = candidate[first]
+                found = np.clip(w[first], 0.0, None)
                 weights[found_owner] = found / found.sum(axis=1, keepdims=True)
             done = k
         return element, weights
@@ -75,7 +92,7 @@ class Locator:
         least outside of, and its barycentric weights clipped to that triangle."""
         _, vertex = self.tree.query(points, k=1, workers=-1)
         owner, candidate = self._triangles_round(vertex, np.arange(points.shape[0]))
-        w = _barycentric(self.xy, self.triangles[candidate], points[owner])
+        w = np.nan_to_num(self.weights(candidate, points[owner]), nan=-np.inf)
         best = np.lexsort((-w.min(axis=1), owner))  # per point, its least-outside triangle first
         first = best[np.concatenate([[True], owner[best][1:] != owner[best][:-1]])]
         clipped = np.clip(w[first], 0.0, None)
@@ -83,25 +100,20 @@ class Locator:
 
 
 def locate(xy: np.ndarray, triangles: np.ndarray, points: np.ndarray,
-           searches: Tuple[int, ...] = (6, 32)) -> Tuple[np.ndarray, np.ndarray]:
+           searches: Tuple[int, ...] = (1, 6, 32)) -> Tuple[np.ndarray, np.ndarray]:
     """:meth:`Locator.locate` of ``points (q, 2)`` in ``triangles (m, 3)`` over ``xy (n, 2)``."""
     return Locator(xy, triangles).locate(points, searches)
 
 
-def _barycentric(xy: np.ndarray, triangles: np.ndarray, points: np.ndarray) -> np.ndarray:
-    a, b, c = xy[triangles[:, 0]], xy[triangles[:, 1]], xy[triangles[:, 2]]
-    area = (b[:, 0] - a[:, 0]) * (c[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (c[:, 0] - a[:, 0])
-    w0 = ((b[:, 0] - points[:, 0]) * (c[:, 1] - points[:, 1]) - (b[:, 1] - points[:, 1]) * (c[:, 0] - points[:, 0])) / area
-    w1 = ((c[:, 0] - points[:, 0]) * (a[:, 1] - points[:, 1]) - (c[:, 1] - points[:, 1]) * (a[:, 0] - points[:, 0])) / area
-    return np.column_stack([w0, w1, 1.0 - w0 - w1])
-
-
-def linear_depths(xyz: np.ndarray, triangles: np.ndarray, points: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+def linear_depths(xyz: np.ndarray, triangles: np.ndarray, points: np.ndarray, *, locator: Optional[Locator] = None,
+                  located: Optional[Tuple[np.ndarray, np.ndarray]] = None) -> Tuple[np.ndarray, np.ndarray]:
     """``(depth (q,), used (u,))``: z of the soundings ``xyz (n, 3)`` interpolated linearly in
     ``triangles`` at ``points (q, 2)`` (outside them: on the nearest triangle, clipped), and the
-    soundings that had a weight."""
-    locator = Locator(xyz[:, :2], triangles)
-    element, weights = locator.locate(points)
+    soundings that had a weight. ``locator``: the :class:`Locator` of ``xyz`` and ``triangles``
+    where one is at hand; ``located``: ``points``' :meth:`Locator.locate` where already known."""
+    locator = locator or Locator(xyz[:, :2], triangles)
+    element, weights = located if located is not None else locator.locate(points)
+    element, weights = element.copy(), weights.copy()
     outside = element < 0
     if outside.any():
         element[outside], weights[outside] = locator.nearest_weights(points[outside])
@@ -110,13 +122,14 @@ def linear_depths(xyz: np.ndarray, triangles: np.ndarray, points: np.ndarray) ->
     return out, np.unique(corners[weights > 0])
 
 
-def mean_depths(xyz: np.ndarray, points: np.ndarray, radius: np.ndarray) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+def mean_depths(xyz: np.ndarray, points: np.ndarray, radius: np.ndarray,
+                tree: Optional[cKDTree] = None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(depth (q,), enough (q,) bool, used (u,))``: the mean z of the soundings ``xyz (n, 3)``
     within ``radius (q,)`` of each point (at most MEAN_NEIGHBOURS, nearest first); ``enough``
     False where fewer than MEAN_AT_LEAST are that near (then the mean of those, or the nearest
-    sounding); and the soundings averaged."""
+    sounding); and the soundings averaged. ``tree``: the soundings' cKDTree where one is at hand."""
     k = min(MEAN_NEIGHBOURS, xyz.shape[0])
-    distance, near = cKDTree(xyz[:, :2]).query(points, k=k, workers=-1)
+    distance, near = (tree or cKDTree(xyz[:, :2])).query(points, k=k, workers=-1)
     distance, near = distance.reshape(points.shape[0], k), near.reshape(points.shape[0], k)
     within = distance <= radius[:, None]
     within[:, 0] = True
@@ -126,32 +139,40 @@ def mean_depths(xyz: np.ndarray, points: np.ndarray, radius: np.ndarray) -> Tupl
 
 
 def node_depths(xyz: np.ndarray, triangles: np.ndarray, points: np.ndarray, element_size: np.ndarray,
-                data_spacing: np.ndarray, method: str = "auto") -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+                data_spacing: np.ndarray, method: str = "auto", *, locator: Optional[Locator] = None,
+                located: Optional[Tuple[np.ndarray, np.ndarray]] = None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(depth (q,), averaged (q,) bool, used (u,))``: the depth of each new node at ``points
     (q, 2)`` of local ``element_size (q,)``, from the soundings ``xyz (n, 3)`` with their TIN
     ``triangles`` and local ``data_spacing (n,)``, and the soundings that fed the depths.
     ``method``: ``"linear"``, ``"mean"`` or ``"auto"`` (the mean where the element is COARSER
-    times the data spacing or more, else linear)."""
+    times the data spacing or more, else linear). ``locator`` and ``located`` as for
+    :func:`linear_depths`."""
     if method not in DEPTH_METHODS:
         raise ValueError(f"unknown depth method {method!r}; choose one of {', '.join(DEPTH_METHODS)}")
+    locator = locator or Locator(xyz[:, :2], triangles)
     if method == "mean":
         averaged = np.ones(points.shape[0], dtype=bool)
     elif method == "linear":
         averaged = np.zeros(points.shape[0], dtype=bool)
     else:
-        _, nearest = cKDTree(xyz[:, :2]).query(points, k=1, workers=-1)
+        _, nearest = locator.tree.query(points, k=1, workers=-1)
         averaged = element_size >= COARSER * np.asarray(data_spacing)[nearest]
     depth = np.empty(points.shape[0])
     used = [np.zeros(0, dtype=np.int64)]
+
+    def linear(which: np.ndarray):
+        known = None if located is None else (located[0][which], located[1][which])
+        return linear_depths(xyz, triangles, points[which], locator=locator, located=known)
+
     if (~averaged).any():
-        depth[~averaged], fed = linear_depths(xyz, triangles, points[~averaged])
+        depth[~averaged], fed = linear(~averaged)
         used.append(fed)
     if averaged.any():
-        depth[averaged], enough, fed = mean_depths(xyz, points[averaged], 0.5 * element_size[averaged])
+        depth[averaged], enough, fed = mean_depths(xyz, points[averaged], 0.5 * element_size[averaged], locator.tree)
         used.append(fed)
         few = np.flatnonzero(averaged)[~enough]  # too few soundings round it to average: interpolate
         if few.size:
-            depth[few], fed = linear_depths(xyz, triangles, points[few])
+            depth[few], fed = linear(few)
             averaged[few] = False
             used.append(fed)
     return depth, averaged, np.unique(np.concatenate(used))

@@ -68,10 +68,10 @@ def _smoothed_where_needed(xy: np.ndarray, triangles: np.ndarray, size: SizeFiel
                            fixed: np.ndarray) -> np.ndarray:
     """``xy`` after one ODT move of the nodes of the elements that are not equilateral yet (the
     seams and the shore) and of their neighbours; a lattice's inside is left as it is."""
-    from ..mesh import triangle_quality
+    from ..mesh import min_angles
     from .smoothing import odt_smoothed
 
-    rough = triangle_quality(xy, triangles)["min_angle"] < SETTLED_ANGLE
+    rough = min_angles(xy, triangles) < SETTLED_ANGLE
     active = np.zeros(xy.shape[0], dtype=bool)
     active[triangles[rough].ravel()] = True
     near = active[triangles].any(axis=1)  # the elements round them

@@ -16,8 +16,7 @@ from typing import Tuple
 
 import numpy as np
 
-from ..mesh import triangle_quality
-from ..topology import signed_areas
+from ..mesh import areas_and_min_angles
 
 ROUNDS = 3  # measured: most of the gain comes in the first round, none after the third
 MIN_ANGLE = 30.0  # degrees: a move may not make an element thinner than this (or than it was)
@@ -53,9 +52,10 @@ def odt_smoothed(xy: np.ndarray, triangles: np.ndarray, node_sizes: np.ndarray, 
     density = 1.0 / np.maximum(h, 1e-12) ** 4
     free = ~fixed & (np.bincount(triangles.ravel(), minlength=n) > 0)
     round_node = _incidence(triangles, n)
+    area, angle = areas_and_min_angles(current, triangles)
     for _ in range(rounds):
         corners = current[triangles]
-        weight = np.abs(signed_areas(current, triangles)) * density
+        weight = np.abs(area) * density
         centres, _ = circumcentres(corners[:, 0], corners[:, 1], corners[:, 2])
         total = _scattered(triangles, weight, n)
         target = np.column_stack([_scattered(triangles, weight * centres[:, 0], n),
@@ -63,25 +63,22 @@ def odt_smoothed(xy: np.ndarray, triangles: np.ndarray, node_sizes: np.ndarray, 
         moving = free & (total > 0)
         proposed = current.copy()
         proposed[moving] = target[moving] / total[moving, None]
-        floor = np.minimum(_min_angles(current, triangles), MIN_ANGLE) - 1e-9
+        floor = np.minimum(angle, MIN_ANGLE) - 1e-9
+        area, angle = areas_and_min_angles(proposed, triangles)  # kept up to date: the next round's
         checked = np.arange(triangles.shape[0])
         while True:  # take back the moves round any element they spoil, until none is
             # Only the elements round the nodes taken back can change: the others were checked.
             subset = triangles[checked]
-            spoiled = (signed_areas(proposed, subset) <= 0) | (_min_angles(proposed, subset) < floor[checked])
+            spoiled = (area[checked] <= 0) | (angle[checked] < floor[checked])
             back = np.unique(subset[spoiled])
             back = back[(proposed[back] != current[back]).any(axis=1)]
             if back.size == 0:
                 break
             proposed[back] = current[back]
             checked = round_node(back)
+            area[checked], angle[checked] = areas_and_min_angles(proposed, triangles[checked])
         current = proposed
     return current + origin
-
-
-def _min_angles(xy: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-    """``(m,)``: the smallest angle of each triangle, degrees (as :func:`..mesh.triangle_quality`)."""
-    return triangle_quality(xy, triangles)["min_angle"]
 
 
 def _incidence(triangles: np.ndarray, n: int):
