@@ -113,11 +113,11 @@ def soundings_bed(samples: np.ndarray, triangles: np.ndarray, spacing: np.ndarra
         distance, nearest = locator.tree.query(points, k=1, workers=-1)
         depth = np.empty(points.shape[0])
         source = np.full(points.shape[0], NEAREST, dtype=np.int8)
-        element, weights = locator.locate(points)
+        element, weights = locator.locate(points, nearest_vertex=nearest)
         inside = element >= 0
         own = inside | (distance <= SOUNDINGS_REACH * spacing[nearest]) if layered else np.ones_like(inside)
         value, averaged, fed = node_depths(samples, triangles, points[own], element_size[own], spacing, depth_method,
-                                           locator=locator, located=(element[own], weights[own]))
+                                           locator=locator, located=(element[own], weights[own]), nearest=nearest[own])
         depth[own] = value
         source[own] = np.where(averaged, SOUNDINGS_MEAN, SOUNDINGS_LINEAR)
         rest = np.flatnonzero(~own)

@@ -50,16 +50,20 @@ class Locator:
         """``(q, 3)``: the barycentric weights of ``points (q, 2)`` in the triangles ``element (q,)``
         (NaN in a degenerate one)."""
         frame = self._frames[element]
-        dx, dy = points[:, 0] - frame[:, 0], points[:, 1] - frame[:, 1]
-        w1 = frame[:, 2] * dx + frame[:, 3] * dy
-        w2 = frame[:, 4] * dx + frame[:, 5] * dy
-        return np.column_stack([1.0 - w1 - w2, w1, w2])
+        d = points - frame[:, :2]
+        out = np.empty((element.size, 3))
+        out[:, 1] = frame[:, 2] * d[:, 0] + frame[:, 3] * d[:, 1]
+        out[:, 2] = frame[:, 4] * d[:, 0] + frame[:, 5] * d[:, 1]
+        out[:, 0] = 1.0 - out[:, 1] - out[:, 2]
+        return out
 
-    def locate(self, points: np.ndarray, searches: Tuple[int, ...] = (1, 6, 32)) -> Tuple[np.ndarray, np.ndarray]:
+    def locate(self, points: np.ndarray, searches: Tuple[int, ...] = (1, 6, 32),
+               nearest_vertex: Optional[np.ndarray] = None) -> Tuple[np.ndarray, np.ndarray]:
         """``(element (q,), weights (q, 3))``: the triangle holding each of ``points (q, 2)``
         and its barycentric weights; element -1 outside. Looked for among the triangles round
-        the nearest vertex, then, for the points not found yet, round the next ones up to
-        ``searches[1]``, then ``searches[2]`` (long triangles between survey tracks)."""
+        the nearest vertex (``nearest_vertex (q,)`` where known), then, for the points not found
+        yet, round the next ones up to ``searches[1]``, then ``searches[2]`` (long triangles
+        between survey tracks)."""
         element = np.full(points.shape[0], -1, dtype=np.int64)
         weights = np.zeros((points.shape[0], 3))
         done = 0
@@ -68,8 +72,10 @@ class Locator:
             todo = np.flatnonzero(element < 0)
             if todo.size == 0 or k <= done:
                 break
-            _, nearest = self.tree.query(points[todo], k=k, workers=-1)
-            nearest = nearest.reshape(todo.size, k)
+            if k == 1 and nearest_vertex is not None:
+                nearest = nearest_vertex.reshape(-1, 1)
+            else:
+                nearest = self.tree.query(points[todo], k=k, workers=-1)[1].reshape(todo.size, k)
             for rank in range(done, k):
                 left = element[todo] < 0
                 if not left.any():
@@ -140,13 +146,14 @@ def mean_depths(xyz: np.ndarray, points: np.ndarray, radius: np.ndarray,
 
 def node_depths(xyz: np.ndarray, triangles: np.ndarray, points: np.ndarray, element_size: np.ndarray,
                 data_spacing: np.ndarray, method: str = "auto", *, locator: Optional[Locator] = None,
-                located: Optional[Tuple[np.ndarray, np.ndarray]] = None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
+                located: Optional[Tuple[np.ndarray, np.ndarray]] = None,
+                nearest: Optional[np.ndarray] = None) -> Tuple[np.ndarray, np.ndarray, np.ndarray]:
     """``(depth (q,), averaged (q,) bool, used (u,))``: the depth of each new node at ``points
     (q, 2)`` of local ``element_size (q,)``, from the soundings ``xyz (n, 3)`` with their TIN
     ``triangles`` and local ``data_spacing (n,)``, and the soundings that fed the depths.
     ``method``: ``"linear"``, ``"mean"`` or ``"auto"`` (the mean where the element is COARSER
     times the data spacing or more, else linear). ``locator`` and ``located`` as for
-    :func:`linear_depths`."""
+    :func:`linear_depths`; ``nearest (q,)``: each point's nearest sounding, where known."""
     if method not in DEPTH_METHODS:
         raise ValueError(f"unknown depth method {method!r}; choose one of {', '.join(DEPTH_METHODS)}")
     locator = locator or Locator(xyz[:, :2], triangles)
@@ -155,7 +162,8 @@ def node_depths(xyz: np.ndarray, triangles: np.ndarray, points: np.ndarray, elem
     elif method == "linear":
         averaged = np.zeros(points.shape[0], dtype=bool)
     else:
-        _, nearest = locator.tree.query(points, k=1, workers=-1)
+        if nearest is None:
+            nearest = locator.tree.query(points, k=1, workers=-1)[1]
         averaged = element_size >= COARSER * np.asarray(data_spacing)[nearest]
     depth = np.empty(points.shape[0])
     used = [np.zeros(0, dtype=np.int64)]

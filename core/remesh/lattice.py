@@ -13,13 +13,15 @@ rings and lines, resampled at the size already, are the constrained edges.
 from __future__ import annotations
 
 import math
-from typing import Optional, Sequence, Tuple
+from dataclasses import dataclass
+from typing import List, Optional, Sequence, Tuple
 
 import numpy as np
 import shapely
 from scipy.spatial import cKDTree
 
 from ..progress import Progress, as_progress
+from ..topology import boundary_edges
 from .sizing import SizeField
 
 STEP = 1.15  # size ratio between neighbouring lattice levels (under the grading asked)
@@ -40,24 +42,43 @@ def lattice_mesh(domain, size: SizeField, *, lines: Sequence[np.ndarray] = (),
     progress = as_progress(progress)
     fixed_xy, edges = _constraints(domain, lines)
     progress.report(0.05, f"lattice engine: {fixed_xy.shape[0]:,} ring and line nodes")
-    inner = _lattice_points(domain, size, fixed_xy, edges, progress.step(0.05, 0.4))
-    progress.report(0.4, f"lattice engine: {inner.shape[0]:,} lattice nodes")
+    levels, boundary_samples = _lattice_points(domain, size, fixed_xy, edges, progress.step(0.05, 0.35))
+    inner = np.concatenate([level.points for level in levels]) if levels else np.zeros((0, 2))
+    settled = _settled_triangles(levels, boundary_samples, float(size.values.min())) + fixed_xy.shape[0]
+    progress.report(0.4, f"lattice engine: {inner.shape[0]:,} lattice nodes, {settled.shape[0]:,} elements of "
+                         "them settled")
     centre = 0.5 * (fixed_xy.min(axis=0) + fixed_xy.max(axis=0))
     points = np.vstack([fixed_xy, inner]) - centre
+    # Only the rest (the shore's and the seams' band) is triangulated, round after round: the
+    # settled elements' outline is a constraint of it, and a settled node never moves.
+    outline = boundary_edges(settled)
+    on_settled = np.zeros(points.shape[0], dtype=bool)
+    on_settled[settled.ravel()] = True
+    on_settled[outline.ravel()] = False  # the outline's nodes are the band's too
+    band = np.flatnonzero(~on_settled)  # the rings' and lines' nodes first, as in points
+    local = np.full(points.shape[0], -1, dtype=np.int64)
+    local[band] = np.arange(band.size)
+    band_edges = np.vstack([edges, local[outline]])
+    held = np.zeros(band.size, dtype=bool)
+    held[:fixed_xy.shape[0]] = True
+    held[local[outline.ravel()]] = True
+    band_points = points[band]
     for round_number in range(ROUNDS):
-        triangles, _, vertices = constrained_delaunay(points, edges, inside_rings=True, what="the rings and lines")
+        triangles, _, vertices = constrained_delaunay(band_points, band_edges, inside_rings=True,
+                                                      what="the rings and lines")
         progress.report(0.4 + 0.6 * (round_number + 1) / ROUNDS)
         if round_number == ROUNDS - 1:
             break
         fixed = np.zeros(vertices.shape[0], dtype=bool)
-        fixed[:fixed_xy.shape[0]] = True
-        fixed[points.shape[0]:] = True  # points the triangulation added on a constraint
-        moved = _smoothed_where_needed(vertices, triangles, size, centre, fixed)
-        used = np.zeros(vertices.shape[0], dtype=bool)
-        used[triangles.ravel()] = True
-        used[:fixed_xy.shape[0]] = True
-        points = moved[used]  # the constraints' indices are unchanged: they come first
-    nodes = vertices + centre
+        fixed[:band.size] = held
+        fixed[band.size:] = True  # points the triangulation added on a constraint
+        band_points = _smoothed_where_needed(vertices, triangles, size, centre, fixed)[:band.size]
+    # The band's vertices: its given points (moved) and those the triangulation added.
+    added = vertices[band.size:]
+    points[band] = vertices[:band.size]
+    global_of = np.concatenate([band, points.shape[0] + np.arange(added.shape[0])])
+    nodes = np.vstack([points, added]) + centre
+    triangles = np.vstack([settled, global_of[triangles]])
     used = np.zeros(nodes.shape[0], dtype=bool)
     used[triangles.ravel()] = True
     renumber = np.cumsum(used) - 1
@@ -122,53 +143,109 @@ def _constraints(domain, lines: Sequence[np.ndarray]) -> Tuple[np.ndarray, np.nd
     return unique[order], edges
 
 
-def _lattice_points(domain, size: SizeField, fixed_xy: np.ndarray, edges: np.ndarray, progress: Progress) -> np.ndarray:
-    """``(q, 2)``: the lattice nodes inside ``domain``, level by level from the finest."""
+@dataclass(frozen=True)
+class Level:
+    """One level's lattice nodes ``points (q, 2)`` at their lattice ``rows`` and ``cols (q,)``
+    (``x = (col + row % 2 / 2) * spacing``, ``y = row * spacing * sqrt(3) / 2``)."""
+
+    spacing: float
+    points: np.ndarray
+    rows: np.ndarray
+    cols: np.ndarray
+
+
+def _lattice_points(domain, size: SizeField, fixed_xy: np.ndarray, edges: np.ndarray,
+                    progress: Progress) -> Tuple[List[Level], np.ndarray]:
+    """``(levels, boundary samples (s, 2))``: the lattice nodes inside ``domain``, level by level
+    from the finest, and the points along the rings and lines (a quarter of the smallest size
+    apart) they keep clear of."""
     low, high = float(size.values.min()), float(size.values.max())
     count = max(int(math.ceil(math.log(high / low) / math.log(STEP) - 1e-9)) + 1, 1) if high > low else 1
     # Anchored at the largest size: a constant size (most of a mesh of constant size mode) is a
     # level's spacing exactly.
     levels = high / STEP ** np.arange(count)[::-1]
-    dense = shapely.segmentize(shapely.linestrings(fixed_xy[edges]), 0.25 * low)
-    boundary_tree = cKDTree(shapely.get_coordinates(dense))
+    dense = shapely.get_coordinates(shapely.segmentize(shapely.linestrings(fixed_xy[edges]), 0.25 * low))
+    boundary_tree = cKDTree(dense)
     shapely.prepare(domain)
-    kept = []
+    kept: List[Level] = []
     kept_tree = None
     for number, spacing in enumerate(levels):
         progress.report(number / len(levels))
         # A level's spacing is never more than the size asked there (up to STEP finer).
         lower = 0.0 if number == 0 else spacing
         upper = math.inf if number == len(levels) - 1 else spacing * STEP
-        candidates, h = _level_candidates(size, spacing, lower, upper)
+        candidates, h, rows, cols = _level_candidates(size, spacing, lower, upper)
         if candidates.shape[0] == 0:
             continue
-        inside = shapely.contains_xy(domain, candidates[:, 0], candidates[:, 1])
-        candidates, h = candidates[inside], h[inside]
-        reach = float(h.max()) if h.size else 0.0
-        clear = boundary_tree.query(candidates, k=1, distance_upper_bound=EDGE_CLEARANCE * reach,
-                                    workers=-1)[0] > EDGE_CLEARANCE * h
-        candidates, h = candidates[clear], h[clear]
-        if kept_tree is not None and candidates.shape[0]:
+        keep = shapely.contains_xy(domain, candidates[:, 0], candidates[:, 1])
+        reach = float(h[keep].max()) if keep.any() else 0.0
+        near = boundary_tree.query(candidates[keep], k=1, distance_upper_bound=EDGE_CLEARANCE * reach, workers=-1)[0]
+        keep[keep] = near > EDGE_CLEARANCE * h[keep]
+        if kept_tree is not None and keep.any():
             # Sizes grow from level to level, so only the finer level just made meets this one.
-            clear = kept_tree.query(candidates, k=1, distance_upper_bound=SEAM_CLEARANCE * reach,
-                                    workers=-1)[0] > SEAM_CLEARANCE * h
-            candidates = candidates[clear]
-        if candidates.shape[0]:
-            kept.append(candidates)
-            kept_tree = cKDTree(candidates)
-    return np.concatenate(kept) if kept else np.zeros((0, 2))
+            near = kept_tree.query(candidates[keep], k=1, distance_upper_bound=SEAM_CLEARANCE * reach, workers=-1)[0]
+            keep[keep] = near > SEAM_CLEARANCE * h[keep]
+        if keep.any():
+            kept.append(Level(float(spacing), candidates[keep], rows[keep], cols[keep]))
+            kept_tree = cKDTree(candidates[keep])
+    return kept, dense
 
 
-def _level_candidates(size: SizeField, spacing: float, lower: float, upper: float) -> Tuple[np.ndarray, np.ndarray]:
-    """``(points (c, 2), sizes (c,))``: the nodes of the lattice of ``spacing`` (rows ``spacing *
+def _settled_triangles(levels: Sequence[Level], boundary_samples: np.ndarray, low: float) -> np.ndarray:
+    """``(t, 3)``: the equilateral elements of each level's lattice (indices into the levels'
+    points, concatenated) that every constrained Delaunay triangulation of all the points keeps:
+    no other point, and no ring or line, within their circumcircle. Taken where no corner has
+    any of those within the circumradius and a margin (the boundary samples are a quarter of
+    ``low`` apart) of itself: the farthest a point of the circumcircle is from every corner."""
+    if not levels:
+        return np.zeros((0, 3), dtype=np.int64)
+    everything = cKDTree(np.vstack([boundary_samples, *[level.points for level in levels]]))
+    found, offset = [], 0
+    for level in levels:
+        reach = level.spacing / math.sqrt(3.0) + 0.25 * low  # under the spacing to the node's neighbours
+        alone = np.isinf(everything.query(level.points, k=2, distance_upper_bound=reach, workers=-1)[0][:, 1])
+        candidates = _lattice_elements(level.rows, level.cols)
+        found.append(candidates[alone[candidates].all(axis=1)] + offset)
+        offset += level.rows.size
+    return np.concatenate(found)
+
+
+def _lattice_elements(rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """``(t, 3)``: the counter-clockwise equilateral elements whose three corners are among the
+    lattice nodes at ``rows`` and ``cols (q,)`` (indices into them). Each node starts an upward
+    element (it, its right neighbour, the node above between them) and a downward one (the
+    right neighbour and the two nodes above it)."""
+    width = int(cols.max() - cols.min()) + 3
+    key = (rows - rows.min()) * width + (cols - cols.min() + 1)
+    order = np.argsort(key)
+    sorted_key = key[order]
+
+    def index_of(row: np.ndarray, col: np.ndarray) -> np.ndarray:  # the node at (row, col), or -1
+        wanted = (row - rows.min()) * width + (col - cols.min() + 1)
+        at = np.minimum(np.searchsorted(sorted_key, wanted), sorted_key.size - 1)
+        return np.where(sorted_key[at] == wanted, order[at], -1)
+
+    odd = rows % 2
+    right = index_of(rows, cols + 1)
+    above = index_of(rows + 1, cols + odd)
+    above_right = index_of(rows + 1, cols + 1 + odd)
+    up = np.column_stack([np.arange(rows.size), right, above])
+    down = np.column_stack([right, above_right, above])
+    return np.vstack([up[(up >= 0).all(axis=1)], down[(down >= 0).all(axis=1)]])
+
+
+def _level_candidates(size: SizeField, spacing: float, lower: float,
+                      upper: float) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """``(points (c, 2), sizes (c,), rows (c,), cols (c,))``: the nodes of the lattice of ``spacing`` (rows ``spacing *
     sqrt(3) / 2`` apart, every other one shifted half a spacing) where the size function (linear
     in each background triangle) lies in ``[lower, upper)``, each once, with the size there.
     Found row by row in each background triangle: the stretch of the row inside it where the
     size is in the band, so no node outside the band is ever made."""
+    nothing = np.zeros((0, 2)), np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
     values = size.values[size.triangles]
     reach = (values.max(axis=1) >= lower) & (values.min(axis=1) < upper)
     if not reach.any():
-        return np.zeros((0, 2)), np.zeros(0)
+        return nothing
     corners = size.points[size.triangles[reach]]  # (t, 3, 2)
     values = values[reach]
     # The plane of the sizes over each triangle: value = base + slope_x * x + slope_y * y.
@@ -215,10 +292,10 @@ def _level_candidates(size: SizeField, spacing: float, lower: float, upper: floa
     col = c0[owner] + np.arange(int(cols_per.sum())) - np.repeat(np.cumsum(cols_per) - cols_per, cols_per)
     row = row[owner]
     if row.size == 0:
-        return np.zeros((0, 2)), np.zeros(0)
+        return nothing
     key = (row - row.min()) * (int(col.max() - col.min()) + 1) + (col - col.min())
     _, once = np.unique(key, return_index=True)  # a node on an edge two triangles share
     owner, row, col = owner[once], row[once], col[once]
     x, y = (col + 0.5 * (row % 2)) * spacing, row * row_step
     sizes = base[tri[owner]] + slope_x[tri[owner]] * x + slope_y[tri[owner]] * y
-    return np.column_stack([x, y]), sizes
+    return np.column_stack([x, y]), sizes, row, col

@@ -51,8 +51,61 @@ def odt_smoothed(xy: np.ndarray, triangles: np.ndarray, node_sizes: np.ndarray, 
     h = node_sizes[triangles].mean(axis=1)
     density = 1.0 / np.maximum(h, 1e-12) ** 4
     free = ~fixed & (np.bincount(triangles.ravel(), minlength=n) > 0)
-    round_node = _incidence(triangles, n)
     area, angle = areas_and_min_angles(current, triangles)
+    movable = _may_move(triangles, n, free, area, angle, h, rounds)
+    local = np.flatnonzero(movable[triangles].any(axis=1))
+    if local.size < 0.5 * triangles.shape[0]:  # a lattice's inside: smooth only what can move
+        nodes = np.unique(triangles[local])
+        index = np.full(n, -1, dtype=np.int64)
+        index[nodes] = np.arange(nodes.size)
+        current[nodes] = _odt_rounds(current[nodes], index[triangles[local]], density[local], movable[nodes],
+                                     area[local], angle[local], rounds)
+    else:
+        current = _odt_rounds(current, triangles, density, free, area, angle, rounds)
+    return current + origin
+
+
+def _may_move(triangles: np.ndarray, n: int, free: np.ndarray, area: np.ndarray, angle: np.ndarray,
+              h: np.ndarray, rounds: int) -> np.ndarray:
+    """``(n,) bool``: the free nodes that ``rounds`` ODT moves can move. A node in a regular
+    hexagon of equilateral elements of one size is its own target; it moves only once a node
+    of its elements has (one more ring of nodes each round)."""
+    corners = triangles.ravel()
+    order = np.argsort(corners, kind="stable")
+    starts = np.searchsorted(corners[order], np.arange(n + 1))
+    count = np.diff(starts)
+    present = np.flatnonzero(count > 0)
+
+    def spread(values: np.ndarray) -> np.ndarray:  # per node, max - min of its elements' values
+        per_corner = np.repeat(values, 3)[order]
+        out = np.zeros(n)
+        out[present] = (np.maximum.reduceat(per_corner, starts[present])
+                        - np.minimum.reduceat(per_corner, starts[present]))
+        return out
+
+    regular = np.zeros(n, dtype=bool)
+    regular[present] = True
+    regular[triangles[angle < 60.0 - 1e-6].ravel()] = False
+    regular &= (count == 6) & (spread(np.abs(area)) <= 1e-9 * np.abs(area).max()) & (spread(h) <= 1e-12 * h.max())
+    moving = free & ~regular
+    for _ in range(rounds - 1):  # a node next to one that moved may move in the next round
+        moving = free & (moving | _next_to(triangles, moving))
+    return moving
+
+
+def _next_to(triangles: np.ndarray, flagged: np.ndarray) -> np.ndarray:
+    """``(n,) bool``: the nodes sharing an element with a ``flagged`` one."""
+    out = np.zeros(flagged.size, dtype=bool)
+    out[triangles[flagged[triangles].any(axis=1)].ravel()] = True
+    return out
+
+
+def _odt_rounds(current: np.ndarray, triangles: np.ndarray, density: np.ndarray, free: np.ndarray,
+                area: np.ndarray, angle: np.ndarray, rounds: int) -> np.ndarray:
+    """``(n, 2)``: :func:`odt_smoothed`'s rounds on centred nodes ``current (n, 2)``, with each
+    element's ``density (m,)``, ``area`` and smallest ``angle (m,)`` as they are."""
+    n = current.shape[0]
+    round_node = _incidence(triangles, n)
     for _ in range(rounds):
         corners = current[triangles]
         weight = np.abs(area) * density
@@ -78,7 +131,7 @@ def odt_smoothed(xy: np.ndarray, triangles: np.ndarray, node_sizes: np.ndarray, 
             checked = round_node(back)
             area[checked], angle[checked] = areas_and_min_angles(proposed, triangles[checked])
         current = proposed
-    return current + origin
+    return current
 
 
 def _incidence(triangles: np.ndarray, n: int):

@@ -20,6 +20,8 @@ from automesh.core.topology import signed_areas
 needs_gmsh = pytest.mark.skipif(gmsh_version()[0] is None,
                                 reason=f"Gmsh cannot run here ({gmsh_version()[1]}); tools/setup.sh installs it")
 
+needs_cdt = pytest.mark.skipif(pythoncdt_version() is None, reason="PythonCDT is not installed (tools/setup.sh does)")
+
 ORIGIN = np.array([500000.0, 4500000.0])
 
 
@@ -447,9 +449,6 @@ def test_smoothing_a_random_mesh_takes_back_every_move_that_spoils_an_element():
     assert stayed.any() and (~stayed & ~fixed).any(), "moves taken back and moves kept, both"
 
 
-needs_cdt = pytest.mark.skipif(pythoncdt_version() is None, reason="PythonCDT is not installed (tools/setup.sh does)")
-
-
 @needs_cdt
 @pytest.mark.parametrize("mode", ["constant", "depth"])
 def test_the_lattice_engine_meshes_without_gmsh_as_well_shaped_and_graded(soundings, mode, monkeypatch):
@@ -497,3 +496,66 @@ def test_the_lattice_engine_follows_breaklines_and_is_cancelled_between_rounds(s
     with pytest.raises(Cancelled):
         quality_mesh(nodes_mesh, options=QualityOptions(element_size=60.0, engine="lattice"),
                      progress=Progress(cancel_in_the_mesher))
+
+
+def test_smoothing_skips_only_the_nodes_no_round_can_move():
+    # A lattice with a rough patch: the nodes far from it are their own ODT target, so leaving
+    # them out changes nothing; the patch and the rings round it move as in a whole-mesh pass.
+    from scipy.spatial import Delaunay
+
+    from automesh.core.remesh import smoothing
+
+    rows, cols = np.meshgrid(np.arange(40), np.arange(40), indexing="ij")
+    xy = np.column_stack([(cols + 0.5 * (rows % 2)).ravel(), (rows * np.sqrt(3) / 2).ravel()]) * 10.0
+    rough = np.flatnonzero(np.hypot(*(xy - [200.0, 170.0]).T) < 30.0)
+    xy[rough] += np.random.default_rng(1).normal(0.0, 1.5, (rough.size, 2))
+    triangles = Delaunay(xy).simplices.astype(np.int64)
+    fixed = np.zeros(xy.shape[0], dtype=bool)
+    fixed[np.flatnonzero((xy[:, 0] < 6) | (xy[:, 0] > 385) | (xy[:, 1] < 1) | (xy[:, 1] > 337))] = True
+    sizes = np.full(xy.shape[0], 10.0)
+    moved = smoothing.odt_smoothed(xy, triangles, sizes, fixed)
+    origin = xy.mean(axis=0)
+    h = sizes[triangles].mean(axis=1)
+    whole = smoothing._odt_rounds(xy - origin, triangles, 1.0 / h ** 4, ~fixed, *smoothing.areas_and_min_angles(
+        xy - origin, triangles), smoothing.ROUNDS) + origin
+    assert np.abs(moved - whole).max() < 1e-9
+    changed = np.flatnonzero(np.abs(moved - xy).max(axis=1) > 1e-9)
+    assert changed.size > rough.size and np.isin(rough, changed).mean() > 0.9
+    assert np.hypot(*(xy[changed] - [200.0, 170.0]).T).max() < 30.0 + 4 * 10.0, "only the patch and its rings"
+
+
+@needs_cdt
+def test_the_lattice_engines_settled_elements_are_those_of_the_whole_triangulation():
+    # The lattice engine triangulates only the band at the shore and the seams, with the
+    # settled elements' outline as a constraint: each settled element must be one the whole
+    # constrained triangulation of every point would make too.
+    from automesh.core.engine import constrained_delaunay
+    from automesh.core.remesh import lattice
+    from automesh.core.remesh.sizing import SizeField
+
+    domain = shapely.Polygon([(0, 0), (2000, 0), (2000, 1500), (0, 1500)],
+                             [[(700, 600), (1100, 600), (900, 900)]])
+    corners = np.array([[-10.0, -10.0], [2010.0, -10.0], [2010.0, 1510.0], [-10.0, 1510.0]])
+    size = SizeField(points=corners, triangles=np.array([[0, 1, 2], [0, 2, 3]]), values=np.array([20.0, 60.0, 60.0, 20.0]))
+    rings = shapely.segmentize(domain, 20.0)
+    fixed_xy, edges = lattice._constraints(rings, [])
+    levels, samples = lattice._lattice_points(rings, size, fixed_xy, edges, Progress())
+    assert len(levels) > 3, "a graded size: several levels and their seams"
+    settled = lattice._settled_triangles(levels, samples, 20.0) + fixed_xy.shape[0]
+    points = np.vstack([fixed_xy, *[level.points for level in levels]])
+    whole, _, _ = constrained_delaunay(points - points.mean(axis=0), edges, inside_rings=True)
+    made = {tuple(sorted(t)) for t in whole.tolist()}
+    assert settled.shape[0] > 0.5 * whole.shape[0]
+    assert all(tuple(sorted(t)) in made for t in settled.tolist())
+    # And a point that is not the lattice's, inside some lattice elements' circumcircles: those
+    # are not settled, the others are.
+    rows, cols = np.meshgrid(np.arange(12), np.arange(12), indexing="ij")
+    rows, cols = rows.ravel(), cols.ravel()
+    level = lattice.Level(10.0, np.column_stack([(cols + 0.5 * (rows % 2)) * 10.0, rows * 10.0 * np.sqrt(3) / 2]),
+                          rows, cols)
+    stray = level.points[65] + [3.0, 1.0]
+    settled = lattice._settled_triangles([level], stray[None, :], 10.0) + 1
+    whole, _, _ = constrained_delaunay(np.vstack([stray, level.points]) - 50.0, np.zeros((0, 2), dtype=np.int64))
+    made = {tuple(sorted(t)) for t in whole.tolist()}
+    assert all(tuple(sorted(t)) in made for t in settled.tolist())
+    assert 0.8 * whole.shape[0] < settled.shape[0] < whole.shape[0] - 3
