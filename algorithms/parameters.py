@@ -202,7 +202,13 @@ def run_choice(alg, parameters, context):
 
 NODES_OPTIONS = (
     ("soundings", "The soundings are the nodes (CHETN-VI-47; default)"),
-    ("quality", "A quality mesh of the water at the element size asked for, depths from the soundings (needs Gmsh)"),
+    ("quality", "A quality mesh of the water at the element size asked for, depths from the soundings "
+                "(needs Gmsh or PythonCDT)"),
+)
+MESHER_OPTIONS = (
+    ("auto", "Automatic: the lattice engine where the size is one size (MIN_SIZE = MAX_SIZE), Gmsh elsewhere"),
+    ("gmsh", "Gmsh (Frontal-Delaunay): the evenest grading and channels"),
+    ("lattice", "Lattice engine (PythonCDT): the fastest, no Gmsh needed"),
 )
 SIZE_MODE_OPTIONS = (
     ("constant", "Constant: ELEMENT_SIZE everywhere"),
@@ -221,8 +227,9 @@ QUALITY_HELP = """
 <li><b>Mesh nodes</b> (NODES): 0 = the soundings are the nodes (CHETN-VI-47, default); 1 = a quality
 mesh of the water domain at the element size asked for, each node's depth from the soundings
 (linear on their TIN where the mesh is finer than the data, the mean of the soundings round the
-node where it is coarser). Needs Gmsh (<code>python3 -m pip install gmsh</code>). Soundings in the
-water feed the depths and are not dropped; the log says how many did.</li>
+node where it is coarser). Needs Gmsh (<code>python3 -m pip install gmsh</code>) or PythonCDT
+(<code>python3 -m pip install pythoncdt</code>; see MESHER). Soundings in the water feed the depths
+and are not dropped; the log says how many did.</li>
 <li><b>Element size</b> (ELEMENT_SIZE, m): 0 = the size at which a uniform mesh of the water would have as many
 nodes as there are soundings (their mean density); the refinement at the shore and in channels, the
 grading and SIZE_MODE add nodes to that, and the log gives the count.</li>
@@ -234,7 +241,10 @@ with the square root of depth; MIN_SIZE and MAX_SIZE (m; 0 = {remesh.MIN_SIZE_FR
 SHORE_SIZE (m; 0 = none); GRADING ({QUALITY_DEFAULTS.grading:g}: neighbouring elements differ by at most
 about {100 * QUALITY_DEFAULTS.grading:.0f}%); CHANNEL_ELEMENTS ({QUALITY_DEFAULTS.channel_elements}: at
 least that many elements across every channel wider than that many minimum sizes; 0 = off);
-DEPTH_METHOD 0 = automatic, 1 = linear, 2 = mean. Water narrower than {2 * OPENING_RADIUS:g} MIN_SIZE
+DEPTH_METHOD 0 = automatic, 1 = linear, 2 = mean; MESHER 0 = automatic (the lattice engine where the
+size is one size, MIN_SIZE = MAX_SIZE: as well shaped and several times faster; Gmsh elsewhere, the
+lattice engine where Gmsh is not installed), 1 = Gmsh, 2 = the lattice engine (PythonCDT; graded
+water less evenly than Gmsh). Water narrower than {2 * OPENING_RADIUS:g} MIN_SIZE
 and islands or water bodies smaller than {MIN_PART_ELEMENTS:g} elements are left out and reported in
 the log.</li>
 """
@@ -253,11 +263,12 @@ class QualityParameterNames:
     GRADING = "GRADING"
     CHANNEL_ELEMENTS = "CHANNEL_ELEMENTS"
     DEPTH_METHOD = "DEPTH_METHOD"
+    MESHER = "MESHER"
 
 
 def add_quality_parameters(alg) -> None:
     """NODES, ELEMENT_SIZE and (advanced) SIZE_MODE, MIN_SIZE, MAX_SIZE, SHORE_SIZE, GRADING,
-    CHANNEL_ELEMENTS, DEPTH_METHOD: the model-ready mesh (core.remesh.QualityOptions)."""
+    CHANNEL_ELEMENTS, DEPTH_METHOD, MESHER: the model-ready mesh (core.remesh.QualityOptions)."""
     alg.addParameter(QgsProcessingParameterEnum(
         alg.NODES, alg.tr("Mesh nodes"), [label for _, label in NODES_OPTIONS], defaultValue=0))
     alg.addParameter(QgsProcessingParameterNumber(
@@ -280,6 +291,8 @@ def add_quality_parameters(alg) -> None:
                                      minValue=remesh.CHANNEL_ELEMENTS_RANGE[0], maxValue=remesh.CHANNEL_ELEMENTS_RANGE[1]),
         QgsProcessingParameterEnum(alg.DEPTH_METHOD, alg.tr("Depths of the quality mesh's nodes"),
                                    [label for _, label in DEPTH_METHOD_OPTIONS], defaultValue=0),
+        QgsProcessingParameterEnum(alg.MESHER, alg.tr("Mesher of the quality mesh"),
+                                   [label for _, label in MESHER_OPTIONS], defaultValue=0),
     ]
     for parameter in advanced:
         parameter.setFlags(parameter.flags() | compat.PARAMETER_ADVANCED)
@@ -300,19 +313,21 @@ def quality_choice(alg, parameters, context):
         shore_size=alg.parameterAsDouble(parameters, alg.SHORE_SIZE, context),
         grading=alg.parameterAsDouble(parameters, alg.GRADING, context),
         channel_elements=alg.parameterAsInt(parameters, alg.CHANNEL_ELEMENTS, context),
-        depth_method=DEPTH_METHOD_OPTIONS[alg.parameterAsEnum(parameters, alg.DEPTH_METHOD, context)][0])
+        depth_method=DEPTH_METHOD_OPTIONS[alg.parameterAsEnum(parameters, alg.DEPTH_METHOD, context)][0],
+        engine=MESHER_OPTIONS[alg.parameterAsEnum(parameters, alg.MESHER, context)][0])
 
 
 def check_quality_parameters(alg, parameters, context):
-    """``(ok, message)`` for checkParameterValues: a NODES=1 run needs Gmsh, and options in range."""
+    """``(ok, message)`` for checkParameterValues: a NODES=1 run needs its mesher (Gmsh or
+    PythonCDT), and options in range."""
     options = quality_choice(alg, parameters, context)
     if options is None:
         return True, ""
-    from ..core.remesh import require_gmsh
+    from ..core.remesh import require_mesher
 
     try:
         options.check()
-        require_gmsh()
+        require_mesher(options.engine)
     except ValueError as error:
         return False, str(error)
     return True, ""

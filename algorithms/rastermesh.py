@@ -74,7 +74,7 @@ UTM zone.</li>
 <li><b>Mesh nodes</b> (NODES): 0 = the wet cells' centres and the rings' vertices are the nodes
 (default); 1 = a quality mesh of the water at the element size asked for, its rings resampled
 along the contour at the element size, each node's depth bilinear from the raster. Needs Gmsh
-(<code>python3 -m pip install gmsh</code>).</li>
+(<code>python3 -m pip install gmsh</code>) or PythonCDT (see MESHER).</li>
 <li><b>Element size</b> (ELEMENT_SIZE, m, NODES=1): 0 = the size at which a uniform mesh of the
 water would have as many nodes as there are wet cells.</li>
 """ + QUALITY_ADVANCED_HELP.replace("DEPTH_METHOD 0 = automatic, 1 = linear, 2 = mean", "DEPTH_METHOD (not "
@@ -146,7 +146,7 @@ class RasterMesh(QualityParameterNames, ShorelineParameterNames, AdhParameterNam
     def checkParameterValues(self, parameters, context):  # noqa: N802
         ok, message = check_quality_parameters(self, parameters, context)
         if ok and parameters.get(self.BREAKLINES) and quality_choice(self, parameters, context) is None:
-            return False, "BREAKLINES with a raster are followed by the quality mesh: set NODES=1 (needs Gmsh)"
+            return False, "BREAKLINES with a raster are followed by the quality mesh: set NODES=1 (needs Gmsh or PythonCDT)"
         return (ok, message) if not ok else super().checkParameterValues(parameters, context)
 
     def run_algorithm(self, parameters, context, feedback):

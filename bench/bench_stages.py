@@ -47,6 +47,7 @@ from automesh.core.remesh import ENGINES, QualityOptions, quality_mesh  # noqa: 
 from automesh.core.remesh import report as rp  # noqa: E402
 from automesh.core.remesh.lattice import ring_segments  # noqa: E402
 
+MESHERS = [engine for engine in ENGINES if engine != "auto"]  # "auto" is one of them
 STAGES = ((("size function on",), "size function"), (("Gmsh", "lattice engine (PythonCDT):"), "mesher"),
           (("nodes smoothed",), "smoothing"), (("depths:",), "depths"))
 
@@ -134,7 +135,7 @@ def main() -> int:
         for count, mode in runs:
             size = float(np.sqrt(area / (count * np.sqrt(3.0) / 4.0)))
             totals = []
-            for engine in ENGINES:
+            for engine in MESHERS:
                 if mode == "constant":
                     options = QualityOptions(element_size=size, min_size=size, max_size=size, engine=engine)
                 else:

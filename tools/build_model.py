@@ -31,7 +31,7 @@ STEPS = {
                                              "DEPTH_RASTER", "DEPTH_RASTER_CONVENTION", "DEPTH_RASTER_LAND", "BREAKLINES",
                                              "NODES",
                                              "ELEMENT_SIZE", "SIZE_MODE", "MIN_SIZE", "MAX_SIZE", "SHORE_SIZE",
-                                             "GRADING", "CHANNEL_ELEMENTS", "DEPTH_METHOD", "NUMBERING")),
+                                             "GRADING", "CHANNEL_ELEMENTS", "DEPTH_METHOD", "MESHER", "NUMBERING")),
     "adh": ("automesh:exportadh", ("MATERIAL", "DEPTH_CONVENTION", "WATER_SURFACE", "OPEN_BOUNDARIES",
                                    "SNAP_TOLERANCE", "DURATION", "TIME_STEP")),
 }

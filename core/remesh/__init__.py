@@ -33,11 +33,45 @@ MIN_SIZE_FRACTION = 0.2  # MIN_SIZE 0: a fifth of the element size
 MAX_SIZE_FACTOR = 10.0  # MAX_SIZE 0: ten times the element size
 NODE_AREA = 0.5 * math.sqrt(3.0)  # water per node of a mesh of equilateral triangles of edge 1
 GRADING_RANGE = (0.05, 2.0)
-ENGINES = ("gmsh", "lattice")  # the quality mesh's mesher: Gmsh's Frontal-Delaunay, or lattices on PythonCDT
+# The quality mesh's mesher: Gmsh's Frontal-Delaunay, lattices on PythonCDT, or "auto": the
+# lattice where the size is one size (as well shaped, several times faster), Gmsh elsewhere
+# (it grades and fills channels better), the lattice where Gmsh cannot run.
+ENGINES = ("auto", "gmsh", "lattice")
 CHANNEL_ELEMENTS_RANGE = (0, 20)
 
 __all__ = ["DEPTH_METHODS", "ENGINES", "INSTALL_HINT", "SIZE_MODES", "Bed", "QualityOptions", "bed_mesh", "chosen_sizes",
-           "data_spacing", "gmsh_version", "quality_mesh", "require_gmsh", "soundings_bed"]
+           "data_spacing", "gmsh_version", "quality_mesh", "require_mesher", "soundings_bed"]
+
+
+def require_mesher(engine: str) -> None:
+    """A ``ValueError`` saying what to install when ``engine`` cannot run here (for "auto":
+    neither Gmsh nor PythonCDT)."""
+    from ..engine import INSTALL_HINT as PYTHONCDT_HINT
+    from ..engine import pythoncdt_version
+
+    if engine == "gmsh":
+        require_gmsh()
+    elif engine == "lattice" and not pythoncdt_version():
+        raise ValueError(f"the lattice engine of the quality mesh needs PythonCDT, which is not installed: "
+                         f"{PYTHONCDT_HINT} (into QGIS's Python), or choose MESHER Gmsh")
+    elif engine == "auto" and not pythoncdt_version() and gmsh_version()[0] is None:
+        raise ValueError(f"the quality mesh (NODES=1) needs Gmsh or PythonCDT, and neither is available "
+                         f"({gmsh_version()[1]}); {INSTALL_HINT}")
+
+
+def chosen_engine(engine: str, one_size: bool) -> Tuple[str, str]:
+    """``(engine, note)``: the mesher that runs for ``engine`` when the size function is
+    ``one_size`` or not, and a log note where "auto" had to do without Gmsh."""
+    from ..engine import pythoncdt_version
+
+    if engine != "auto":
+        return engine, ""
+    if one_size and pythoncdt_version():
+        return "lattice", ""
+    if gmsh_version()[0] is not None or not pythoncdt_version():
+        return "gmsh", ""
+    return "lattice", (f"Gmsh is not available ({gmsh_version()[1]}): the lattice engine meshed the water; it grades "
+                       f"and fills narrow channels less evenly than Gmsh does where the size varies; {INSTALL_HINT}")
 
 
 @dataclass(frozen=True)
@@ -56,7 +90,7 @@ class QualityOptions:
     grading: float = 0.25
     channel_elements: int = 3
     depth_method: str = "auto"
-    engine: str = "gmsh"
+    engine: str = "auto"
 
     def check(self) -> None:
         """Raise ``ValueError`` naming the parameter that is out of range."""
@@ -131,8 +165,7 @@ def quality_mesh(soundings: Mesh, domain=None, options: Optional[QualityOptions]
     depths and is not dropped; the soundings mesh's other drops are carried over."""
     options = options or QualityOptions()
     options.check()
-    if options.engine == "gmsh":
-        require_gmsh()
+    require_mesher(options.engine)
     progress = as_progress(progress)
     outline = shapely.force_2d(soundings.boundary if domain is None else domain)
     area = float(shapely.area(outline))  # the data's density is taken over their own outline
@@ -169,8 +202,7 @@ def bed_mesh(bed: Bed, domain, options: QualityOptions, *, crs: Optional[str] = 
     ``shore``: the shoreline's lines, whose nodes take the shore depth where no data reach."""
     progress = as_progress(progress)
     options.check()
-    if options.engine == "gmsh":
-        require_gmsh()
+    require_mesher(options.engine)
     domain = shapely.force_2d(domain)
     area = float(shapely.area(domain)) if data_area is None else data_area
     base, min_size, max_size = chosen_sizes(bed.spacing, area, options, bed.count)
@@ -208,7 +240,10 @@ def bed_mesh(bed: Bed, domain, options: QualityOptions, *, crs: Optional[str] = 
         notes.append(line_note)
     for note in notes:
         progress.report(0.15, note)
-    if options.engine == "lattice":
+    engine, engine_note = chosen_engine(options.engine, size.one_size is not None)
+    if engine_note:
+        progress.report(0.15, engine_note)
+    if engine == "lattice":
         from .lattice import lattice_mesh
 
         nodes_xy, triangles = lattice_mesh(resampled, size, lines=lines, progress=progress.step(0.15, 0.9))
@@ -216,7 +251,7 @@ def bed_mesh(bed: Bed, domain, options: QualityOptions, *, crs: Optional[str] = 
         nodes_xy, triangles = mesh_domain(resampled, size, min_size=min_size, max_size=max_size,
                                           progress=progress.step(0.15, 0.9), lines=lines)
     triangles = orient_counter_clockwise(nodes_xy - nodes_xy.mean(axis=0), triangles)
-    engine = f"Gmsh {gmsh_version()[0]}" if options.engine == "gmsh" else "lattice engine (PythonCDT)"
+    engine = f"Gmsh {gmsh_version()[0]}" if engine == "gmsh" else "lattice engine (PythonCDT)"
     progress.report(0.9, f"{engine}: {triangles.shape[0]} elements")
     rings = boundary_rings(nodes_xy, triangles)
     nodes_xy = odt_smoothed(nodes_xy, triangles, size.at(nodes_xy), _fixed_nodes(nodes_xy, rings, lines))

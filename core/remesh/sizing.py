@@ -47,7 +47,7 @@ class SizeField:
     values: np.ndarray
 
     @functools.cached_property
-    def _constant(self):
+    def one_size(self) -> Optional[float]:
         """The one size, where every node has it; else None."""
         return float(self.values[0]) if self.values.size and (self.values == self.values[0]).all() else None
 
@@ -60,8 +60,8 @@ class SizeField:
     def at(self, xy: np.ndarray) -> np.ndarray:
         """``(q,)``: the size at ``xy (q, 2)``; the nearest node's outside the triangles."""
         xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
-        if self._constant is not None:  # a constant size (MIN_SIZE = MAX_SIZE): no point to locate
-            return np.full(xy.shape[0], self._constant)
+        if self.one_size is not None:  # a constant size (MIN_SIZE = MAX_SIZE): no point to locate
+            return np.full(xy.shape[0], self.one_size)
         element, weights = self._locator.locate(xy)
         out = np.empty(xy.shape[0])
         inside = element >= 0

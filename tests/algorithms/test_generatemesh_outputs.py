@@ -187,9 +187,11 @@ def test_a_quality_mesh_gives_valid_layers_and_adh_files(automesh_provider, tmp_
     assert mesh_layer.crs().authid() == "EPSG:32618" and mesh_layer.featureCount() == result["ELEMENT_COUNT"]
 
 
-def test_without_gmsh_a_quality_run_is_refused_with_the_install_command(automesh_provider, monkeypatch):
+def test_without_a_mesher_a_quality_run_is_refused_with_the_install_command(automesh_provider, monkeypatch):
     from qgis.core import QgsApplication
 
+    from automesh.core import engine
+    from automesh.core.engine import pythoncdt_version
     from automesh.core.remesh import gmsh_mesher
 
     monkeypatch.setenv("AUTOMESH_PYTHON", "/bin/false")
@@ -197,9 +199,16 @@ def test_without_gmsh_a_quality_run_is_refused_with_the_install_command(automesh
     try:
         algorithm = QgsApplication.processingRegistry().algorithmById("automesh:generatemesh")
         context = QgsProcessingContext()
-        ok, message = algorithm.checkParameterValues({"INPUT": sample_layer(), "NODES": 1,
+        ok, message = algorithm.checkParameterValues({"INPUT": sample_layer(), "NODES": 1, "MESHER": 1,
                                                       "OUTPUT_MESH": "memory:"}, context)
         assert not ok and "pip install gmsh" in message
+        ok, message = algorithm.checkParameterValues({"INPUT": sample_layer(), "NODES": 1,
+                                                      "OUTPUT_MESH": "memory:"}, context)
+        assert ok == bool(pythoncdt_version()), "MESHER automatic runs the lattice engine without Gmsh"
+        monkeypatch.setattr(engine, "pythoncdt_version", lambda: None)
+        ok, message = algorithm.checkParameterValues({"INPUT": sample_layer(), "NODES": 1,
+                                                      "OUTPUT_MESH": "memory:"}, context)
+        assert not ok and "Gmsh or PythonCDT" in message and "pip install gmsh" in message
         ok, _ = algorithm.checkParameterValues({"INPUT": sample_layer(), "NODES": 0, "OUTPUT_MESH": "memory:"},
                                                context)
         assert ok, "the soundings-as-nodes mesh needs no Gmsh"

@@ -219,14 +219,42 @@ def test_bad_options_say_which_parameter_and_what_to_give(soundings, options, wo
 
 
 def test_without_gmsh_the_error_says_how_to_install_it(soundings, monkeypatch):
+    from automesh.core import engine
+
     monkeypatch.setenv("AUTOMESH_PYTHON", "/bin/false")
     gmsh_mesher.gmsh_version.cache_clear()
     try:
         with pytest.raises(ValueError, match="needs Gmsh.*pip install gmsh"):
+            quality_mesh(soundings[1], options=QualityOptions(element_size=60.0, engine="gmsh"))
+        if pythoncdt_version():  # MESHER automatic: the lattice engine meshes, and the log says why
+            notes = []
+            mesh = quality_mesh(soundings[1], options=QualityOptions(element_size=60.0, size_mode="depth"),
+                                progress=Progress(lambda fraction, message: notes.append(message or "")))
+            assert mesh.triangles.shape[0] > 100
+            assert any(note.startswith("Gmsh is not available") and "lattice engine" in note for note in notes)
+            assert any(note.startswith("lattice engine (PythonCDT):") for note in notes)
+        monkeypatch.setattr(engine, "pythoncdt_version", lambda: None)
+        with pytest.raises(ValueError, match="needs Gmsh or PythonCDT.*pip install gmsh"):
             quality_mesh(soundings[1], options=QualityOptions(element_size=60.0))
+        with pytest.raises(ValueError, match="lattice engine.*needs PythonCDT.*pip install pythoncdt"):
+            quality_mesh(soundings[1], options=QualityOptions(element_size=60.0, engine="lattice"))
     finally:
         monkeypatch.delenv("AUTOMESH_PYTHON")
         gmsh_mesher.gmsh_version.cache_clear()
+
+
+@needs_cdt
+@needs_gmsh
+def test_the_automatic_mesher_is_the_lattice_for_one_size_and_gmsh_for_graded_water(soundings):
+    def engine_of(options):
+        notes = []
+        quality_mesh(soundings[1], options=options, progress=Progress(lambda fraction, message: notes.append(message)))
+        return next(note.split(":")[0] for note in notes if note and note.endswith(" elements") and ":" in note)
+
+    assert engine_of(QualityOptions(element_size=60.0, min_size=60.0, max_size=60.0)) == "lattice engine (PythonCDT)"
+    assert engine_of(QualityOptions(element_size=60.0)).startswith("Gmsh ")
+    assert engine_of(QualityOptions(element_size=60.0, min_size=60.0, max_size=60.0, engine="gmsh")).startswith("Gmsh ")
+    assert engine_of(QualityOptions(element_size=60.0, engine="lattice")) == "lattice engine (PythonCDT)"
 
 
 @needs_gmsh
