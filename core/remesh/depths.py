@@ -18,6 +18,7 @@ DEPTH_METHODS = ("auto", "linear", "mean")
 COARSER = 2.0  # an element this many times the local sounding spacing averages the soundings
 MEAN_NEIGHBOURS = 64  # soundings averaged at most round a node
 MEAN_AT_LEAST = 3  # fewer soundings than this round a node: interpolate on the TIN instead
+LOCATE_CHUNK = 1 << 16  # points located at a time
 
 
 class Locator:
@@ -64,6 +65,19 @@ class Locator:
         the nearest vertex (``nearest_vertex (q,)`` where known), then, for the points not found
         yet, round the next ones up to ``searches[1]``, then ``searches[2]`` (long triangles
         between survey tracks)."""
+        element = np.full(points.shape[0], -1, dtype=np.int64)
+        weights = np.zeros((points.shape[0], 3))
+        # In chunks: a million points' candidates are hundreds of MB of temporaries, whose fresh
+        # pages cost more than the arithmetic; a chunk's are reused from one to the next.
+        for start in range(0, points.shape[0], LOCATE_CHUNK):
+            part = slice(start, start + LOCATE_CHUNK)
+            element[part], weights[part] = self._locate(
+                points[part], searches, None if nearest_vertex is None else nearest_vertex[part])
+        return element, weights
+
+    def _locate(self, points: np.ndarray, searches: Tuple[int, ...],
+                nearest_vertex: Optional[np.ndarray]) -> Tuple[np.ndarray, np.ndarray]:
+        """:meth:`locate` of one chunk of points."""
         element = np.full(points.shape[0], -1, dtype=np.int64)
         weights = np.zeros((points.shape[0], 3))
         done = 0

@@ -199,11 +199,17 @@ def _settled_triangles(levels: Sequence[Level], boundary_samples: np.ndarray, lo
     ``low`` apart) of itself: the farthest a point of the circumcircle is from every corner."""
     if not levels:
         return np.zeros((0, 3), dtype=np.int64)
-    everything = cKDTree(np.vstack([boundary_samples, *[level.points for level in levels]]))
+    boundary = cKDTree(boundary_samples)
+    # A node's own lattice neighbours are a spacing away, beyond the reach: with one level only
+    # the rings and lines can come near.
+    lattice = cKDTree(np.vstack([level.points for level in levels])) if len(levels) > 1 else None
     found, offset = [], 0
     for level in levels:
         reach = level.spacing / math.sqrt(3.0) + 0.25 * low  # under the spacing to the node's neighbours
-        alone = np.isinf(everything.query(level.points, k=2, distance_upper_bound=reach, workers=-1)[0][:, 1])
+        alone = np.isinf(boundary.query(level.points, k=1, distance_upper_bound=reach, workers=-1)[0])
+        if lattice is not None:
+            alone[alone] = np.isinf(lattice.query(level.points[alone], k=2, distance_upper_bound=reach,
+                                                  workers=-1)[0][:, 1])
         candidates = _lattice_elements(level.rows, level.cols)
         found.append(candidates[alone[candidates].all(axis=1)] + offset)
         offset += level.rows.size

@@ -305,6 +305,8 @@ def size_field(domain, *, mode: str = "constant", element_size: float, min_size:
                          f"({max_size:g} m)")
     if mode != "constant" and (soundings is None or soundings.shape[0] == 0):
         raise ValueError(f"the size mode {mode!r} needs the soundings")
+    if min_size == max_size:  # one size: no channel or narrow water can change it, so none is looked for
+        channel_elements = 0
     wanted = min_size / SAMPLES_PER_MIN_SIZE
     shore, used = shore_samples(domain, wanted)
     progress.report(0.1)
