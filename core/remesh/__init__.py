@@ -16,6 +16,7 @@ from typing import Callable, List, Optional, Sequence, Tuple
 import numpy as np
 import shapely
 
+from ..memory import reusing_freed_memory
 from ..mesh import MADE, NO_ROW, Mesh, element_materials, quality_summary, triangle_quality
 from ..progress import Progress, as_progress
 from ..shoreline import REACH_ELEMENTS, Shoreline, model_water
@@ -147,6 +148,7 @@ def chosen_sizes(spacing: np.ndarray, area: float, options: QualityOptions,
     return base, min_size, max_size
 
 
+@reusing_freed_memory
 def quality_mesh(soundings: Mesh, domain=None, options: Optional[QualityOptions] = None, *,
                  material=1, numbering: str = "bandwidth", progress: Optional[Progress] = None,
                  breaklines: Optional[Sequence[np.ndarray]] = None, shoreline: Optional[Shoreline] = None,
@@ -193,6 +195,7 @@ def default_element_size(area: float, count: int) -> float:
     return _two_digits(math.sqrt(area / (NODE_AREA * max(count, 1))))
 
 
+@reusing_freed_memory
 def bed_mesh(bed: Bed, domain, options: QualityOptions, *, crs: Optional[str] = None, z_is_depth: bool = True,
              material=1, numbering: str = "bandwidth", progress: Optional[Progress] = None,
              breaklines: Optional[Sequence[np.ndarray]] = None, data_area: Optional[float] = None,
