@@ -152,7 +152,7 @@ def main() -> int:
                 reference = triangle_run(domain, mesh.triangles.shape[0])
                 if reference is not None:
                     xy, triangles, tri_seconds = reference
-                    ratios = ", ".join(f"{t / tri_seconds:.0f}x" for t in totals)
+                    ratios = ", ".join(f"{engine} {t / tri_seconds:.1f}x" for engine, t in zip(MESHERS, totals))
                     out(f"| Triangle pq30 (reference; AutoMesh {ratios}) | constant | {triangles.shape[0]:,} | | | | | | "
                         f"{tri_seconds:.2f} | {quality_columns(xy, triangles, size)} | | |")
     return 0
