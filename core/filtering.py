@@ -14,6 +14,8 @@ from __future__ import annotations
 import numpy as np
 import shapely
 
+from .rows import row_all
+
 FILTERS = ("centroid", "boundary-nodes")
 
 
@@ -27,11 +29,11 @@ def filter_elements(xy: np.ndarray, triangles: np.ndarray, *, rule: str,
     if rule == "boundary-nodes":
         if boundary_mask is None:
             raise ValueError("the boundary-nodes filter needs the boundary nodes")
-        return ~boundary_mask[triangles].all(axis=1)
+        return ~row_all(boundary_mask[triangles])
     if rule == "centroid":
         if boundary_polygon is None:
             raise ValueError("the centroid filter needs the boundary polygon")
-        centroids = xy[triangles].mean(axis=1)
+        centroids = (xy[triangles[:, 0]] + xy[triangles[:, 1]] + xy[triangles[:, 2]]) / 3.0  # mean(axis=1), faster
         shapely.prepare(boundary_polygon)
         return shapely.contains_xy(boundary_polygon, centroids[:, 0], centroids[:, 1])
     raise ValueError(f"unknown filter {rule!r}; choose one of {', '.join(FILTERS)}")

@@ -19,9 +19,10 @@ from .filtering import FILTERS, filter_elements
 from .memory import reusing_freed_memory
 from .mesh import NO_ROW, NUMBERINGS, Mesh
 from .progress import Progress, as_progress
+from .rows import row_all
 from .shoreline import DRY_SHARE, Shoreline, breakline_segments, check_lines, densified, lines_within, noded_lines
 from .spacing import nearest_nodes
-from .topology import bandwidth_order, boundary_edges_of, boundary_rings, canonical_rings, spatial_order
+from .topology import bandwidth_order, boundary_edges_of, boundary_rings, box_side, canonical_rings, spatial_order
 from .triangulate import Triangulation, centre_of, triangulate, triangulate_constrained
 from .units import places_text
 
@@ -111,7 +112,7 @@ def _set_aside_on_land(scatter: sc.ScatterSet, shoreline: Optional[Shoreline],
     if shoreline is None or not shoreline.given:
         return scatter
     xy = scatter.usable_xy
-    tolerance = 1e-9 * max(float(np.ptp(xy, axis=0).max()) if xy.size else 1.0, 1.0)
+    tolerance = 1e-9 * max(box_side(xy) if xy.size else 1.0, 1.0)
     dry = as_progress(progress).during(shoreline.on_land, xy, tolerance)
     outside = shoreline.outside_extent(xy) & ~dry
     if (dry | outside).all():
@@ -228,7 +229,9 @@ def _triangulate_with_nearest(xy: np.ndarray, engine: str) -> tuple:
 
     local = xy - centre_of(xy)
     with ThreadPoolExecutor(max_workers=1) as pool:
-        nearest = pool.submit(nearest_nodes, local, workers=-1)
+        # One thread for the query: the engine has the other core (with both, the two fight over
+        # two cores: 3.4-4.0 s against 2.6-3.0 s at a million nodes).
+        nearest = pool.submit(nearest_nodes, local, workers=1)
         triangulation = triangulate(xy, engine, ordered=True)
         return triangulation, nearest.result()
 
@@ -315,7 +318,7 @@ def generate_mesh(xyz, *, boundary_method: str = "adaptive", filter: str = "cent
         # also deletes those of them whose three nodes are boundary nodes.
         keep = found.kept.copy()
         if filter == "boundary-nodes":
-            keep &= ~boundary_mask[triangulation.triangles].all(axis=1)
+            keep &= ~row_all(boundary_mask[triangulation.triangles])
         else:
             rings = found.rings  # the rings of exactly these triangles
     else:
@@ -402,7 +405,7 @@ def mesh_within_boundary(xyz, boundary_polygon, *, filter: str = "centroid", mat
             raise ValueError("the boundary polygon is all land (outside WATER or inside LAND); check the layers")
     usable = scatter.usable
     xy = scatter.usable_xy
-    extent = float(np.ptp(xy, axis=0).max())
+    extent = box_side(xy)
     tolerance = 1e-9 * max(extent, 1.0)
     shapely.prepare(boundary_polygon)
     inside = shapely.intersects_xy(boundary_polygon, xy[:, 0], xy[:, 1])

@@ -14,6 +14,7 @@ from typing import Optional, Sequence
 import numpy as np
 
 from .boundary.adaptive.repair import RepairThresholds
+from .rows import row_all, row_any
 
 # The one vocabulary of reasons a node can be dropped for. Messages name the fix where one exists.
 DUPLICATE = "duplicate position (an earlier node has exactly the same x and y)"
@@ -95,13 +96,13 @@ def _rows(mask: np.ndarray, limit: int = 5) -> str:
 
 def validate_xy(xy: np.ndarray) -> None:
     """Raise ``ValueError`` unless every x and y is finite and of a plausible size."""
-    bad = ~np.isfinite(xy).all(axis=1)
+    bad = ~row_all(np.isfinite(xy))
     if bad.any():
         raise ValueError(
             f"{int(bad.sum())} node(s) have a non-finite x or y (rows {_rows(bad)}, 0-based); "
             "remove them or fix their coordinates"
         )
-    huge = (np.abs(xy) > MAX_ABS_COORDINATE).any(axis=1)
+    huge = row_any(np.abs(xy) > MAX_ABS_COORDINATE)
     if huge.any():
         raise ValueError(
             f"{int(huge.sum())} node(s) have |x| or |y| above {MAX_ABS_COORDINATE:g} "
@@ -117,7 +118,7 @@ def first_of_duplicates(xy: np.ndarray, candidates: np.ndarray) -> tuple:
     order = np.lexsort((candidates, pts[:, 1], pts[:, 0]))
     sorted_pts = pts[order]
     same_as_previous = np.zeros(order.size, dtype=bool)
-    same_as_previous[1:] = (sorted_pts[1:] == sorted_pts[:-1]).all(axis=1)
+    same_as_previous[1:] = row_all(sorted_pts[1:] == sorted_pts[:-1])
     is_duplicate = np.zeros(candidates.size, dtype=bool)
     is_duplicate[order] = same_as_previous
     return candidates[~is_duplicate], candidates[is_duplicate]

@@ -18,7 +18,8 @@ from typing import Optional, Tuple
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .topology import Corners, spatial_order
+from .rows import row_max
+from .topology import Corners, bounds, spatial_order
 
 CHUNK = 1 << 16  # nodes per block of the per-node loops: small temporaries, reused memory
 
@@ -60,6 +61,7 @@ class SpacingThresholds:
 
 
 SPACING = SpacingThresholds()
+SHAPE_CHUNK = 1 << 16  # triangles measured at a time
 NEAREST_COUNT = SPACING.track_neighbours + 1  # the nearest nodes a spacing needs, the node itself first
 
 
@@ -83,18 +85,24 @@ class TriangleShapes:
 def triangle_shapes(xy: np.ndarray, triangles: np.ndarray) -> TriangleShapes:
     """The :class:`TriangleShapes` of ``triangles (m, 3)`` over ``xy (n, 2)``."""
     x, y = np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1])  # gathers from strided columns are slower
-    a, b, c = triangles[:, 0], triangles[:, 1], triangles[:, 2]
-    ax, ay, bx, by, cx, cy = x[a], y[a], x[b], y[b], x[c], y[c]
-    la = np.hypot(cx - bx, cy - by)  # the edge opposite each corner
-    lb = np.hypot(ax - cx, ay - cy)
-    lc = np.hypot(bx - ax, by - ay)
-    area = 0.5 * np.abs((bx - ax) * (cy - ay) - (by - ay) * (cx - ax))
-    longest = np.maximum(np.maximum(la, lb), lc)
-    with np.errstate(divide="ignore", invalid="ignore"):
-        radius = la * lb * lc / (4.0 * area)
-        height = 2.0 * area / longest
-    return TriangleShapes(longest=longest, radius=np.nan_to_num(radius, nan=np.inf, posinf=np.inf),
-                          height=np.nan_to_num(height), edges=np.column_stack([la, lb, lc]))
+    m = triangles.shape[0]
+    longest, radius, height, edges = np.empty(m), np.empty(m), np.empty(m), np.empty((m, 3))
+    # By chunks of triangles: the temporaries of millions at once cost more in fresh pages than
+    # in arithmetic (0.62 s against 0.21 s for 2M triangles).
+    for start in range(0, m, SHAPE_CHUNK):
+        part = slice(start, start + SHAPE_CHUNK)
+        a, b, c = triangles[part, 0], triangles[part, 1], triangles[part, 2]
+        ax, ay, bx, by, cx, cy = x[a], y[a], x[b], y[b], x[c], y[c]
+        la = np.hypot(cx - bx, cy - by)  # the edge opposite each corner
+        lb = np.hypot(ax - cx, ay - cy)
+        lc = np.hypot(bx - ax, by - ay)
+        area = 0.5 * np.abs((bx - ax) * (cy - ay) - (by - ay) * (cx - ax))
+        longest[part] = np.maximum(np.maximum(la, lb), lc)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            radius[part] = np.nan_to_num(la * lb * lc / (4.0 * area), nan=np.inf, posinf=np.inf)
+            height[part] = np.nan_to_num(2.0 * area / longest[part])
+        edges[part, 0], edges[part, 1], edges[part, 2] = la, lb, lc
+    return TriangleShapes(longest=longest, radius=radius, height=height, edges=edges)
 
 
 @dataclass(frozen=True)
@@ -123,7 +131,8 @@ def nearest_nodes(xy: np.ndarray, k: int = NEAREST_COUNT, workers: int = -1) -> 
 def data_spacing(xy: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """``(n,)``: the spacing of the nodes ``xy (n, 2)`` on their triangulation ``triangles``
     (any order of the nodes; coordinates are centred here)."""
-    local = xy - 0.5 * (xy.min(axis=0) + xy.max(axis=0))
+    low, high = bounds(xy)
+    local = xy - 0.5 * (low + high)
     return node_spacing(local, triangles, triangle_shapes(local, triangles)).spacing
 
 
@@ -182,7 +191,7 @@ def node_spacing(xy: np.ndarray, triangles: np.ndarray, shapes: TriangleShapes,
         rows = np.flatnonzero((spacing[order] > t.cap * spacing[order[near[:, 1]]])
                               & (spacing[order] > t.track_max_anisotropy * distance[:, -1]))
         others = order[near[rows, 1:]]
-        spacing[order[rows]] = np.minimum(spacing[order[rows]], t.cap * spacing[others].max(axis=1))
+        spacing[order[rows]] = np.minimum(spacing[order[rows]], t.cap * row_max(spacing[others]))
     around[order] = _median_of_others(spacing, order, near)
     return NodeSpacing(element=element, across=across, spacing=spacing, around=around, along=along)
 

@@ -9,8 +9,11 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from . import engine as engines
-from .topology import signed_areas, spatial_order
+from .topology import bounds, box_side, signed_areas, spatial_order
 
+# Triangles whose corners are gathered at a time: the temporaries of two million at once cost
+# more in fresh pages than in arithmetic (the shortest edge 0.24 -> 0.05 s at a million nodes).
+CHUNK = 1 << 16
 # Nodes closer than this fraction of the extent coincide "to within rounding": the first (in
 # x, y order) is meshed, the rest are reported. Qhull alone would leave them out below about
 # 1e-14; PythonCDT's exact predicates would mesh them into needle triangles. Merging them first
@@ -41,14 +44,15 @@ class Triangulation:
 
 def centre_of(xy: np.ndarray) -> np.ndarray:
     """``(2,)``: the centre of the bounding box, to shift by before any geometry."""
-    return 0.5 * (xy.min(axis=0) + xy.max(axis=0))
+    low, high = bounds(xy)
+    return 0.5 * (low + high)
 
 
 def coincident(tree: cKDTree) -> np.ndarray:
     """``(n,) bool``: points of ``tree.data`` (in canonical order) within COINCIDENT_TOLERANCE
     of the extent of an earlier point."""
     local = tree.data
-    extent = float(np.ptp(local, axis=0).max())
+    extent = box_side(local)
     pairs = tree.query_pairs(COINCIDENT_TOLERANCE * extent, output_type="ndarray")
     later = np.zeros(local.shape[0], dtype=bool)
     if pairs.size:
@@ -60,9 +64,11 @@ def _shortest_edge(local: np.ndarray, triangles: np.ndarray) -> float:
     """The length of the shortest edge of ``triangles (m, 3)`` over ``local (n, 2)``."""
     x, y = local[:, 0], local[:, 1]
     shortest = np.inf
-    for a, b in ((0, 1), (1, 2), (2, 0)):
-        i, j = triangles[:, a], triangles[:, b]
-        shortest = min(shortest, float(((x[i] - x[j]) ** 2 + (y[i] - y[j]) ** 2).min()))
+    for start in range(0, triangles.shape[0], CHUNK):
+        part = triangles[start:start + CHUNK]
+        for a, b in ((0, 1), (1, 2), (2, 0)):
+            i, j = part[:, a], part[:, b]
+            shortest = min(shortest, float(((x[i] - x[j]) ** 2 + (y[i] - y[j]) ** 2).min()))
     return shortest ** 0.5
 
 
@@ -81,7 +87,7 @@ def triangulate(xy: np.ndarray, engine: str = "auto", *, ordered: bool = False) 
     # point set alone.
     order = np.arange(xy.shape[0]) if ordered else spatial_order(xy)
     local = (xy - centre_of(xy))[order]
-    extent = float(np.ptp(local, axis=0).max())
+    extent = box_side(local)
     triangles, neighbours = engines.delaunay(local, name)
     # Two points within the tolerance are joined by a Delaunay edge (a nearest neighbour always
     # is): look for the rare coincident pairs only when there is such an edge, or when the
@@ -98,8 +104,9 @@ def triangulate(xy: np.ndarray, engine: str = "auto", *, ordered: bool = False) 
 def _without_flat(xy: np.ndarray, triangles: np.ndarray, neighbours: np.ndarray, name: str) -> Triangulation:
     """The Triangulation of ``triangles`` over ``xy (n, 2)`` without zero-area triangles."""
     local = xy - centre_of(xy)
-    extent = float(np.ptp(local, axis=0).max())
-    areas = signed_areas(local, triangles)
+    extent = box_side(local)
+    areas = np.concatenate([signed_areas(local, triangles[start:start + CHUNK])
+                            for start in range(0, triangles.shape[0], CHUNK)] or [np.zeros(0)])
     # Zero area relative to the local scale: an engine can return flat triangles on collinear nodes.
     flat = areas <= 1e-14 * extent * extent
     used = np.zeros(xy.shape[0], dtype=bool)

@@ -10,6 +10,8 @@ from typing import Dict, Iterable, List, Set, Tuple
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ..topology import box_side
+
 
 def orient(ax: float, ay: float, bx: float, by: float, cx: float, cy: float) -> float:
     """Twice the signed area of triangle a, b, c: > 0 when c is left of a->b."""
@@ -112,5 +114,5 @@ def typical_spacing(xy: np.ndarray, tree: cKDTree, sample: int = 20000) -> float
     spacing = float(np.median(distances[:, 1]))
     if spacing > 0:
         return spacing
-    extent = float(np.ptp(xy, axis=0).max())
-    return extent / math.sqrt(xy.shape[0]) if extent > 0 else 1.0
+    side = box_side(xy)
+    return side / math.sqrt(xy.shape[0]) if side > 0 else 1.0

@@ -7,6 +7,7 @@ from typing import Optional, Tuple
 
 import numpy as np
 
+from ...rows import row_any, row_max
 from ...spacing import SPACING, NodeSpacing, SpacingThresholds, TriangleShapes, node_spacing, triangle_shapes
 from ...topology import Corners, spatial_order, triangle_neighbours
 
@@ -51,5 +52,5 @@ def carve_context(xy: np.ndarray, triangles: np.ndarray, neighbours: Optional[np
     rank = np.empty(n, dtype=np.int64)
     rank[np.arange(n) if nearest is not None else spatial_order(xy)] = np.arange(n)
     return CarveContext(xy=xy, triangles=triangles, neighbours=neighbours, corners=corners, shapes=shapes,
-                        spacing=spacing, coarsest=spacing.spacing[triangles].max(axis=1),
-                        on_hull=(neighbours < 0).any(axis=1), rank=rank)
+                        spacing=spacing, coarsest=row_max(spacing.spacing[triangles]),
+                        on_hull=row_any(neighbours < 0), rank=rank)

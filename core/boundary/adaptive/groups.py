@@ -8,6 +8,8 @@ from typing import Tuple
 
 import numpy as np
 
+from ...rows import row_any
+
 
 def groups(flags: np.ndarray, neighbours: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
     """``(members, label)``: the flagged triangles and the edge-connected group of each."""
@@ -41,7 +43,7 @@ def touching(flags: np.ndarray, neighbours: np.ndarray, removed: np.ndarray) -> 
     out = np.zeros_like(flags)
     if members.size:
         across = neighbours[members]
-        beside = ((across < 0) | removed[np.where(across >= 0, across, 0)]).any(axis=1)
+        beside = row_any((across < 0) | removed[np.where(across >= 0, across, 0)])
         touched = np.zeros(label.max() + 1, dtype=bool)
         touched[label[beside]] = True
         out[members[touched[label]]] = True

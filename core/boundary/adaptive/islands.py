@@ -13,6 +13,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ...rows import row_max, row_min
 from .context import CarveContext
 from .groups import facing, group_nodes, groups, in_groups
 
@@ -78,8 +79,8 @@ def quiet_islands(context: CarveContext, thresholds: IslandThresholds, candidate
     starts = np.concatenate([[0], np.cumsum(size)[:-1]])
     corners = triangles[members]
     widest = np.maximum.reduceat(radius[members], starts)
-    lowest = np.minimum.reduceat(spacing[corners].min(axis=1), starts)
-    highest = np.maximum.reduceat(spacing[corners].max(axis=1), starts)
+    lowest = np.minimum.reduceat(row_min(spacing[corners]), starts)
+    highest = np.maximum.reduceat(row_max(spacing[corners]), starts)
     # The nodes just round the group: the third corners of the triangles beside it.
     beside, inside = facing(neighbours, members)
     group_of = np.full(triangles.shape[0], -1)

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from ...rows import row_max
 from .context import CarveContext
 from .groups import facing, group_nodes, groups, in_groups, reached
 
@@ -65,7 +66,7 @@ def levee_shapes(context: CarveContext, thresholds: LeveeThresholds) -> LeveeSha
     middle = np.maximum(np.minimum(a, b), np.minimum(np.maximum(a, b), c))  # the median of three, exactly, without a sort
     with np.errstate(divide="ignore", invalid="ignore"):
         thinness = context.shapes.height / middle
-        banks_close = (context.spacing.across / element)[triangles].max(axis=1) < thresholds.bank_distance
+        banks_close = row_max((context.spacing.across / element)[triangles]) < thresholds.bank_distance
     return LeveeShapes(strip=(thinness < thresholds.thinness) & banks_close, thin=thinness < thresholds.chain_thinness)
 
 

@@ -21,6 +21,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ...progress import Progress
+from ...rows import row_all, row_max
 from ...topology import boundary_edges_of
 from .context import CarveContext
 from .groups import groups, in_groups
@@ -55,8 +56,8 @@ def refill_specks(context: CarveContext, keep: np.ndarray) -> None:
     """Keep again every lone removed triangle inside the water: one triangle is no island."""
     removed = np.flatnonzero(~keep)
     across = context.neighbours[removed]
-    inside = (across >= 0).all(axis=1)
-    surrounded = inside & keep[np.where(across >= 0, across, 0)].all(axis=1)
+    inside = row_all(across >= 0)
+    surrounded = inside & row_all(keep[np.where(across >= 0, across, 0)])
     keep[removed[surrounded]] = True
 
 
@@ -68,7 +69,7 @@ def too_large_for_repair(context: CarveContext, thresholds: RepairThresholds, ke
     cape to a track beyond it: small in area, but it spans the land)."""
     shapes, triangles = context.shapes, context.triangles
     size = np.sqrt(2.0 * shapes.height * shapes.longest / np.sqrt(3.0))
-    around = context.spacing.around[triangles].max(axis=1)
+    around = row_max(context.spacing.around[triangles])
     too_large = size > thresholds.max_size * around
     long = np.flatnonzero(~keep & ~too_large & (shapes.longest > thresholds.max_size * around))
     too_large[long[_crosses_void(context, thresholds, long, around[long])]] = True
