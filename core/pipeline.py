@@ -5,6 +5,7 @@ the caller. Each returns what the next step or the writers take: a :class:`Bound
 
 from __future__ import annotations
 
+import threading
 from dataclasses import replace
 from typing import List, Optional, Sequence, Tuple
 
@@ -228,11 +229,15 @@ def _triangulate_with_nearest(xy: np.ndarray, engine: str) -> tuple:
     from concurrent.futures import ThreadPoolExecutor
 
     local = xy - centre_of(xy)
+    triangulated = threading.Event()
     with ThreadPoolExecutor(max_workers=1) as pool:
-        # One thread for the query: the engine has the other core (with both, the two fight over
-        # two cores: 3.4-4.0 s against 2.6-3.0 s at a million nodes).
-        nearest = pool.submit(nearest_nodes, local, workers=1)
-        triangulation = triangulate(xy, engine, ordered=True)
+        # One thread for the query while the engine has the other core (with both, the two
+        # fought over two cores: 3.4-4.0 s against 2.6-3.0 s at a million nodes), every core after.
+        nearest = pool.submit(nearest_nodes, local, workers=1, all_cores_once=triangulated)
+        try:
+            triangulation = triangulate(xy, engine, ordered=True)
+        finally:
+            triangulated.set()
         return triangulation, nearest.result()
 
 

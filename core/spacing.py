@@ -12,6 +12,7 @@ land. The numbers are :class:`SpacingThresholds`; how each was chosen is in docs
 
 from __future__ import annotations
 
+import threading
 from dataclasses import dataclass
 from typing import Optional, Tuple
 
@@ -62,6 +63,7 @@ class SpacingThresholds:
 
 SPACING = SpacingThresholds()
 SHAPE_CHUNK = 1 << 16  # triangles measured at a time
+NEAREST_CHUNK = 1 << 17  # nodes asked for their nearest at a time beside the triangulation
 NEAREST_COUNT = SPACING.track_neighbours + 1  # the nearest nodes a spacing needs, the node itself first
 
 
@@ -119,13 +121,24 @@ class NodeSpacing:
     along: np.ndarray
 
 
-def nearest_nodes(xy: np.ndarray, k: int = NEAREST_COUNT, workers: int = -1) -> Tuple[np.ndarray, np.ndarray]:
+def nearest_nodes(xy: np.ndarray, k: int = NEAREST_COUNT, workers: int = -1,
+                  all_cores_once: Optional[threading.Event] = None) -> Tuple[np.ndarray, np.ndarray]:
     """``(distance (n, k), index (n, k))``: the ``k`` nearest nodes of each node of ``xy (n, 2)``,
     itself first. Ties among equal distances follow the order of ``xy``: give it the nodes in
     the canonical spatial order for a result that does not depend on the order of input rows.
-    Needs only the positions, so the pipeline runs it beside the triangulation."""
+    Needs only the positions, so the pipeline runs it beside the triangulation, on ``workers``
+    threads until ``all_cores_once`` is set (the triangulation is done), then on every core."""
     k = min(k, xy.shape[0])
-    return cKDTree(xy).query(xy, k=k, workers=workers)
+    tree = cKDTree(xy)
+    if all_cores_once is None:
+        return tree.query(xy, k=k, workers=workers)
+    distance, index = np.empty((xy.shape[0], k)), np.empty((xy.shape[0], k), dtype=np.intp)
+    for start in range(0, xy.shape[0], NEAREST_CHUNK):  # each node's answer is its own: any chunks
+        part = slice(start, start + NEAREST_CHUNK)
+        threads = -1 if all_cores_once.is_set() else workers
+        found = tree.query(xy[part], k=k, workers=threads)
+        distance[part], index[part] = (found[0], found[1]) if k > 1 else (found[0][:, None], found[1][:, None])
+    return (distance, index) if k > 1 else (distance[:, 0], index[:, 0])
 
 
 def data_spacing(xy: np.ndarray, triangles: np.ndarray) -> np.ndarray:
