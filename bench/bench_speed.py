@@ -8,9 +8,10 @@ uniform random nodes in one 10 km square (UTM-sized coordinates). Each size runs
 process so that peak memory (max RSS) is that run's own. Per stage (scatter-set checks,
 triangulation, boundary, filtering with the Mesh's assembly) the median seconds over the
 repeats; "engine" is the triangulation engine that ran. Peers timed in the same process on the
-same points: scipy.spatial.Delaunay (Qhull) and PythonCDT alone (where installed). "x Qhull" is
-the total over Qhull's Delaunay alone; "/ doubling" is how much the total grows from the
-previous size. Prints a Markdown table.
+same points: scipy.spatial.Delaunay (Qhull) on the raw coordinates and on coordinates centred on
+the data (Qhull at its best), and PythonCDT alone (where installed). "x Qhull" is the total over
+Qhull's Delaunay alone, "x Qhull centred" over the centred one; "/ doubling" is how much the
+total grows from the previous size. Prints a Markdown table.
 """
 
 from __future__ import annotations
@@ -46,7 +47,8 @@ def run_one(n: int, repeats: int, method: str, engine: str) -> dict:
     from automesh.core.progress import Progress
 
     xyz = points(n)
-    stages = {"scatter": [], "boundary": [], "triangulation": [], "filtering": [], "total": [], "qhull": [], "cdt": []}
+    stages = {"scatter": [], "boundary": [], "triangulation": [], "filtering": [], "total": [], "qhull": [], "qhull_centred": [],
+              "cdt": []}
     result = {}
     for _ in range(repeats):
         marks = []
@@ -78,6 +80,10 @@ def run_one(n: int, repeats: int, method: str, engine: str) -> dict:
         began = time.perf_counter()
         Delaunay(xyz[:, :2])
         stages["qhull"].append(time.perf_counter() - began)
+        centred = xyz[:, :2] - 0.5 * (xyz[:, :2].min(axis=0) + xyz[:, :2].max(axis=0))
+        began = time.perf_counter()
+        Delaunay(centred)  # Qhull at its best: on raw UTM coordinates it loses time to the offset
+        stages["qhull_centred"].append(time.perf_counter() - began)
         if pythoncdt_version():
             import pythoncdt as cdt
 
@@ -122,8 +128,9 @@ def main() -> int:
         out(f"Method: {args.method}, filter centroid, engine {args.engine}; median of {args.repeats} runs; "
             "uniform random nodes in a 10 km square\n")
         out("| nodes | engine | scatter s | triangulation s | boundary s | filtering s | total s | Qhull alone s "
-            "| PythonCDT alone s | x Qhull | / doubling | peak MB | boundary nodes | dropped |")
-        out("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
+            "| Qhull centred s | PythonCDT alone s | x Qhull | x Qhull centred | / doubling | peak MB | boundary nodes "
+            "| dropped |")
+        out("|---:|---|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|---:|")
         previous = None
         for n in sizes(args.max):
             answer = subprocess.run([sys.executable, __file__, "--child", str(n), "--repeats", str(args.repeats),
@@ -135,8 +142,9 @@ def main() -> int:
                 growth += f" (x{n / previous['n']:.2f} nodes)"
             cdt = f"{row['cdt']:.3f}" if row["cdt"] is not None else "not installed"
             out(f"| {n:,} | {row['engine']} | {row['scatter']:.3f} | {row['triangulation']:.3f} | "
-                f"{row['boundary']:.3f} | {row['filtering']:.3f} | {row['total']:.3f} | {row['qhull']:.3f} | {cdt} | "
-                f"{row['total'] / row['qhull']:.2f} | {growth} | {row['peak_mb']:.0f} | {row['boundary_nodes']:,} | "
+                f"{row['boundary']:.3f} | {row['filtering']:.3f} | {row['total']:.3f} | {row['qhull']:.3f} | "
+                f"{row['qhull_centred']:.3f} | {cdt} | {row['total'] / row['qhull']:.2f} | "
+                f"{row['total'] / row['qhull_centred']:.2f} | {growth} | {row['peak_mb']:.0f} | {row['boundary_nodes']:,} | "
                 f"{row['dropped']} |")
             previous = row
     return 0
