@@ -14,6 +14,8 @@ from typing import Optional, Tuple
 import numpy as np
 from scipy.spatial import cKDTree
 
+from ..topology import stable_order
+
 DEPTH_METHODS = ("auto", "linear", "mean")
 COARSER = 2.0  # an element this many times the local sounding spacing averages the soundings
 MEAN_NEIGHBOURS = 64  # soundings averaged at most round a node
@@ -28,7 +30,7 @@ class Locator:
     def __init__(self, xy: np.ndarray, triangles: np.ndarray) -> None:
         self.xy, self.triangles = xy, triangles
         corners = triangles.ravel()
-        self._order = np.argsort(corners, kind="stable")  # the triangles round each vertex
+        self._order = stable_order(corners, xy.shape[0])  # the triangles round each vertex
         self._starts = np.searchsorted(corners[self._order], np.arange(xy.shape[0] + 1))
         self.tree = cKDTree(xy)
         # Each triangle's first corner and the inverse of its edge matrix [b - a, c - a]: a

@@ -17,6 +17,7 @@ from typing import Tuple
 import numpy as np
 
 from ..mesh import areas_and_min_angles
+from ..topology import stable_order
 
 ROUNDS = 3  # measured: most of the gain comes in the first round, none after the third
 MIN_ANGLE = 30.0  # degrees: a move may not make an element thinner than this (or than it was)
@@ -71,7 +72,7 @@ def _may_move(triangles: np.ndarray, n: int, free: np.ndarray, area: np.ndarray,
     hexagon of equilateral elements of one size is its own target; it moves only once a node
     of its elements has (one more ring of nodes each round)."""
     corners = triangles.ravel()
-    order = np.argsort(corners, kind="stable")
+    order = stable_order(corners, n)
     starts = np.searchsorted(corners[order], np.arange(n + 1))
     count = np.diff(starts)
     present = np.flatnonzero(count > 0)
@@ -137,7 +138,7 @@ def _odt_rounds(current: np.ndarray, triangles: np.ndarray, density: np.ndarray,
 def _incidence(triangles: np.ndarray, n: int):
     """``round_node(nodes (k,)) -> (t,)``: the distinct triangles that have a corner in ``nodes``."""
     corners = triangles.ravel()
-    order = np.argsort(corners, kind="stable")
+    order = stable_order(corners, n)
     starts = np.searchsorted(corners[order], np.arange(n + 1))
 
     def round_node(nodes: np.ndarray) -> np.ndarray:

@@ -14,6 +14,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from ...rows import row_max, row_min
+from ...topology import stable_order
 from .context import CarveContext
 from .groups import facing, group_nodes, groups, in_groups
 
@@ -73,7 +74,7 @@ def quiet_islands(context: CarveContext, thresholds: IslandThresholds, candidate
     members, label = groups(candidates, neighbours)
     if members.size == 0:
         return out
-    order = np.argsort(label, kind="stable")
+    order = stable_order(label, int(label.max()) + 1)
     members, label = members[order], label[order].astype(np.int64)
     size = np.bincount(label)
     starts = np.concatenate([[0], np.cumsum(size)[:-1]])
