@@ -20,9 +20,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from .rows import row_max
-from .topology import Corners, bounds, spatial_order
-
-CHUNK = 1 << 16  # nodes per block of the per-node loops: small temporaries, reused memory
+from .topology import CHUNK, Corners, spatial_order
+from .triangulate import centre_of
 
 
 @dataclass(frozen=True)
@@ -62,8 +61,6 @@ class SpacingThresholds:
 
 
 SPACING = SpacingThresholds()
-SHAPE_CHUNK = 1 << 16  # triangles measured at a time
-NEAREST_CHUNK = 1 << 17  # nodes asked for their nearest at a time beside the triangulation
 NEAREST_COUNT = SPACING.track_neighbours + 1  # the nearest nodes a spacing needs, the node itself first
 
 
@@ -89,10 +86,8 @@ def triangle_shapes(xy: np.ndarray, triangles: np.ndarray) -> TriangleShapes:
     x, y = np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1])  # gathers from strided columns are slower
     m = triangles.shape[0]
     longest, radius, height, edges = np.empty(m), np.empty(m), np.empty(m), np.empty((m, 3))
-    # By chunks of triangles: the temporaries of millions at once cost more in fresh pages than
-    # in arithmetic (0.62 s against 0.21 s for 2M triangles).
-    for start in range(0, m, SHAPE_CHUNK):
-        part = slice(start, start + SHAPE_CHUNK)
+    for start in range(0, m, CHUNK):  # by blocks: 0.62 s against 0.21 s for 2M triangles
+        part = slice(start, start + CHUNK)
         a, b, c = triangles[part, 0], triangles[part, 1], triangles[part, 2]
         ax, ay, bx, by, cx, cy = x[a], y[a], x[b], y[b], x[c], y[c]
         la = np.hypot(cx - bx, cy - by)  # the edge opposite each corner
@@ -133,19 +128,17 @@ def nearest_nodes(xy: np.ndarray, k: int = NEAREST_COUNT, workers: int = -1,
     if all_cores_once is None:
         return tree.query(xy, k=k, workers=workers)
     distance, index = np.empty((xy.shape[0], k)), np.empty((xy.shape[0], k), dtype=np.intp)
-    for start in range(0, xy.shape[0], NEAREST_CHUNK):  # each node's answer is its own: any chunks
-        part = slice(start, start + NEAREST_CHUNK)
-        threads = -1 if all_cores_once.is_set() else workers
-        found = tree.query(xy[part], k=k, workers=threads)
-        distance[part], index[part] = (found[0], found[1]) if k > 1 else (found[0][:, None], found[1][:, None])
+    for start in range(0, xy.shape[0], CHUNK):  # each node's answer is its own: any blocks
+        part = slice(start, start + CHUNK)
+        found = tree.query(xy[part], k=k, workers=-1 if all_cores_once.is_set() else workers)
+        distance[part], index[part] = found[0].reshape(-1, k), found[1].reshape(-1, k)
     return (distance, index) if k > 1 else (distance[:, 0], index[:, 0])
 
 
 def data_spacing(xy: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """``(n,)``: the spacing of the nodes ``xy (n, 2)`` on their triangulation ``triangles``
     (any order of the nodes; coordinates are centred here)."""
-    low, high = bounds(xy)
-    local = xy - 0.5 * (low + high)
+    local = xy - centre_of(xy)
     return node_spacing(local, triangles, triangle_shapes(local, triangles)).spacing
 
 

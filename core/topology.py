@@ -10,13 +10,22 @@ from typing import Dict, List, Optional, Sequence, Tuple
 import numpy as np
 import shapely
 
+# Rows (triangles, nodes, points) per block of the loops over millions of them: the temporaries
+# of millions at once cost more in fresh pages than in arithmetic (the signed areas of 2M
+# triangles 0.14 s at once, 0.02 s by blocks); a block's are reused by the next.
+CHUNK = 1 << 16
+
 
 def signed_areas(xy: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     """``(m,)``: the signed area of each triangle (> 0 counter-clockwise)."""
     x, y = xy[:, 0], xy[:, 1]  # gathered from columns: faster than rows of xy
-    xa, xb, xc = x[triangles[:, 0]], x[triangles[:, 1]], x[triangles[:, 2]]
-    ya, yb, yc = y[triangles[:, 0]], y[triangles[:, 1]], y[triangles[:, 2]]
-    return 0.5 * ((xb - xa) * (yc - ya) - (yb - ya) * (xc - xa))
+    out = np.empty(triangles.shape[0])
+    for start in range(0, triangles.shape[0], CHUNK):
+        part = triangles[start:start + CHUNK]
+        xa, xb, xc = x[part[:, 0]], x[part[:, 1]], x[part[:, 2]]
+        ya, yb, yc = y[part[:, 0]], y[part[:, 1]], y[part[:, 2]]
+        out[start:start + CHUNK] = 0.5 * ((xb - xa) * (yc - ya) - (yb - ya) * (xc - xa))
+    return out
 
 
 class Corners:

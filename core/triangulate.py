@@ -9,11 +9,8 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from . import engine as engines
-from .topology import bounds, box_side, signed_areas, spatial_order
+from .topology import CHUNK, bounds, box_side, signed_areas, spatial_order
 
-# Triangles whose corners are gathered at a time: the temporaries of two million at once cost
-# more in fresh pages than in arithmetic (the shortest edge 0.24 -> 0.05 s at a million nodes).
-CHUNK = 1 << 16
 # Nodes closer than this fraction of the extent coincide "to within rounding": the first (in
 # x, y order) is meshed, the rest are reported. Qhull alone would leave them out below about
 # 1e-14; PythonCDT's exact predicates would mesh them into needle triangles. Merging them first
@@ -64,7 +61,7 @@ def _shortest_edge(local: np.ndarray, triangles: np.ndarray) -> float:
     """The length of the shortest edge of ``triangles (m, 3)`` over ``local (n, 2)``."""
     x, y = local[:, 0], local[:, 1]
     shortest = np.inf
-    for start in range(0, triangles.shape[0], CHUNK):
+    for start in range(0, triangles.shape[0], CHUNK):  # by blocks: 0.24 -> 0.05 s at a million nodes
         part = triangles[start:start + CHUNK]
         for a, b in ((0, 1), (1, 2), (2, 0)):
             i, j = part[:, a], part[:, b]
@@ -105,8 +102,7 @@ def _without_flat(xy: np.ndarray, triangles: np.ndarray, neighbours: np.ndarray,
     """The Triangulation of ``triangles`` over ``xy (n, 2)`` without zero-area triangles."""
     local = xy - centre_of(xy)
     extent = box_side(local)
-    areas = np.concatenate([signed_areas(local, triangles[start:start + CHUNK])
-                            for start in range(0, triangles.shape[0], CHUNK)] or [np.zeros(0)])
+    areas = signed_areas(local, triangles)
     # Zero area relative to the local scale: an engine can return flat triangles on collinear nodes.
     flat = areas <= 1e-14 * extent * extent
     used = np.zeros(xy.shape[0], dtype=bool)

@@ -14,13 +14,12 @@ from typing import Optional, Tuple
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ..topology import stable_order
+from ..topology import CHUNK, stable_order
 
 DEPTH_METHODS = ("auto", "linear", "mean")
 COARSER = 2.0  # an element this many times the local sounding spacing averages the soundings
 MEAN_NEIGHBOURS = 64  # soundings averaged at most round a node
 MEAN_AT_LEAST = 3  # fewer soundings than this round a node: interpolate on the TIN instead
-LOCATE_CHUNK = 1 << 16  # points located at a time
 
 
 class Locator:
@@ -69,10 +68,9 @@ class Locator:
         between survey tracks)."""
         element = np.full(points.shape[0], -1, dtype=np.int64)
         weights = np.zeros((points.shape[0], 3))
-        # In chunks: a million points' candidates are hundreds of MB of temporaries, whose fresh
-        # pages cost more than the arithmetic; a chunk's are reused from one to the next.
-        for start in range(0, points.shape[0], LOCATE_CHUNK):
-            part = slice(start, start + LOCATE_CHUNK)
+        # By blocks: a million points' candidates are hundreds of MB of temporaries.
+        for start in range(0, points.shape[0], CHUNK):
+            part = slice(start, start + CHUNK)
             element[part], weights[part] = self._locate(
                 points[part], searches, None if nearest_vertex is None else nearest_vertex[part])
         return element, weights

@@ -42,9 +42,9 @@ def lattice_mesh(domain, size: SizeField, *, lines: Sequence[np.ndarray] = (),
     progress = as_progress(progress)
     fixed_xy, edges = _constraints(domain, lines)
     progress.report(0.05, f"lattice engine: {fixed_xy.shape[0]:,} ring and line nodes")
-    levels, boundary_samples = _lattice_points(domain, size, fixed_xy, edges, progress.step(0.05, 0.35))
+    levels, boundary = _lattice_points(domain, size, fixed_xy, edges, progress.step(0.05, 0.35))
     inner = np.concatenate([level.points for level in levels]) if levels else np.zeros((0, 2))
-    settled = _settled_triangles(levels, boundary_samples, float(size.values.min())) + fixed_xy.shape[0]
+    settled = _settled_triangles(levels, boundary, float(size.values.min())) + fixed_xy.shape[0]
     progress.report(0.4, f"lattice engine: {inner.shape[0]:,} lattice nodes, {settled.shape[0]:,} elements of "
                          "them settled")
     centre = 0.5 * (fixed_xy.min(axis=0) + fixed_xy.max(axis=0))
@@ -155,10 +155,10 @@ class Level:
 
 
 def _lattice_points(domain, size: SizeField, fixed_xy: np.ndarray, edges: np.ndarray,
-                    progress: Progress) -> Tuple[List[Level], np.ndarray]:
-    """``(levels, boundary samples (s, 2))``: the lattice nodes inside ``domain``, level by level
-    from the finest, and the points along the rings and lines (a quarter of the smallest size
-    apart) they keep clear of."""
+                    progress: Progress) -> Tuple[List[Level], cKDTree]:
+    """``(levels, boundary tree)``: the lattice nodes inside ``domain``, level by level from the
+    finest, and the KD-tree of the points along the rings and lines (a quarter of the smallest
+    size apart) they keep clear of."""
     low, high = float(size.values.min()), float(size.values.max())
     count = max(int(math.ceil(math.log(high / low) / math.log(STEP) - 1e-9)) + 1, 1) if high > low else 1
     # Anchored at the largest size: a constant size (most of a mesh of constant size mode) is a
@@ -188,18 +188,18 @@ def _lattice_points(domain, size: SizeField, fixed_xy: np.ndarray, edges: np.nda
         if keep.any():
             kept.append(Level(float(spacing), candidates[keep], rows[keep], cols[keep]))
             kept_tree = cKDTree(candidates[keep])
-    return kept, dense
+    return kept, boundary_tree
 
 
-def _settled_triangles(levels: Sequence[Level], boundary_samples: np.ndarray, low: float) -> np.ndarray:
+def _settled_triangles(levels: Sequence[Level], boundary: cKDTree, low: float) -> np.ndarray:
     """``(t, 3)``: the equilateral elements of each level's lattice (indices into the levels'
     points, concatenated) that every constrained Delaunay triangulation of all the points keeps:
     no other point, and no ring or line, within their circumcircle. Taken where no corner has
-    any of those within the circumradius and a margin (the boundary samples are a quarter of
-    ``low`` apart) of itself: the farthest a point of the circumcircle is from every corner."""
+    any of those within the circumradius and a margin (the ``boundary`` tree's samples of the
+    rings and lines are a quarter of ``low`` apart) of itself: the farthest a point of the
+    circumcircle is from every corner."""
     if not levels:
         return np.zeros((0, 3), dtype=np.int64)
-    boundary = cKDTree(boundary_samples)
     # A node's own lattice neighbours are a spacing away, beyond the reach: with one level only
     # the rings and lines can come near.
     lattice = cKDTree(np.vstack([level.points for level in levels])) if len(levels) > 1 else None

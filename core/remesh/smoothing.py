@@ -17,7 +17,7 @@ from typing import Tuple
 import numpy as np
 
 from ..mesh import areas_and_min_angles
-from ..topology import stable_order
+from ..topology import Corners, stable_order
 
 ROUNDS = 3  # measured: most of the gain comes in the first round, none after the third
 MIN_ANGLE = 30.0  # degrees: a move may not make an element thinner than this (or than it was)
@@ -71,21 +71,14 @@ def _may_move(triangles: np.ndarray, n: int, free: np.ndarray, area: np.ndarray,
     """``(n,) bool``: the free nodes that ``rounds`` ODT moves can move. A node in a regular
     hexagon of equilateral elements of one size is its own target; it moves only once a node
     of its elements has (one more ring of nodes each round)."""
-    corners = triangles.ravel()
-    order = stable_order(corners, n)
-    starts = np.searchsorted(corners[order], np.arange(n + 1))
-    count = np.diff(starts)
-    present = np.flatnonzero(count > 0)
+    corners = Corners(triangles, n)
+    count = np.diff(corners.starts)
 
     def spread(values: np.ndarray) -> np.ndarray:  # per node, max - min of its elements' values
-        per_corner = np.repeat(values, 3)[order]
-        out = np.zeros(n)
-        out[present] = (np.maximum.reduceat(per_corner, starts[present])
-                        - np.minimum.reduceat(per_corner, starts[present]))
-        return out
+        return corners.per_node(values, np.maximum, 0.0) - corners.per_node(values, np.minimum, 0.0)
 
     regular = np.zeros(n, dtype=bool)
-    regular[present] = True
+    regular[corners.present] = True
     regular[triangles[angle < 60.0 - 1e-6].ravel()] = False
     regular &= (count == 6) & (spread(np.abs(area)) <= 1e-9 * np.abs(area).max()) & (spread(h) <= 1e-12 * h.max())
     moving = free & ~regular

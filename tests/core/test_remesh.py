@@ -557,6 +557,8 @@ def test_the_lattice_engines_settled_elements_are_those_of_the_whole_triangulati
     # The lattice engine triangulates only the band at the shore and the seams, with the
     # settled elements' outline as a constraint: each settled element must be one the whole
     # constrained triangulation of every point would make too.
+    from scipy.spatial import cKDTree
+
     from automesh.core.engine import constrained_delaunay
     from automesh.core.remesh import lattice
     from automesh.core.remesh.sizing import SizeField
@@ -567,9 +569,9 @@ def test_the_lattice_engines_settled_elements_are_those_of_the_whole_triangulati
     size = SizeField(points=corners, triangles=np.array([[0, 1, 2], [0, 2, 3]]), values=np.array([20.0, 60.0, 60.0, 20.0]))
     rings = shapely.segmentize(domain, 20.0)
     fixed_xy, edges = lattice._constraints(rings, [])
-    levels, samples = lattice._lattice_points(rings, size, fixed_xy, edges, Progress())
+    levels, boundary = lattice._lattice_points(rings, size, fixed_xy, edges, Progress())
     assert len(levels) > 3, "a graded size: several levels and their seams"
-    settled = lattice._settled_triangles(levels, samples, 20.0) + fixed_xy.shape[0]
+    settled = lattice._settled_triangles(levels, boundary, 20.0) + fixed_xy.shape[0]
     points = np.vstack([fixed_xy, *[level.points for level in levels]])
     whole, _, _ = constrained_delaunay(points - points.mean(axis=0), edges, inside_rings=True)
     made = {tuple(sorted(t)) for t in whole.tolist()}
@@ -582,7 +584,7 @@ def test_the_lattice_engines_settled_elements_are_those_of_the_whole_triangulati
     level = lattice.Level(10.0, np.column_stack([(cols + 0.5 * (rows % 2)) * 10.0, rows * 10.0 * np.sqrt(3) / 2]),
                           rows, cols)
     stray = level.points[65] + [3.0, 1.0]
-    settled = lattice._settled_triangles([level], stray[None, :], 10.0) + 1
+    settled = lattice._settled_triangles([level], cKDTree(stray[None, :]), 10.0) + 1
     whole, _, _ = constrained_delaunay(np.vstack([stray, level.points]) - 50.0, np.zeros((0, 2), dtype=np.int64))
     made = {tuple(sorted(t)) for t in whole.tolist()}
     assert all(tuple(sorted(t)) in made for t in settled.tolist())
