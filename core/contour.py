@@ -12,6 +12,7 @@ water.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Tuple
 
@@ -54,11 +55,14 @@ def _crossings(a: np.ndarray, b: np.ndarray, level: float) -> np.ndarray:
     return np.clip(np.nan_to_num(t, nan=0.5), 0.0, 1.0)
 
 
-def level_water(elevation: np.ndarray, level: float, x0: float, y0: float, dx: float, dy: float):
+def level_water(elevation: np.ndarray, level: float, x0: float, y0: float, dx: float, dy: float, first_row: int = 0,
+                first_col: int = 0):
     """The water of a north-up raster, ``elevation (rows, cols)`` (NaN: no data) below ``level``:
     a shapely (Multi)Polygon in the raster's coordinates (cell ``(r, c)`` centred at ``x0 + (c +
     0.5) dx``, ``y0 - (r + 0.5) dy``), bounded by the level's contour and the raster's edge; empty
-    where no cell is below the level."""
+    where no cell is below the level. ``first_row``, ``first_col``: where ``elevation`` is a
+    window of a larger raster whose origin is ``(x0, y0)``, the window's first cell (its
+    coordinates then are those the whole raster's would have, to the last bit)."""
     rows, cols = elevation.shape
     filled = off_the_level(filled_elevation(elevation, level), level)
     dry = float(np.nanmax(filled)) if np.isfinite(filled).any() else level
@@ -68,17 +72,17 @@ def level_water(elevation: np.ndarray, level: float, x0: float, y0: float, dx: f
     if not wet.any():
         return shapely.Polygon()
     # Centre of padded cell (i, j): the raster's cell (i - 2, j - 2).
-    xs = x0 + (np.arange(padded.shape[1]) - 1.5) * dx
-    ys = y0 - (np.arange(padded.shape[0]) - 1.5) * dy
-    # Crossing points on the horizontal edges (i, j)-(i, j+1) and vertical ones (i, j)-(i+1, j).
-    h_t = _crossings(padded[:, :-1], padded[:, 1:], level)
-    v_t = _crossings(padded[:-1, :], padded[1:, :], level)
-
+    xs = x0 + (np.arange(padded.shape[1]) + first_col - 1.5) * dx
+    ys = y0 - (np.arange(padded.shape[0]) + first_row - 1.5) * dy
+    # Crossing points on the horizontal edges (i, j)-(i, j+1) and vertical ones (i, j)-(i+1, j),
+    # computed on the crossed edges only.
     def h_point(i, j):
-        return np.column_stack([xs[j] + h_t[i, j] * dx, np.broadcast_to(ys[i], np.shape(j))])
+        t = _crossings(padded[i, j], padded[i, j + 1], level)
+        return np.column_stack([xs[j] + t * dx, np.broadcast_to(ys[i], np.shape(j))])
 
     def v_point(i, j):
-        return np.column_stack([np.broadcast_to(xs[j], np.shape(i)), ys[i] - v_t[i, j] * dy])
+        t = _crossings(padded[i, j], padded[i + 1, j], level)
+        return np.column_stack([np.broadcast_to(xs[j], np.shape(i)), ys[i] - t * dy])
 
     a, b = wet[:-1, :-1], wet[:-1, 1:]  # top-left, top-right
     c, d = wet[1:, :-1], wet[1:, 1:]  # bottom-left, bottom-right
@@ -109,7 +113,8 @@ def level_water(elevation: np.ndarray, level: float, x0: float, y0: float, dx: f
     rings = rings[shapely.is_closed(rings)]  # every contour closes inside the dry frame
     if rings.size == 0:
         return shapely.Polygon()
-    return _assembled(rings, padded, level, xs[0], ys[0], dx, dy, (x0, y0 - rows * dy, x0 + cols * dx, y0))
+    extent = (x0 + first_col * dx, y0 - (first_row + rows) * dy, x0 + (first_col + cols) * dx, y0 - first_row * dy)
+    return _assembled(rings, padded, level, xs[0], ys[0], dx, dy, extent)
 
 
 def _assembled(rings: np.ndarray, values: np.ndarray, level: float, x_first: float, y_first: float, dx: float,
@@ -262,28 +267,23 @@ def kept_bodies(areas: np.ndarray, on_edge: np.ndarray, min_water: float, keep: 
     return kept
 
 
-def contour_water(values: np.ndarray, elevation: np.ndarray, level: float, x0: float, y0: float, dx: float,
-                  dy: float, min_water_cells: float = 4, min_island_cells: float = 4, keep: str = "all",
-                  area_scale: float = 1.0) -> LevelWater:
-    """The :class:`LevelWater` of a raster (``values (rows, cols)`` as given, ``elevation`` the
-    bed from them, NaN without data) below ``level``: the level's contour (:func:`level_water`),
-    without its water bodies under ``min_water_cells`` cells (and others, by ``keep``: see
-    :func:`kept_bodies`) and with its islands under ``min_island_cells`` cells meshed over.
-    ``area_scale``: square metres per square unit of the raster's CRS, for the log."""
-    water = level_water(elevation, level, x0, y0, dx, dy)
-    rows, cols = values.shape
-    cell_area = dx * dy
+def water_bodies(water, extent: tuple, cell_area: float, min_water_cells: float = 4, min_island_cells: float = 4,
+                 keep: str = "all", area_scale: float = 1.0):
+    """``(polygon, lost, filled, notes)``: the water polygon ``water`` of a raster whose cells
+    (of ``cell_area``) cover ``extent`` (xmin, ymin, xmax, ymax) without its water bodies under
+    ``min_water_cells`` cells (and others, by ``keep``: see :func:`kept_bodies`): ``lost``, and
+    with its islands under ``min_island_cells`` cells meshed over: ``filled`` (lists of shapely
+    polygons); ``notes`` for the log (``area_scale``: square metres per square unit)."""
     parts = list(shapely.get_parts(water))
-    extent = (x0, y0 - rows * dy, x0 + cols * dx, y0)
     box = shapely.bounds(np.array(parts, dtype=object)) if parts else np.zeros((0, 4))
-    margin = 1e-6 * max(dx, dy)
+    margin = 1e-6 * math.sqrt(cell_area)
     on_edge = ((box[:, 0] <= extent[0] + margin) | (box[:, 1] <= extent[1] + margin) | (box[:, 2] >= extent[2] - margin)
                | (box[:, 3] >= extent[3] - margin))
     areas = np.array([p.area for p in parts])
     kept_mask = kept_bodies(areas, on_edge, min_water_cells * cell_area, keep)
     notes = []
-    if (~kept_mask).any():
-        lost = [parts[k] for k in np.flatnonzero(~kept_mask)]
+    lost = [parts[k] for k in np.flatnonzero(~kept_mask)]
+    if lost:
         why = {"all": f"smaller than {min_water_cells:g} cells left out (MIN_AREA)",
                "largest": "left out (KEEP=1: the largest only)",
                "edge": "left out (KEEP=2: only those reaching the raster's edge, or smaller than MIN_AREA)"}[keep]
@@ -313,12 +313,28 @@ def contour_water(values: np.ndarray, elevation: np.ndarray, level: float, x0: f
                                  [_place(h) for h in filled],
                                  f"smaller than {min_island_cells:g} cells meshed over (MIN_ISLAND)"))
     polygon = shapely.multipolygons(kept) if len(kept) > 1 else kept[0]
+    return polygon, lost, filled, notes
+
+
+def contour_water(values: np.ndarray, elevation: np.ndarray, level: float, x0: float, y0: float, dx: float,
+                  dy: float, min_water_cells: float = 4, min_island_cells: float = 4, keep: str = "all",
+                  area_scale: float = 1.0) -> LevelWater:
+    """The :class:`LevelWater` of a raster (``values (rows, cols)`` as given, ``elevation`` the
+    bed from them, NaN without data) below ``level``: the level's contour (:func:`level_water`),
+    without its water bodies under ``min_water_cells`` cells (and others, by ``keep``: see
+    :func:`kept_bodies`) and with its islands under ``min_island_cells`` cells meshed over.
+    ``area_scale``: square metres per square unit of the raster's CRS, for the log."""
+    water = level_water(elevation, level, x0, y0, dx, dy)
+    rows, cols = values.shape
+    extent = (x0, y0 - rows * dy, x0 + cols * dx, y0)
+    polygon, lost, filled, notes = water_bodies(water, extent, dx * dy, min_water_cells, min_island_cells, keep,
+                                                area_scale)
     # Every centre below the level lies inside the contour and every other outside it (marching
     # squares never cuts a corner off its own side), so only the parts left out and the islands
     # meshed over need a point-in-polygon test, on the cells of their bounding boxes.
     was_wet = np.isfinite(elevation) & (elevation < level)
     inside = was_wet.copy()
-    for part in (p for p, k in zip(parts, kept_mask) if not k):
+    for part in lost:
         _mark_cells(inside, part, False, x0, y0, dx, dy)
     for hole in filled:
         _mark_cells(inside, hole, True, x0, y0, dx, dy)
