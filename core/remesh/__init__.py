@@ -21,6 +21,7 @@ from ..mesh import MADE, NO_ROW, Mesh, element_materials, quality_summary, trian
 from ..progress import Progress, as_progress
 from ..shoreline import REACH_ELEMENTS, Shoreline, model_water
 from ..spacing import data_spacing
+from ..tasks import Runner
 from ..topology import boundary_rings, orient_counter_clockwise
 from .bed import Bed, bed_arrays, readmitted_soundings, soundings_bed
 from .depths import DEPTH_METHODS
@@ -153,7 +154,7 @@ def quality_mesh(soundings: Mesh, domain=None, options: Optional[QualityOptions]
                  material=1, numbering: str = "bandwidth", progress: Optional[Progress] = None,
                  breaklines: Optional[Sequence[np.ndarray]] = None, shoreline: Optional[Shoreline] = None,
                  reach: float = 0.0, raster: Optional[Callable[[np.ndarray], np.ndarray]] = None,
-                 shore_depth: float = 0.0) -> Mesh:
+                 shore_depth: float = 0.0, cluster=None) -> Mesh:
     """A quality mesh of ``domain`` (shapely (Multi)Polygon; default: the soundings mesh's
     boundary) sized by ``options``, its depths from ``soundings`` (the nodes-as-soundings
     :class:`Mesh`, whose TIN interpolates them). ``breaklines``: ``(k, 3)`` lines (z in the
@@ -164,7 +165,8 @@ def quality_mesh(soundings: Mesh, domain=None, options: Optional[QualityOptions]
     from the soundings to the shore), its edge on the shore, where the nodes take ``shore_depth``
     (positive down) where no data reach. ``raster(points (q, 2)) -> depth (q,)`` (NaN where it has
     none): the depths where the soundings do not reach. Every sounding inside the water feeds the
-    depths and is not dropped; the soundings mesh's other drops are carried over."""
+    depths and is not dropped; the soundings mesh's other drops are carried over. ``cluster``:
+    where Gmsh's strips run (a :class:`..tasks.Cluster`; None: here)."""
     options = options or QualityOptions()
     options.check()
     require_mesher(options.engine)
@@ -179,9 +181,11 @@ def quality_mesh(soundings: Mesh, domain=None, options: Optional[QualityOptions]
     readmitted = readmitted_soundings(soundings, outline)
     bed = soundings_bed(*bed_arrays(soundings, readmitted, outline), options.depth_method, raster=raster,
                         shore_depth=shore_depth if shoreline is not None and shoreline.has_shore else None)
-    mesh = bed_mesh(bed, outline, options, crs=soundings.crs, z_is_depth=soundings.z_is_depth, material=material,
-                    numbering=numbering, progress=progress, breaklines=breaklines, data_area=area,
-                    shore=shoreline.shore(outline) if shoreline is not None and shoreline.has_shore else None)
+    with Runner(cluster) as runner:
+        mesh = bed_mesh(bed, outline, options, crs=soundings.crs, z_is_depth=soundings.z_is_depth, material=material,
+                        numbering=numbering, progress=progress, breaklines=breaklines, data_area=area,
+                        shore=shoreline.shore(outline) if shoreline is not None and shoreline.has_shore else None,
+                        runner=runner)
     left = np.setdiff1d(np.arange(soundings.dropped_rows.size), readmitted)
     if readmitted.size:
         progress.report(1.0, f"{readmitted.size:,} soundings the soundings mesh had dropped lie in the water meshed: "
@@ -199,10 +203,11 @@ def default_element_size(area: float, count: int) -> float:
 def bed_mesh(bed: Bed, domain, options: QualityOptions, *, crs: Optional[str] = None, z_is_depth: bool = True,
              material=1, numbering: str = "bandwidth", progress: Optional[Progress] = None,
              breaklines: Optional[Sequence[np.ndarray]] = None, data_area: Optional[float] = None,
-             shore=None) -> Mesh:
+             shore=None, runner=None) -> Mesh:
     """The quality mesh of ``domain`` sized by ``options`` on ``bed`` (see :func:`quality_mesh`);
     ``data_area``: the area over which the data's density is taken (default: the domain's);
-    ``shore``: the shoreline's lines, whose nodes take the shore depth where no data reach."""
+    ``shore``: the shoreline's lines, whose nodes take the shore depth where no data reach;
+    ``runner``: the :class:`..tasks.Runner` whose workers mesh Gmsh's strips."""
     progress = as_progress(progress)
     options.check()
     require_mesher(options.engine)
@@ -252,7 +257,7 @@ def bed_mesh(bed: Bed, domain, options: QualityOptions, *, crs: Optional[str] = 
         nodes_xy, triangles = lattice_mesh(resampled, size, lines=lines, progress=progress.step(0.15, 0.9))
     else:
         nodes_xy, triangles = mesh_domain(resampled, size, min_size=min_size, max_size=max_size,
-                                          progress=progress.step(0.15, 0.9), lines=lines)
+                                          progress=progress.step(0.15, 0.9), lines=lines, runner=runner)
     triangles = orient_counter_clockwise(nodes_xy - nodes_xy.mean(axis=0), triangles)
     engine = f"Gmsh {gmsh_version()[0]}" if engine == "gmsh" else "lattice engine (PythonCDT)"
     progress.report(0.9, f"{engine}: {triangles.shape[0]} elements")

@@ -11,6 +11,7 @@ Frontal-Delaunay meshes one surface on one core, about 16,000 elements a second 
 from __future__ import annotations
 
 import functools
+import math
 import os
 import shutil
 import subprocess
@@ -23,6 +24,7 @@ import numpy as np
 import shapely
 
 from ..progress import Cancelled, Progress, as_progress
+from ..tasks import local_cores
 from .sizing import SizeField
 from .strips import joined, strips
 
@@ -34,6 +36,8 @@ ELEMENTS_PER_SECOND = 16_000.0  # Gmsh's Frontal-Delaunay on this project's VM (
 MAX_ELEMENTS = 20_000_000  # beyond this a run takes hours and tens of GB: refuse with advice
 PARALLEL_FROM = 200_000  # elements from which the domain is cut into strips meshed on several cores
 MAX_WORKERS = 4
+SPLIT_FROM = 2_000_000  # elements from which the strips are STRIP_ELEMENTS each, however many cores
+STRIP_ELEMENTS = 500_000  # Gmsh's Frontal-Delaunay peaks at about 0.6 GB for this many
 STALL_FACTOR = 10.0  # a run this many times longer than expected (and over STALL_SECONDS) has stalled
 STALL_SECONDS = 120.0
 
@@ -129,12 +133,14 @@ def _line_arrays(domain, lines: Sequence[np.ndarray], centre: np.ndarray) -> Tup
 
 def mesh_domain(domain, size: SizeField, *, min_size: float, max_size: float,
                 progress: Optional[Progress] = None, threads: int = 1,
-                lines: Sequence[np.ndarray] = ()) -> Tuple[np.ndarray, np.ndarray]:
+                lines: Sequence[np.ndarray] = (), runner=None) -> Tuple[np.ndarray, np.ndarray]:
     """``(nodes (N, 2), triangles (M, 3))``: Gmsh's quality mesh of ``domain`` (a shapely
     (Multi)Polygon whose ring vertices are spaced at the element size: they become the
     boundary nodes, one element edge per ring segment), sized by ``size``. ``lines``: ``(k, 2+)``
     polylines inside the domain, their vertices spaced at the element size, embedded: each
-    segment becomes one element edge."""
+    segment becomes one element edge. ``runner``: a :class:`..tasks.Runner` whose workers mesh
+    the strips (Dask: each strip a task running its own Gmsh process), else one Gmsh process
+    per strip here."""
     progress = as_progress(progress)
     require_gmsh()
     expected = estimated_elements(size, domain)
@@ -143,37 +149,72 @@ def mesh_domain(domain, size: SizeField, *, min_size: float, max_size: float,
                          f"(more than {MAX_ELEMENTS / 1e6:.0f} million); give a larger ELEMENT_SIZE or MIN_SIZE")
     west, south, east, north = shapely.bounds(domain)
     centre = np.array([0.5 * (west + east), 0.5 * (south + north)])
-    workers = _worker_count(expected) if not lines else 1
-    split = strips(domain, size, workers) if workers > 1 else None
+    pieces_count = strip_count(expected) if not lines else 1
+    split = strips(domain, size, pieces_count) if pieces_count > 1 else None
     pieces, cuts = split if split else (None, [])
-    with tempfile.TemporaryDirectory(prefix="automesh-gmsh-") as folder:
-        jobs = []
-        for k, piece in enumerate(pieces or [[domain]]):
-            polygon = piece[0] if len(piece) == 1 else shapely.MultiPolygon(piece)
-            source, target = os.path.join(folder, f"in{k}.npz"), os.path.join(folder, f"out{k}.npz")
-            points, ring_sizes, ring_part = _rings(polygon, centre)
-            line_points, line_sizes, line_part = _line_arrays(polygon, lines, centre)
-            np.savez(source, points=points, ring_sizes=ring_sizes, ring_part=ring_part,
-                     line_points=line_points, line_sizes=line_sizes, line_part=line_part,
-                     field_points=size.points - centre, field_triangles=size.triangles, field_values=size.values,
-                     min_size=min_size, max_size=max_size, algorithm=FRONTAL_DELAUNAY, threads=threads)
-            jobs.append((source, target))
-        processes = [_run([source, target], cwd=folder) for source, target in jobs]
-        _wait(processes, progress, expected / len(processes))
-        meshes = []
-        for _, target in jobs:
-            data = np.load(target)
-            meshes.append((data["nodes"] + centre, data["triangles"].astype(np.int64)))
+    jobs = []
+    for piece in pieces or [[domain]]:
+        polygon = piece[0] if len(piece) == 1 else shapely.MultiPolygon(piece)
+        points, ring_sizes, ring_part = _rings(polygon, centre)
+        line_points, line_sizes, line_part = _line_arrays(polygon, lines, centre)
+        jobs.append(dict(points=points, ring_sizes=ring_sizes, ring_part=ring_part, line_points=line_points,
+                         line_sizes=line_sizes, line_part=line_part, min_size=min_size, max_size=max_size,
+                         algorithm=FRONTAL_DELAUNAY, threads=threads))
+    field = dict(field_points=size.points - centre, field_triangles=size.triangles, field_values=size.values)
+    share = expected / len(jobs)
+    started = time.perf_counter()
+    if runner is not None and runner.uses_dask and len(jobs) > 1:
+        token = runner.cancel_token()
+        meshes = runner.map(functools.partial(mesh_piece, expected=share, token=token), jobs, progress, shared=field,
+                            expected_seconds=max(share / ELEMENTS_PER_SECOND, 1.0) * math.ceil(len(jobs) / runner.workers))
+        where = runner.description
+    else:
+        meshes = _mesh_here(jobs, field, progress, share)
+        where = f"{len(jobs)} Gmsh process{'es' if len(jobs) > 1 else ''} here"
+    if len(jobs) > 1:
+        progress.report(0.99, f"Gmsh: {len(jobs)} strips of about {share:,.0f} elements on {where}, "
+                              f"{time.perf_counter() - started:.1f} s")
+    meshes = [(nodes + centre, triangles) for nodes, triangles in meshes]
     if len(meshes) == 1:
         return meshes[0]
     return joined(meshes, cuts)
 
 
-def _worker_count(expected: float) -> int:
-    """Gmsh processes to mesh with: one per core (at most MAX_WORKERS) for a mesh big enough
-    that the split pays (PARALLEL_FROM elements), else one."""
-    cores = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else (os.cpu_count() or 1)
-    return max(1, min(cores, MAX_WORKERS)) if expected >= PARALLEL_FROM else 1
+def strip_count(expected: float) -> int:
+    """How many strips a mesh of ``expected`` elements is cut into: one per core (at most
+    MAX_WORKERS) from PARALLEL_FROM elements, and from SPLIT_FROM one per STRIP_ELEMENTS, so that
+    no Gmsh process outgrows a worker's memory; never the cluster's size, so that a mesh is the
+    same on one worker as on many."""
+    if expected < PARALLEL_FROM:
+        return 1
+    if expected < SPLIT_FROM:
+        return max(1, min(local_cores(), MAX_WORKERS))
+    return int(math.ceil(expected / STRIP_ELEMENTS))
+
+
+def _mesh_here(jobs: List[dict], field: dict, progress: Progress, share: float) -> List[Tuple[np.ndarray, np.ndarray]]:
+    """The meshes of ``jobs`` (with the size ``field``), one Gmsh process per job on this machine."""
+    with tempfile.TemporaryDirectory(prefix="automesh-gmsh-") as folder:
+        paths = []
+        for k, job in enumerate(jobs):
+            source, target = os.path.join(folder, f"in{k}.npz"), os.path.join(folder, f"out{k}.npz")
+            np.savez(source, **job, **field)
+            paths.append((source, target))
+        processes = [_run([source, target], cwd=folder) for source, target in paths]
+        _wait(processes, progress, share)
+        meshes = []
+        for _, target in paths:
+            data = np.load(target)
+            meshes.append((data["nodes"], data["triangles"].astype(np.int64)))
+    return meshes
+
+
+def mesh_piece(job: dict, field: dict, expected: float, token: Optional[str]) -> Tuple[np.ndarray, np.ndarray]:
+    """One strip meshed by a Gmsh process of its own, on the worker that runs this (a Dask task):
+    stopped when the run behind ``token`` is cancelled or stalls. ``(nodes, triangles)``, shifted."""
+    from ..tasks import cancel_poll
+
+    return _mesh_here([job], field, Progress(is_cancelled=cancel_poll(token)), expected)[0]
 
 
 def _wait(processes: List[subprocess.Popen], progress: Progress, expected: float) -> None:

@@ -1,6 +1,7 @@
 """The model-ready mesh (NODES=1): Gmsh's quality mesh of the water, sized and with depths from
 the soundings. Gmsh is optional: these tests skip, saying so, where it cannot run."""
 
+import time
 from types import SimpleNamespace
 
 import numpy as np
@@ -15,12 +16,14 @@ from automesh.core.remesh import QualityOptions, gmsh_mesher, gmsh_version, qual
 from automesh.core.remesh import report as rp
 from automesh.core.remesh.depths import node_depths
 from automesh.core.remesh.sizing import CHANNEL_MARGIN, shore_disks, shore_samples, width_limit
+from automesh.core.tasks import dask_version
 from automesh.core.topology import signed_areas
 
 needs_gmsh = pytest.mark.skipif(gmsh_version()[0] is None,
                                 reason=f"Gmsh cannot run here ({gmsh_version()[1]}); tools/setup.sh installs it")
 
 needs_cdt = pytest.mark.skipif(pythoncdt_version() is None, reason="PythonCDT is not installed (tools/setup.sh does)")
+needs_dask = pytest.mark.skipif(dask_version() is None, reason="dask.distributed is not installed (tools/setup.sh does)")
 
 ORIGIN = np.array([500000.0, 4500000.0])
 
@@ -282,7 +285,7 @@ def test_quality_meets_the_human_mesh_on_every_element():
 def test_strips_meshed_on_several_cores_join_into_one_conforming_mesh(soundings, constant, monkeypatch, workers):
     from automesh.core.topology import boundary_edges
 
-    monkeypatch.setattr(gmsh_mesher, "_worker_count", lambda expected: workers)
+    monkeypatch.setattr(gmsh_mesher, "strip_count", lambda expected: workers)
     whole, _ = constant
     split = quality_mesh(soundings[1], options=QualityOptions(element_size=60.0))
     assert np.unique(split.nodes[:, :2], axis=0).shape[0] == split.nodes.shape[0]
@@ -294,6 +297,47 @@ def test_strips_meshed_on_several_cores_join_into_one_conforming_mesh(soundings,
                                                      whole.triangles).sum(), rel=1e-4)  # shore vertices moved onto cuts
     assert split.triangles.shape[0] == pytest.approx(whole.triangles.shape[0], rel=0.03)
     assert (split.quality["min_angle"] >= 25).mean() >= 0.99
+
+
+@needs_gmsh
+@needs_dask
+def test_strips_run_as_dask_tasks_make_the_very_mesh_made_here(soundings, monkeypatch):
+    from automesh.core.tasks import Cluster
+
+    monkeypatch.setattr(gmsh_mesher, "strip_count", lambda expected: 3)
+    options = QualityOptions(element_size=60.0, engine="gmsh")
+    here = quality_mesh(soundings[1], options=options)
+    messages = []
+    on_dask = quality_mesh(soundings[1], options=options, cluster=Cluster(workers=2),
+                           progress=Progress(lambda f, m: messages.append(m)))
+    assert np.array_equal(here.nodes, on_dask.nodes) and np.array_equal(here.triangles, on_dask.triangles)
+    assert any(m and m.startswith("Gmsh: 3 strips") and "local Dask cluster of 2" in m for m in messages)
+
+
+@needs_gmsh
+@needs_dask
+def test_a_cancel_stops_the_gmsh_processes_of_dask_tasks(soundings, monkeypatch):
+    import psutil
+
+    from automesh.core.tasks import Cluster
+
+    monkeypatch.setattr(gmsh_mesher, "strip_count", lambda expected: 2)
+    state = {"since": None}
+
+    def on_progress(fraction, message):
+        if fraction is not None and fraction > 0.2 and state["since"] is None:
+            state["since"] = time.perf_counter()
+
+    def cancelled():
+        return state["since"] is not None and time.perf_counter() - state["since"] > 1.0
+
+    with pytest.raises(Cancelled):
+        quality_mesh(soundings[1], options=QualityOptions(element_size=4.0, engine="gmsh"),  # minutes of work
+                     cluster=Cluster(workers=2), progress=Progress(on_progress, cancelled))
+    assert time.perf_counter() - state["since"] < 15.0
+    time.sleep(1.0)
+    left = [p for p in psutil.process_iter(["cmdline"]) if "gmsh_worker.py" in " ".join(p.info["cmdline"] or [])]
+    assert not left, "a Gmsh process outlived the cancelled run"
 
 
 def test_smoothing_moves_free_nodes_towards_the_size_and_keeps_every_element_sound():
