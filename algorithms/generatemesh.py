@@ -7,6 +7,7 @@ import time
 from ..core import generate_mesh
 from ..core.open_boundaries import SNAP_EDGES, make_open_boundaries
 from ..core.remesh import quality_mesh
+from .adapter.cluster import cluster_choice
 from .adapter.crs import crs_for_core
 from .adapter.feedback import core_progress, multi_step
 from .adapter.points import read_scatter
@@ -175,7 +176,7 @@ class GenerateMesh(ScatterParameterNames, BoundaryParameterNames, FilterParamete
             feedback.pushInfo(f"soundings mesh: {mesh.summary()} ({time.perf_counter() - stage:.1f} s)")
             mesh = quality_mesh(mesh, options=quality, material=material, numbering=numbering,
                                 progress=progress.step(0.3, 1.0), breaklines=breaklines, shoreline=shoreline,
-                                reach=reach_choice(self, parameters, context), raster=raster)
+                                reach=reach_choice(self, parameters, context), raster=raster, cluster=cluster_choice())
         feedback.pushInfo(f"mesh: {mesh.summary()} ({time.perf_counter() - stage:.1f} s)")
         open_boundaries = make_open_boundaries(mesh, lines, specs, tolerance=snap, duration_s=duration,
                                                water_surface=surface) if adh_path else []

@@ -9,6 +9,7 @@ from qgis.core import QgsProcessingParameterFeatureSource
 from ..core import mesh_within_boundary
 from ..core.remesh import quality_mesh
 from . import compat
+from .adapter.cluster import cluster_choice
 from .adapter.crs import crs_for_core
 from .adapter.feedback import core_progress, multi_step
 from .adapter.points import read_scatter
@@ -112,7 +113,7 @@ class MeshWithinBoundary(ScatterParameterNames, FilterParameterNames, ShorelineP
             model = replace(shoreline, extent=polygon) if shoreline is not None else None
             mesh = quality_mesh(mesh, domain=mesh.boundary, options=quality, material=material, numbering=numbering,
                                 progress=progress.step(0.3, 1.0), breaklines=breaklines, shoreline=model,
-                                raster=raster)
+                                raster=raster, cluster=cluster_choice())
         feedback.pushInfo(f"mesh: {mesh.summary()}")
         steps.setCurrentStep(2)
         return write_mesh_outputs(self, parameters, context, mesh, points, points.crs, steps)

@@ -6,6 +6,7 @@ import time
 
 import numpy as np
 from qgis.core import (
+    QgsProcessingException,
     QgsProcessingParameterBand,
     QgsProcessingParameterCrs,
     QgsProcessingParameterEnum,
@@ -15,11 +16,13 @@ from qgis.core import (
 )
 
 from ..core.raster import CONTOUR_TOLERANCE, NEAR_RING, Grid, raster_mesh
+from ..core.windows import windowed_raster_mesh
 from . import compat
+from .adapter.cluster import cluster_choice
 from .adapter.crs import crs_for_core
 from .adapter.feedback import core_progress, multi_step
 from .adapter.points import PointSet
-from .adapter.raster import raster_target_crs, read_raster
+from .adapter.raster import MAX_RASTER_CELLS, raster_cells, raster_file, raster_target_crs, read_raster
 from .adapter.readers import read_breaklines
 from .adh_output import export_adh_files
 from .base import AutoMeshAlgorithm
@@ -49,7 +52,11 @@ cell. The same outputs and AdH files as <i>Generate mesh from scatter set</i>.</
 <h3>Parameters</h3>
 <ul>
 <li><b>Bathymetry raster</b> (INPUT) and <b>band</b> (BAND). Nodata cells are neither water nor
-mesh: the shore runs half-way between them and the water.</li>
+mesh: the shore runs half-way between them and the water. A raster of more than
+{MAX_RASTER_CELLS // 1_000_000} million cells (a VRT of tiles, a COG) is read by windows, never whole,
+for NODES=1 with SHORE=0; the windows and Gmsh's strips run as Dask tasks where Dask is
+installed (a local cluster, or the scheduler of the Processing setting "Dask scheduler address"
+or of AUTOMESH_DASK_SCHEDULER).</li>
 <li><b>Depth convention</b> (DEPTH_CONVENTION): 0 = the values are depths, positive down; 1 = bed
 elevations, positive up (default: GEBCO, CUDEM and DEMs hold elevations).</li>
 <li><b>Shoreline level</b> (SHORELINE_LEVEL): water where the bed elevation is below it (0 by
@@ -159,26 +166,42 @@ class RasterMesh(QualityParameterNames, ShorelineParameterNames, AdhParameterNam
         adh_path = self.parameterAsFileOutput(parameters, self.OUTPUT_ADH, context)
         steps = multi_step(4, feedback)
         steps.setCurrentStep(0)
-        values, (x0, y0, dx, dy) = read_raster(layer, band, steps)
+        shore = SHORE_OPTIONS[self.parameterAsEnum(parameters, self.SHORE, context)][0]
+        cell_count = raster_cells(layer)
+        by_windows = cell_count > MAX_RASTER_CELLS
+        if by_windows:
+            if quality is None or shore != "contour":
+                raise QgsProcessingException(
+                    f"the raster has {cell_count / 1e6:,.0f} million cells (more than {MAX_RASTER_CELLS / 1e6:.0f} "
+                    "million): it is read by windows, for the quality mesh along the level's contour only; set NODES=1 "
+                    "with an ELEMENT_SIZE and SHORE=0, or clip the raster ('Clip raster by extent') or resample it to "
+                    "larger cells ('Warp (reproject)')")
+            source = raster_file(layer, band)
+            feedback.pushInfo(f"{cell_count:,} cells: read by windows, never whole")
+        else:
+            values, (x0, y0, dx, dy) = read_raster(layer, band, steps)
+            source = Grid(values=values, x0=x0, y0=y0, dx=dx, dy=dy, crs=crs_for_core(layer.crs()))
         target = raster_target_crs(layer, self.parameterAsCrs(parameters, self.TARGET_CRS, context), steps)
         breaklines = read_breaklines(self, parameters, target, context)
-        grid = Grid(values=values, x0=x0, y0=y0, dx=dx, dy=dy, crs=crs_for_core(layer.crs()))
         feedback.pushInfo(f"reading: {time.perf_counter() - started:.1f} s")
 
         steps.setCurrentStep(1)
-        mesh = raster_mesh(
-            grid, shoreline_level=self.parameterAsDouble(parameters, self.SHORELINE_LEVEL, context),
-            z_is_depth=z_is_depth, min_area_cells=self.parameterAsInt(parameters, self.MIN_AREA, context),
-            min_island_cells=self.parameterAsInt(parameters, self.MIN_ISLAND, context),
-            keep=KEEP_OPTIONS[self.parameterAsEnum(parameters, self.KEEP, context)][0],
-            shore=SHORE_OPTIONS[self.parameterAsEnum(parameters, self.SHORE, context)][0],
-            stride=self.parameterAsInt(parameters, self.STRIDE, context), quality=quality,
-            target_crs=crs_for_core(target), material=self.parameterAsInt(parameters, self.MATERIAL, context),
-            numbering=numbering, progress=core_progress(steps), breaklines=breaklines)
+        options = dict(shoreline_level=self.parameterAsDouble(parameters, self.SHORELINE_LEVEL, context),
+                       z_is_depth=z_is_depth, min_area_cells=self.parameterAsInt(parameters, self.MIN_AREA, context),
+                       min_island_cells=self.parameterAsInt(parameters, self.MIN_ISLAND, context),
+                       keep=KEEP_OPTIONS[self.parameterAsEnum(parameters, self.KEEP, context)][0], quality=quality,
+                       target_crs=crs_for_core(target),
+                       material=self.parameterAsInt(parameters, self.MATERIAL, context), numbering=numbering,
+                       progress=core_progress(steps), breaklines=breaklines, cluster=cluster_choice())
+        if by_windows:
+            mesh = windowed_raster_mesh(source, **options)
+        else:
+            mesh = raster_mesh(source, shore=shore, stride=self.parameterAsInt(parameters, self.STRIDE, context),
+                               **options)
         feedback.pushInfo(f"mesh: {mesh.summary()} ({time.perf_counter() - started:.1f} s)")
 
         steps.setCurrentStep(2)
-        cells = PointSet(xyz=np.zeros((0, 3)), fids=range(values.size), crs=target)  # fid: the cell's index
+        cells = PointSet(xyz=np.zeros((0, 3)), fids=range(cell_count), crs=target)  # fid: the cell's index
         results = write_mesh_outputs(self, parameters, context, mesh, cells, target, steps, "dropped cells")
         steps.setCurrentStep(3)
         if adh_path:

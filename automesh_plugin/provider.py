@@ -39,6 +39,18 @@ class AutoMeshProvider(QgsProcessingProvider):
     def svgIconPath(self) -> str:  # noqa: N802
         return str(ROOT / "icons" / "automesh.svg")
 
+    def load(self) -> bool:
+        from ..algorithms.adapter.cluster import add_settings
+
+        add_settings(self)
+        self.refreshAlgorithms()
+        return True
+
+    def unload(self) -> None:
+        from ..algorithms.adapter.cluster import remove_settings
+
+        remove_settings()
+
     def loadAlgorithms(self) -> None:  # noqa: N802
         for cls in algorithm_classes():
             self.addAlgorithm(cls())

@@ -23,6 +23,7 @@ from .contour import KEPT_REASON, LevelWater, contour_water, kept_bodies, level_
 from .crs import is_geographic, transform_xy
 from .mesh import NO_ROW, RASTER, SHORE, Mesh
 from .progress import Progress, as_progress
+from .tasks import Runner
 
 MAX_PINCH_ROUNDS = 50
 MAX_BACKGROUND_SAMPLES = 1_000_000  # raster cells the quality mesh's size function is built on, at most
@@ -50,6 +51,16 @@ class Grid:
         if not (self.dx > 0 and self.dy > 0 and math.isfinite(self.dx) and math.isfinite(self.dy)):
             raise ValueError("the raster's cells must have a positive size and rows running north to south "
                              "(a rotated or south-up raster: warp it first, e.g. with 'Warp (reproject)')")
+
+    @property
+    def shape(self) -> Tuple[int, int]:
+        return self.values.shape
+
+    @property
+    def extent(self) -> Tuple[float, float, float, float]:
+        """``(xmin, ymin, xmax, ymax)``: the cells' outer edges."""
+        rows, cols = self.values.shape
+        return (self.x0, self.y0 - rows * self.dy, self.x0 + cols * self.dx, self.y0)
 
     def centres(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
         """``(k, 2)``: the centres of the cells ``(rows[i], cols[i])``."""
@@ -120,14 +131,19 @@ def bed_elevation(grid: Grid, shoreline_level: float = 0.0, z_is_depth: bool = T
     if not np.isfinite(grid.values).any():
         raise ValueError("the raster has no data (every cell is nodata); check the band and its nodata value")
     elevation = _elevation(grid, z_is_depth)
-    low, high = float(np.nanmin(elevation)), float(np.nanmax(elevation))
+    check_level(float(np.nanmin(elevation)), float(np.nanmax(elevation)), shoreline_level)
+    return elevation
+
+
+def check_level(low: float, high: float, shoreline_level: float) -> None:
+    """A ``ValueError`` with the fix where ``shoreline_level`` leaves no water or no land in a
+    raster whose bed lies from ``low`` to ``high``."""
     if not (low < shoreline_level <= high):
         side = "at or below the lowest bed" if shoreline_level <= low else "above the highest bed"
         what = "every cell is land" if shoreline_level <= low else "no cell is land"
         raise ValueError(f"SHORELINE_LEVEL {shoreline_level:g} is {side} elevation in the raster ({low:g} to "
                          f"{high:g}; {what}); give a level inside that range (0 for a raster whose 0 is the "
                          "shoreline), or check DEPTH_CONVENTION")
-    return elevation
 
 
 def raster_land(grid: Grid, z_is_depth: bool, target_crs: Optional[str] = None, level: float = 0.0,
@@ -296,8 +312,9 @@ def _strided(wet: np.ndarray, step: int) -> Tuple[np.ndarray, np.ndarray]:
 
 
 def _cell_size_in_target(grid: Grid, forward) -> float:
-    """The side (target units) of a square with the area of a cell at the middle of the grid."""
-    rows, cols = grid.values.shape
+    """The side (target units) of a square with the area of a cell at the middle of ``grid`` (a
+    :class:`Grid` or a :class:`.windows.RasterFile`)."""
+    rows, cols = grid.shape
     corner = np.array([[grid.x0 + cols // 2 * grid.dx, grid.y0 - rows // 2 * grid.dy]])
     square = np.vstack([corner, corner + [grid.dx, 0], corner + [grid.dx, -grid.dy], corner + [0, -grid.dy]])
     return math.sqrt(abs(float(shapely.area(shapely.Polygon(forward(square))))))
@@ -327,7 +344,7 @@ def raster_mesh(grid: Grid, *, shoreline_level: float = 0.0, z_is_depth: bool = 
                 min_island_cells: Optional[int] = None, keep: str = "all", shore: str = "contour", stride: int = 1,
                 quality=None, target_crs: Optional[str] = None, material=1, numbering: str = "bandwidth",
                 engine: str = "auto", progress: Optional[Progress] = None,
-                breaklines: Optional[Sequence[np.ndarray]] = None) -> Mesh:
+                breaklines: Optional[Sequence[np.ndarray]] = None, cluster=None) -> Mesh:
     """The mesh of the water of ``grid``, in ``target_crs`` (default: the grid's; a geographic
     grid needs one in metres). ``shore`` "contour": the water is bounded by the level's contour
     of the bilinear surface through the cell centres (:mod:`.contour`), its nodes at the level;
@@ -337,22 +354,15 @@ def raster_mesh(grid: Grid, *, shoreline_level: float = 0.0, z_is_depth: bool = 
     ``min_area_cells`` (and others by ``keep``, see :func:`.contour.kept_bodies`) are left out,
     islands under ``min_island_cells`` (default: ``min_area_cells``) meshed over.
     ``dropped_rows`` are flat cell indices (``row * cols + col``) of the wet cells left out.
-    ``breaklines`` (quality mesh only, in ``target_crs``): lines the element edges follow."""
+    ``breaklines`` (quality mesh only, in ``target_crs``): lines the element edges follow.
+    ``cluster``: where the quality mesh's strips run (a :class:`.tasks.Cluster`; None: here)."""
     progress = as_progress(progress)
     if int(stride) != stride or stride < 1:
         raise ValueError(f"STRIDE must be a whole number of at least 1, not {stride!r}")
-    min_island_cells = min_area_cells if min_island_cells is None else min_island_cells
-    if min_area_cells < 1 or min_island_cells < 1:
-        raise ValueError(f"MIN_AREA and MIN_ISLAND must be at least 1 cell, not {min_area_cells!r} and "
-                         f"{min_island_cells!r}")
     if shore not in SHORES:
         raise ValueError(f"unknown shore {shore!r}; choose one of {', '.join(SHORES)}")
-    target = target_crs or grid.crs
-    if target and is_geographic(target):
-        raise ValueError("a raster in degrees is meshed in a projected CRS in metres: give TARGET_CRS, or leave it "
-                         "empty to let AutoMesh pick the UTM zone")
-    forward, backward = _to_target(grid, target)
-    cell = _cell_size_in_target(grid, forward)
+    min_island_cells, target, forward, backward, cell = raster_frame(grid, target_crs, min_area_cells,
+                                                                     min_island_cells)
     if shore == "cells":
         water = wet_mask(grid, shoreline_level, z_is_depth, min_area_cells, min_island_cells, keep)
         progress.report(0.05, f"wet mask: {int(water.wet.sum())} of {water.wet.size} cells below {shoreline_level:g}")
@@ -377,7 +387,7 @@ def raster_mesh(grid: Grid, *, shoreline_level: float = 0.0, z_is_depth: bool = 
     dropped_xyz = np.column_stack([forward(grid.centres(dr, dc)), grid.values[dr, dc]]) if dropped_rows.size else \
         np.zeros((0, 3))
     level_value = -shoreline_level if z_is_depth else shoreline_level
-    surface = _Surface(grid, water, level_value if shore == "contour" else None, forward, backward)
+    surface = _Surface.of_grid(grid, water, level_value if shore == "contour" else None, forward, backward)
     if quality is None:
         if breaklines:
             raise ValueError("BREAKLINES with a raster are followed by the quality mesh (NODES=1) only")
@@ -393,33 +403,60 @@ def raster_mesh(grid: Grid, *, shoreline_level: float = 0.0, z_is_depth: bool = 
             domain = shapely.simplify(polygon, 0.5 * cell, preserve_topology=True)
         else:
             domain = polygon
-        mesh = bed_mesh(bed, domain, quality, crs=target, z_is_depth=z_is_depth, material=material,
-                        numbering=numbering, progress=progress.step(0.15, 0.95), breaklines=breaklines,
-                        shore=surface.shore_of(domain))
+        with Runner(cluster) as runner:
+            mesh = bed_mesh(bed, domain, quality, crs=target, z_is_depth=z_is_depth, material=material,
+                            numbering=numbering, progress=progress.step(0.15, 0.95), breaklines=breaklines,
+                            shore=surface.shore_of(domain), runner=runner)
 
     mesh = replace(mesh, crs=target, z_is_depth=z_is_depth, dropped_rows=dropped_rows, dropped_xyz=dropped_xyz,
                    dropped_reasons=(water.dropped_reason,) * dropped_rows.size, boundary=polygon)
     return mesh.numbered(numbering) if quality is None else mesh
 
 
+def raster_frame(grid, target_crs: Optional[str], min_area_cells: int, min_island_cells: Optional[int]):
+    """``(min_island_cells, target, forward, backward, cell)`` of ``grid`` (a :class:`Grid` or a
+    :class:`.windows.RasterFile`): the smallest island checked (default: ``min_area_cells``), the
+    CRS to mesh in (a ``ValueError`` for one in degrees), the transforms to it and back, and a
+    cell's side in it."""
+    min_island_cells = min_area_cells if min_island_cells is None else min_island_cells
+    if min_area_cells < 1 or min_island_cells < 1:
+        raise ValueError(f"MIN_AREA and MIN_ISLAND must be at least 1 cell, not {min_area_cells!r} and "
+                         f"{min_island_cells!r}")
+    target = target_crs or grid.crs
+    if target and is_geographic(target):
+        raise ValueError("a raster in degrees is meshed in a projected CRS in metres: give TARGET_CRS, or leave it "
+                         "empty to let AutoMesh pick the UTM zone")
+    forward, backward = _to_target(grid, target)
+    return min_island_cells, target, forward, backward, _cell_size_in_target(grid, forward)
+
+
 class _Surface:
     """The depths of the raster's water at points of the target CRS: bilinear between the cell
     centres, on every cell with data (``level_value`` set: the contour's surface, land cells
-    and all, and the level itself on the shore) or on the wet cells only (the cells' shore)."""
+    and all, and the level itself on the shore) or on the wet cells only (the cells' shore).
+    ``sample(xy (q, 2) in the raster's CRS) -> (q,)``: the raster's values there; ``extent``
+    (xmin, ymin, xmax, ymax) and ``cell`` (dx, dy): the raster's."""
 
-    def __init__(self, grid: Grid, water, level_value: Optional[float], forward, backward) -> None:
-        self.grid = Grid(values=water.values, x0=grid.x0, y0=grid.y0, dx=grid.dx, dy=grid.dy, crs=grid.crs)
-        self.valid = np.isfinite(water.values) if level_value is not None else water.wet
+    def __init__(self, sample: Callable[[np.ndarray], np.ndarray], extent: tuple, cell: Tuple[float, float],
+                 level_value: Optional[float], forward, backward) -> None:
+        self.sample = sample
         self.level_value = level_value
         self.forward, self.backward = forward, backward
-        rows, cols = grid.values.shape
-        self.extent = (grid.x0, grid.y0 - rows * grid.dy, grid.x0 + cols * grid.dx, grid.y0)
-        self.margin = 1e-3 * min(grid.dx, grid.dy)
+        self.extent = extent
+        self.cell = cell
+        self.margin = 1e-3 * min(cell)
+
+    @classmethod
+    def of_grid(cls, grid: Grid, water, level_value: Optional[float], forward, backward) -> _Surface:
+        values = Grid(values=water.values, x0=grid.x0, y0=grid.y0, dx=grid.dx, dy=grid.dy, crs=grid.crs)
+        valid = np.isfinite(water.values) if level_value is not None else water.wet
+        return cls(lambda xy: values.sample(xy, valid), grid.extent, (grid.dx, grid.dy), level_value, forward,
+                   backward)
 
     def at(self, points: np.ndarray, on_shore: Optional[np.ndarray] = None) -> np.ndarray:
         """``(q,)``: the values at ``points (q, 2)``; with a level, ``on_shore (q,) bool`` (default:
         :meth:`off_the_edge`) take the level's value."""
-        values = self.grid.sample(self.backward(points), self.valid)
+        values = self.sample(self.backward(points))
         if self.level_value is not None:
             values[self.off_the_edge(points) if on_shore is None else on_shore] = self.level_value
         return values
@@ -439,7 +476,7 @@ class _Surface:
         the cells' shore, whose nodes take the cells' depths)."""
         if self.level_value is None:
             return None
-        edge = shapely.segmentize(shapely.box(*self.extent).boundary, 4 * max(self.grid.dx, self.grid.dy))
+        edge = shapely.segmentize(shapely.box(*self.extent).boundary, 4 * max(self.cell))
         edge_lines = shapely.linestrings(self.forward(shapely.get_coordinates(edge)))
         return shapely.difference(shapely.boundary(domain), shapely.buffer(edge_lines, 10 * self.margin))
 
@@ -519,20 +556,34 @@ def _near_rings(polygon, points: np.ndarray, distance: float) -> np.ndarray:
     return near
 
 
+def sample_step(wet_count: int, element_size: float, stride: int, cell: float) -> int:
+    """Every how many cells (in each direction) a wet cell centre is a sample of the size
+    function: about two per element, at most MAX_BACKGROUND_SAMPLES of them."""
+    per_element = max(int(0.5 * (element_size or stride * cell) / cell), 1)
+    return max(per_element, int(math.ceil(math.sqrt(wet_count / MAX_BACKGROUND_SAMPLES))))
+
+
 def _raster_bed(grid: Grid, water, surface: _Surface, forward, cell: float, stride: int, z_is_depth: bool,
                 element_size: float = 0.0):
-    """The :class:`..remesh.Bed` of the raster: wet cell centres as the size function's samples,
-    about two per element (at most MAX_BACKGROUND_SAMPLES of them), depths from ``surface``."""
-    from .remesh.bed import Bed, NodeDepths
-
+    """The :class:`..remesh.Bed` of the raster: wet cell centres as the size function's samples
+    (:func:`sample_step`), depths from ``surface``."""
     wet_count = int(water.wet.sum())
-    per_element = max(int(0.5 * (element_size or stride * cell) / cell), 1)
-    step = max(per_element, int(math.ceil(math.sqrt(wet_count / MAX_BACKGROUND_SAMPLES))))
+    step = sample_step(wet_count, element_size, stride, cell)
     r, c = _strided(water.wet, step)
     if r.size < 3:
         r, c = np.nonzero(water.wet)
+    return surface_bed(forward(grid.centres(r, c)), water.values[r, c], step * cell,
+                       max(wet_count // (stride * stride), 3), surface, z_is_depth)
+
+
+def surface_bed(xy: np.ndarray, values: np.ndarray, spacing: float, count: int, surface: _Surface, z_is_depth: bool):
+    """The :class:`..remesh.Bed` whose size samples are ``xy (k, 2)`` (target CRS) with the
+    raster's ``values (k,)`` there, ``spacing`` apart, standing for ``count`` data points, and
+    whose nodes take their depths from ``surface``."""
+    from .remesh.bed import Bed, NodeDepths
+
     sign = 1.0 if z_is_depth else -1.0  # the Bed speaks depth, positive down
-    samples = np.column_stack([forward(grid.centres(r, c)), sign * water.values[r, c]])
+    samples = np.column_stack([xy, sign * values])
     contour = surface.level_value is not None
 
     def depths(points: np.ndarray, element_size: np.ndarray, on_shore: np.ndarray) -> NodeDepths:
@@ -543,5 +594,4 @@ def _raster_bed(grid: Grid, water, surface: _Surface, forward, cell: float, stri
             note += f", {int(on_shore.sum())} on the contour at the level"
         return NodeDepths(depth=value, source=source, distance=np.zeros(points.shape[0]), note=note)
 
-    return Bed(samples=samples, spacing=np.full(r.size, step * cell), count=max(wet_count // (stride * stride), 3),
-               depths=depths)
+    return Bed(samples=samples, spacing=np.full(xy.shape[0], spacing), count=count, depths=depths)

@@ -10,7 +10,28 @@ from qgis.core import (
 
 from .crs import choose_target_crs
 
-MAX_RASTER_CELLS = 250_000_000  # about 2 GB as float64, 10 GB by the end of a cell mesh
+MAX_RASTER_CELLS = 250_000_000  # about 2 GB as float64, 10 GB by the end of a cell mesh: read by windows beyond
+
+
+def raster_cells(layer) -> int:
+    return int(layer.width()) * int(layer.height()) if layer is not None and layer.isValid() else 0
+
+
+def raster_file(layer, band: int, name: str = "INPUT"):
+    """The core's :class:`RasterFile` of ``band`` of a raster layer GDAL reads (for rasters read
+    by windows), or a clear error."""
+    from ...core.windows import RasterFile
+    from .crs import crs_for_core
+
+    if layer is None or not layer.isValid():
+        raise QgsProcessingException(f"the {name} raster could not be opened; choose a raster layer")
+    if layer.providerType() != "gdal":
+        raise QgsProcessingException(f"the {name} raster {layer.name()!r} is not a file GDAL can read (provider "
+                                     f"{layer.providerType()}); save it as a GeoTIFF first (Export > Save As)")
+    try:
+        return RasterFile.open(layer.source().split("|")[0], band, crs=crs_for_core(layer.crs()))
+    except ValueError as error:
+        raise QgsProcessingException(f"{name}: {error}") from None
 
 
 def read_raster(layer, band: int, feedback, name: str = "INPUT", window=None):

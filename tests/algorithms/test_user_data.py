@@ -120,6 +120,44 @@ def test_rastermesh_keeps_the_islands_and_water_bodies_asked_for(automesh_provid
     assert layer_of(largest, "OUTPUT_DROPPED", context).featureCount() == 36
 
 
+@needs_cdt
+def test_a_raster_too_big_to_hold_is_read_by_windows_with_the_same_mesh(automesh_provider, tmp_path, monkeypatch):
+    from automesh.algorithms import rastermesh
+
+    depth = bay()
+    depth[2:8, 2:8] = 2.0  # a pond of 36 cells on land, left out
+    tiff = write_tiff(tmp_path / "bay.tif", depth)
+    parameters = {"INPUT": tiff, "DEPTH_CONVENTION": 0, "MIN_AREA": 40, "NODES": 1, "ELEMENT_SIZE": 40,
+                  "OUTPUT_MESH": "memory:", "OUTPUT_DROPPED": "memory:", "OUTPUT_NODES": "memory:"}
+    whole, _ = run("automesh:rastermesh", parameters)
+    monkeypatch.setattr(rastermesh, "MAX_RASTER_CELLS", 1000)  # 8,000 cells: "too big"
+    feedback = LogRecorder()
+    windowed, context = run("automesh:rastermesh", parameters, feedback=feedback)
+    assert "read by windows, never whole" in "\n".join(feedback.infos)
+    assert windowed["ELEMENT_COUNT"] == pytest.approx(whole["ELEMENT_COUNT"], rel=0.01)
+    assert layer_of(windowed, "OUTPUT_DROPPED", context).featureCount() == 36
+    assert layer_of(windowed, "OUTPUT_MESH", context).crs().authid() == "EPSG:32618"
+    with pytest.raises(QgsProcessingException, match="read by windows, for the quality mesh .* set NODES=1"):
+        run("automesh:rastermesh", {**parameters, "NODES": 0})
+    with pytest.raises(QgsProcessingException, match="SHORE=0"):
+        run("automesh:rastermesh", {**parameters, "SHORE": 1})
+
+
+def test_the_dask_scheduler_is_a_processing_setting(automesh_provider, monkeypatch):
+    from processing.core.ProcessingConfig import ProcessingConfig
+
+    from automesh.algorithms.adapter.cluster import SCHEDULER_SETTING, cluster_choice
+
+    assert ProcessingConfig.getSetting(SCHEDULER_SETTING) == ""
+    monkeypatch.setenv("AUTOMESH_DASK_SCHEDULER", "tcp://10.0.0.5:8786")
+    assert cluster_choice().address == "tcp://10.0.0.5:8786"
+    ProcessingConfig.setSettingValue(SCHEDULER_SETTING, "tcp://192.168.1.2:8786")
+    try:
+        assert cluster_choice().address == "tcp://192.168.1.2:8786"  # the setting before the environment
+    finally:
+        ProcessingConfig.setSettingValue(SCHEDULER_SETTING, "")
+
+
 def test_rastermesh_in_degrees_is_meshed_in_utm(automesh_provider, tmp_path):
     tiff = write_tiff(tmp_path / "geo.tif", bay(), x0=-75.0, y0=40.7, cell=1e-4, epsg=4326)
     result, context = run("automesh:rastermesh", {"INPUT": tiff, "DEPTH_CONVENTION": 0, "OUTPUT_MESH": "memory:"})
