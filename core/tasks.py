@@ -35,6 +35,7 @@ ADDRESS_VARIABLE = "AUTOMESH_DASK_SCHEDULER"
 WORKERS_VARIABLE = "AUTOMESH_WORKERS"
 DASK_VARIABLE = "AUTOMESH_DASK"
 POLL_SECONDS = 0.2
+CONNECT_SECONDS = 20  # a user's scheduler that does not answer within this is reported unreachable
 
 
 @functools.lru_cache(maxsize=1)
@@ -287,7 +288,7 @@ def _package_zip(folder: str) -> str:
     import zipfile
 
     root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
-    name = os.path.basename(root)
+    name = __name__.split(".")[0]  # the name the pieces' functions are pickled under, whatever the folder's
     target = os.path.join(folder, f"{name}.zip")
     with zipfile.ZipFile(target, "w", zipfile.ZIP_DEFLATED) as archive:
         for here, dirs, files in os.walk(root):
@@ -308,7 +309,7 @@ def _start(cluster: Cluster):
 
         logging.getLogger("distributed").setLevel(logging.ERROR)
         try:
-            client = Client(cluster.address, timeout="20s")
+            client = Client(cluster.address, timeout=f"{CONNECT_SECONDS}s")
         except (OSError, TimeoutError) as error:
             raise ValueError(f"cannot reach the Dask scheduler at {cluster.address} ({error}); check the address "
                              f"(the Processing setting or {ADDRESS_VARIABLE}) and that the scheduler runs") from None

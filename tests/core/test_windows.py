@@ -179,3 +179,64 @@ def test_the_cluster_comes_from_the_setting_or_the_environment(monkeypatch):
     monkeypatch.setenv("AUTOMESH_WORKERS", "many")
     with pytest.raises(ValueError, match="AUTOMESH_WORKERS must be a whole number"):
         cluster_from_environment("")
+
+
+def test_a_remote_cluster_gets_the_plugin_under_the_name_its_pieces_are_pickled_with(tmp_path):
+    import zipfile
+
+    from automesh.core import tasks
+
+    names = zipfile.ZipFile(tasks._package_zip(str(tmp_path))).namelist()
+    top = tasks.__name__.split(".")[0]
+    assert f"{top}/core/windows.py" in names and f"{top}/core/remesh/gmsh_worker.py" in names
+    assert f"{top}/__init__.py" in names and not any("/tests/" in n for n in names)
+
+
+@pytest.fixture()
+def scheduler(tmp_path):
+    """A Dask scheduler and one worker of their own processes, as on a user's machines."""
+    import shutil
+    import socket
+    import subprocess
+    import sys
+
+    dask = shutil.which("dask", path=os.path.dirname(sys.executable))
+    if dask is None:
+        pytest.skip("the dask command is not installed beside this Python")
+    with socket.socket() as probe:
+        probe.bind(("127.0.0.1", 0))
+        port = probe.getsockname()[1]
+    address = f"tcp://127.0.0.1:{port}"
+    started = [subprocess.Popen([dask, "scheduler", "--host", "127.0.0.1", "--port", str(port),
+                                 "--dashboard-address", ":0"], cwd=tmp_path, stderr=subprocess.DEVNULL)]
+    started.append(subprocess.Popen([dask, "worker", address, "--nthreads", "1", "--nworkers", "2",
+                                     "--dashboard-address", ":0"], cwd=tmp_path, stderr=subprocess.DEVNULL))
+    yield address
+    for process in reversed(started):
+        process.terminate()
+        process.wait(timeout=30)
+
+
+@needs_dask
+@needs_gmsh
+def test_a_users_scheduler_runs_the_pieces_and_makes_the_same_mesh(scheduler, coast):
+    options = QualityOptions(element_size=150.0, engine="gmsh")
+    here = windowed_raster_mesh(coast, quality=options, z_is_depth=False, window_cells=48)
+    messages = []
+    remote = windowed_raster_mesh(coast, quality=options, z_is_depth=False, window_cells=48,
+                                  cluster=Cluster(address=scheduler), progress=Progress(lambda f, m: messages.append(m)))
+    assert np.array_equal(here.nodes, remote.nodes) and np.array_equal(here.triangles, remote.triangles)
+    assert any(m and f"the Dask cluster at {scheduler}" in m for m in messages)
+
+
+def test_an_unreachable_scheduler_says_so(monkeypatch):
+    from automesh.core import tasks
+
+    monkeypatch.setattr(tasks, "CONNECT_SECONDS", 2)
+    if dask_version() is None:
+        with pytest.raises(ValueError, match="dask.distributed is not installed"):
+            Cluster(address="tcp://127.0.0.1:9")
+        return
+    with pytest.raises(ValueError, match="cannot reach the Dask scheduler at tcp://127.0.0.1:9"):
+        with Runner(Cluster(address="tcp://127.0.0.1:9")) as runner:
+            runner.map(square, [1, 2])
