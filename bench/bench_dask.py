@@ -108,6 +108,26 @@ def one_run(vrt: str, workers: int, size: float, mesher: str) -> dict:
             "z_range": [float(np.nanmin(mesh.nodes[:, 2])), float(np.nanmax(mesh.nodes[:, 2]))]}
 
 
+def windows_only(vrt: str, workers: list, repeats: int) -> list:
+    """``[(workers, seconds)]``: the windows' contours alone on a started local cluster, in turns."""
+    from automesh.core.tasks import Cluster, Runner
+    from automesh.core.windows import RasterFile, WaterJob, window_water, windows
+
+    raster = RasterFile.open(vrt)
+    cut = windows(raster.rows, raster.cols)
+    job = WaterJob(raster, 0.0, False, 32)
+    out = []
+    for _ in range(repeats):
+        for count in workers:
+            with Runner(Cluster(workers=count)) as runner:
+                runner.map(window_water, cut[:2], shared=job)  # the workers started and warm
+                started = time.perf_counter()
+                runner.map(window_water, cut, shared=job)
+                out.append((count, time.perf_counter() - started))
+                print(f"{count} workers: {out[-1][1]:.1f} s", flush=True)
+    return out
+
+
 def main() -> int:
     from report import Table, add_write_option
     from synthetic_dem import build
@@ -120,6 +140,8 @@ def main() -> int:
     parser.add_argument("--mesher", default="gmsh", choices=("auto", "gmsh", "lattice"))
     parser.add_argument("--workers", default="1,2")
     parser.add_argument("--run", type=int, default=0, help=argparse.SUPPRESS)
+    parser.add_argument("--windows-only", type=int, default=0, metavar="REPEATS",
+                        help="time the windows' contours alone, REPEATS turns of each worker count")
     add_write_option(parser)
     arguments = parser.parse_args()
     folder = arguments.folder / f"{arguments.rows}x{arguments.cols}"
@@ -130,8 +152,25 @@ def main() -> int:
     vrt = build(folder, arguments.rows, arguments.cols, 5000, 2.0)
     print(f"{vrt}: {arguments.rows * arguments.cols / 1e9:.2f} billion cells ({time.perf_counter() - started:.0f} s "
           "to build or find)", flush=True)
+    counts = [int(w) for w in arguments.workers.split(",")]
+    if arguments.windows_only:
+        timed = windows_only(str(vrt), counts, arguments.windows_only)
+        with Table(f"dask/{arguments.rows}x{arguments.cols}-windows", write=arguments.write) as out:
+            out(f"The windows' contours alone ({len(timed) // len(counts)} turns of each worker count, the workers "
+                "started, the tiles in the page cache):")
+            out()
+            out("| workers | seconds | per window per worker |")
+            out("|---|---|---|")
+            from automesh.core.windows import windows
+
+            count = len(windows(arguments.rows, arguments.cols))
+            for workers in counts:
+                seconds = [t for w, t in timed if w == workers]
+                out(f"| {workers} | {', '.join(f'{t:.1f}' for t in seconds)} | "
+                    f"{min(seconds) * workers / count:.3f} s |")
+        return 0
     runs = []
-    for workers in [int(w) for w in arguments.workers.split(",")]:
+    for workers in counts:
         command = [sys.executable, __file__, "--folder", str(arguments.folder), "--rows", str(arguments.rows),
                    "--cols", str(arguments.cols), "--size", str(arguments.size), "--mesher", arguments.mesher,
                    "--run", str(workers)]
