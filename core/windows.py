@@ -29,11 +29,11 @@ from .contour import KEPT_REASON, level_water, off_the_level, water_bodies
 from .progress import Progress, as_progress
 from .raster import (
     CONTOUR_TOLERANCE,
-    MAX_BACKGROUND_SAMPLES,
     _in_target,
     _Surface,
     check_level,
     raster_frame,
+    sample_step,
     surface_bed,
 )
 from .tasks import Runner
@@ -333,8 +333,9 @@ def windowed_raster_mesh(raster: RasterFile, *, quality, shoreline_level: float 
                          f"{raster.cells / 1e6:,.0f} million nodes; or clip the raster, or resample it to larger cells")
     min_island_cells, target, forward, backward, cell = raster_frame(raster, target_crs, min_area_cells,
                                                                      min_island_cells)
-    step = max(int(math.ceil(math.sqrt(raster.cells / MAX_BACKGROUND_SAMPLES))),
-               max(int(0.5 * (quality.element_size or cell) / cell), 1))
+    # The wet cells are not counted before the windows are read: the sample lattice is chosen
+    # for all the raster's cells, so that it never holds more than MAX_BACKGROUND_SAMPLES.
+    step = sample_step(raster.cells, quality.element_size, 1, cell)
     cut = windows(raster.rows, raster.cols, window_cells)
     with Runner(cluster) as runner:
         progress.report(0.0, f"{raster.rows:,} x {raster.cols:,} cells read in {len(cut)} windows of at most "
