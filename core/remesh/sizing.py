@@ -35,6 +35,7 @@ SAMPLES_PER_MIN_SIZE = 2  # shore samples per minimum element size: thin water i
 GRADING_MARGIN = 0.75  # the size function is graded by this times the grading asked (Gmsh's own scatter on top)
 CHANNEL_MARGIN = 1.25  # Gmsh's elements come out up to ~20% over the size asked: ask that much less across channels
 MAX_SHORE_SAMPLES = 2_000_000  # beyond this the shore is sampled more coarsely (and the log says so)
+MAX_WALK_STEPS = 100_000  # a walk to a point's triangle never takes this many steps in a Delaunay triangulation
 
 
 @dataclass(frozen=True)
@@ -115,9 +116,13 @@ class ShoreDisks:
     circumcentre ``centres (t, 2)``, radius ``radii (t,)``, whether the centre lies in the
     water (``wet (t,)``: then it is a disk in the water touching the shore at three places; the
     wet centres trace the medial axis) and whether those places span ACROSS_SPREAD of it or more
-    (``across (t,)``: a disk between opposite shores, not in a corner or a bay). ``delaunay`` is scipy's, for point location."""
+    (``across (t,)``: a disk between opposite shores, not in a corner or a bay). ``points (s, 2)``
+    (the samples less ``origin``), ``triangles (t, 3)`` and ``neighbours (t, 3)`` (across the
+    edge opposite each corner, -1 outside): the triangulation, for :meth:`locate`."""
 
-    delaunay: object
+    points: np.ndarray
+    triangles: np.ndarray
+    neighbours: np.ndarray
     origin: np.ndarray
     centres: np.ndarray
     radii: np.ndarray
@@ -125,23 +130,59 @@ class ShoreDisks:
     across: np.ndarray
     domain: object = None
 
+    def locate(self, local: np.ndarray) -> np.ndarray:
+        """``(b,)``: the triangle holding each of ``local (b, 2)`` (less ``origin``), -1 outside
+        them all: a walk from the triangle of the nearest centroid across the edge the point lies
+        furthest beyond, all points a step at a time (such a walk ends in a Delaunay
+        triangulation)."""
+        xy, triangles, neighbours = self.points, self.triangles, self.neighbours
+        centroids = (xy[triangles[:, 0]] + xy[triangles[:, 1]] + xy[triangles[:, 2]]) / 3.0
+        current = cKDTree(centroids).query(local, k=1, workers=-1)[1]
+        found = np.full(local.shape[0], -1, dtype=np.int64)
+        span = float(np.ptp(xy, axis=0).max()) or 1.0
+        tolerance = 1e-12 * span * span  # twice an area: a point on an edge is inside both triangles
+        todo = np.arange(local.shape[0])
+        for _ in range(MAX_WALK_STEPS):
+            if todo.size == 0:
+                break
+            t = current[todo]
+            p = local[todo]
+            corners = xy[triangles[t]]  # (k, 3, 2), counter-clockwise
+            beyond = np.empty((t.size, 3))  # how far p lies outside the edge opposite each corner
+            for k in range(3):
+                a, b = corners[:, (k + 1) % 3], corners[:, (k + 2) % 3]
+                beyond[:, k] = (b[:, 1] - a[:, 1]) * (p[:, 0] - a[:, 0]) - (b[:, 0] - a[:, 0]) * (p[:, 1] - a[:, 1])
+            worst = np.argmax(beyond, axis=1)
+            inside = beyond[np.arange(t.size), worst] <= tolerance
+            found[todo[inside]] = t[inside]
+            step = neighbours[t[~inside], worst[~inside]]
+            moving = todo[~inside]
+            current[moving] = step
+            todo = moving[step >= 0]  # a step out of the hull: the point lies outside every triangle
+        if todo.size:  # never seen; a last resort rather than a wrong answer
+            from scipy.spatial import Delaunay
+
+            found[todo] = Delaunay(xy).find_simplex(local[todo])
+        return found
+
 
 def shore_disks(samples: np.ndarray, domain, progress: Optional[Progress] = None) -> ShoreDisks:
-    """The :class:`ShoreDisks` of the shore ``samples (s, 2)`` of ``domain``."""
-    from scipy.spatial import Delaunay
+    """The :class:`ShoreDisks` of the shore ``samples (s, 2)`` of ``domain``: their Delaunay
+    triangulation by PythonCDT where it is installed (shore samples lie in long straight runs,
+    Qhull's slowest input: 76,000 of a raster's contour in 9.9 s against 0.06 s), else Qhull."""
+    from ..engine import delaunay, resolve
 
     origin = samples.mean(axis=0)
-    delaunay = Delaunay(samples - origin)
-    local = delaunay.points
-    triangles = delaunay.simplices
+    local = np.unique(samples - origin, axis=0)  # a vertex shared by two rings, once
+    triangles, neighbours = delaunay(local, resolve("auto"))
     centres, radii = circumcentres(local[triangles[:, 0]], local[triangles[:, 1]], local[triangles[:, 2]])
     finite = radii > 0
     across = _contact_spread(local[triangles], centres) >= ACROSS_SPREAD
     centres = centres + origin
     shapely.prepare(domain)
     wet = finite & as_progress(progress).during(shapely.contains_xy, domain, centres[:, 0], centres[:, 1])
-    return ShoreDisks(delaunay=delaunay, origin=origin, centres=centres, radii=radii, wet=wet, across=across,
-                      domain=domain)
+    return ShoreDisks(points=local, triangles=triangles, neighbours=neighbours, origin=origin, centres=centres,
+                      radii=radii, wet=wet, across=across, domain=domain)
 
 
 def _contact_spread(corners: np.ndarray, centres: np.ndarray) -> np.ndarray:
@@ -178,14 +219,13 @@ def widest_covering(points: np.ndarray, disks: ShoreDisks, value: np.ndarray, ca
     round the triangle it lies in (the cavity of a Delaunay insertion), walked in rounds for all
     points at once, a point leaving the walk as soon as a wide disk covers it.
     """
-    delaunay = disks.delaunay
     local = points - disks.origin
-    start = delaunay.find_simplex(local)
+    start = disks.locate(local)
     best = np.zeros(points.shape[0])
     best_also = np.zeros(points.shape[0]) if also is not None else None
     wide = np.zeros(points.shape[0], dtype=bool)
     inside = np.flatnonzero(start >= 0)
-    count = delaunay.simplices.shape[0]
+    count = disks.triangles.shape[0]
     centre = disks.centres - disks.origin
     squared = disks.radii ** 2 * (1 + 1e-9) + 1e-12
     # A breadth-first walk: the pairs met one round back and this round are all a new pair can
@@ -204,7 +244,7 @@ def widest_covering(points: np.ndarray, disks: ShoreDisks, value: np.ndarray, ca
             np.maximum.at(best_also, point[wet], also[triangle[wet]])
         wide[point[wet & (value[triangle] >= cap)]] = True
         going = ~wide[point]
-        point, triangle = np.repeat(point[going], 3), delaunay.neighbors[triangle[going]].ravel()
+        point, triangle = np.repeat(point[going], 3), disks.neighbours[triangle[going]].ravel()
         valid = triangle >= 0
         point, triangle = point[valid], triangle[valid]
         holds = ((local[point] - centre[triangle]) ** 2).sum(axis=1) <= squared[triangle]

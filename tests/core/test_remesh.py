@@ -322,21 +322,27 @@ def test_a_cancel_stops_the_gmsh_processes_of_dask_tasks(soundings, monkeypatch)
     from automesh.core.tasks import Cluster
 
     monkeypatch.setattr(gmsh_mesher, "strip_count", lambda expected: 2)
-    state = {"since": None}
+    state = {"since": None, "gmsh": []}
 
     def on_progress(fraction, message):
         if fraction is not None and fraction > 0.2 and state["since"] is None:
             state["since"] = time.perf_counter()
 
     def cancelled():
-        return state["since"] is not None and time.perf_counter() - state["since"] > 1.0
+        if state["since"] is None or time.perf_counter() - state["since"] <= 1.0:
+            return False
+        if not state["gmsh"]:  # this run's Gmsh processes (its workers' children), when it is cancelled
+            state["gmsh"] = [p for p in psutil.Process().children(recursive=True)
+                             if "gmsh_worker.py" in " ".join(p.cmdline())]
+        return True
 
     with pytest.raises(Cancelled):
         quality_mesh(soundings[1], options=QualityOptions(element_size=4.0, engine="gmsh"),  # minutes of work
                      cluster=Cluster(workers=2), progress=Progress(on_progress, cancelled))
     assert time.perf_counter() - state["since"] < 15.0
+    assert len(state["gmsh"]) == 2  # both strips were meshing
     time.sleep(1.0)
-    left = [p for p in psutil.process_iter(["cmdline"]) if "gmsh_worker.py" in " ".join(p.info["cmdline"] or [])]
+    left = [p for p in state["gmsh"] if p.is_running() and p.status() != psutil.STATUS_ZOMBIE]
     assert not left, "a Gmsh process outlived the cancelled run"
 
 
