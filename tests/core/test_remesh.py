@@ -168,6 +168,28 @@ def test_width_limit_follows_the_channel_and_ignores_open_water():
     assert np.isinf(limit[2]) and np.isinf(limit[3]), "open water, even at its shore"
 
 
+def test_the_shore_disks_locate_points_as_qhull_does():
+    from scipy.spatial import Delaunay
+
+    # Straight shores sampled evenly (cocircular samples everywhere) and a curved island.
+    angle = np.linspace(0, 2 * np.pi, 400, endpoint=False)
+    island = shapely.Polygon(np.column_stack([1200 + 150 * np.cos(angle), 1000 + 150 * np.sin(angle)]))
+    water = shapely.difference(shapely.union(shapely.box(0, 0, 2000, 2000), shapely.box(2000, 900, 3000, 1050)), island)
+    samples, _ = shore_samples(water, 10.0)
+    disks = shore_disks(samples, water)
+    assert (signed_areas(disks.points, disks.triangles) > 0).all()
+    points = np.random.default_rng(4).uniform([-100, -100], [3100, 2100], (20000, 2)) - disks.origin
+    found = disks.locate(points)
+    qhull = Delaunay(disks.points).find_simplex(points)
+    assert np.array_equal(found >= 0, qhull >= 0)  # the same hull
+    inside = found >= 0
+    corners = disks.points[disks.triangles[found[inside]]]
+    for k in range(3):
+        a, b = corners[:, k], corners[:, (k + 1) % 3]
+        p = points[inside]
+        assert (((b[:, 0] - a[:, 0]) * (p[:, 1] - a[:, 1]) - (b[:, 1] - a[:, 1]) * (p[:, 0] - a[:, 0])) >= -1e-6).all()
+
+
 def test_a_corner_of_the_water_is_no_channel_but_a_sharp_wedge_is():
     box = shapely.box(0, 0, 2000, 2000)
     wedge = shapely.Polygon([(0, 0), (2000, 0), (2000, 2000 * np.tan(np.radians(20.0)))])  # a 20 degree tip
