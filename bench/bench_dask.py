@@ -203,7 +203,7 @@ def main() -> int:
                 f"{100 * run['share_30']:.2f}% | {run['median_angle']:.1f} | {run['median_edge']:.2f} | "
                 f"{100 * run['graded']:.1f}% |")
         if len(runs) > 1:
-            first, last = runs[0], runs[-1]
+            first, last = min(runs, key=lambda r: r["workers"]), max(runs, key=lambda r: r["workers"])
             out()
             out(f"Speed-up of the Gmsh strips from {first['workers']} to {last['workers']} workers: "
                 f"{first['strips'] / last['strips']:.2f}x; of the whole run: {first['total'] / last['total']:.2f}x. "
