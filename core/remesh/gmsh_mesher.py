@@ -193,19 +193,24 @@ def strip_count(expected: float) -> int:
 
 
 def _mesh_here(jobs: List[dict], field: dict, progress: Progress, share: float) -> List[Tuple[np.ndarray, np.ndarray]]:
-    """The meshes of ``jobs`` (with the size ``field``), one Gmsh process per job on this machine."""
+    """The meshes of ``jobs`` (with the size ``field``), one Gmsh process per job on this machine,
+    at most one per core (and MAX_WORKERS) at a time: from SPLIT_FROM elements there are more
+    strips than that, and each Gmsh process holds its strip's memory."""
+    at_once = max(1, min(local_cores(), MAX_WORKERS))
+    meshes = []
     with tempfile.TemporaryDirectory(prefix="automesh-gmsh-") as folder:
-        paths = []
-        for k, job in enumerate(jobs):
-            source, target = os.path.join(folder, f"in{k}.npz"), os.path.join(folder, f"out{k}.npz")
-            np.savez(source, **job, **field)
-            paths.append((source, target))
-        processes = [_run([source, target], cwd=folder) for source, target in paths]
-        _wait(processes, progress, share)
-        meshes = []
-        for _, target in paths:
-            data = np.load(target)
-            meshes.append((data["nodes"], data["triangles"].astype(np.int64)))
+        for first in range(0, len(jobs), at_once):
+            batch = jobs[first:first + at_once]
+            paths = []
+            for k, job in enumerate(batch, start=first):
+                source, target = os.path.join(folder, f"in{k}.npz"), os.path.join(folder, f"out{k}.npz")
+                np.savez(source, **job, **field)
+                paths.append((source, target))
+            processes = [_run([source, target], cwd=folder) for source, target in paths]
+            _wait(processes, progress.step(first / len(jobs), (first + len(batch)) / len(jobs)), share)
+            for _, target in paths:
+                data = np.load(target)
+                meshes.append((data["nodes"], data["triangles"].astype(np.int64)))
     return meshes
 
 

@@ -322,6 +322,19 @@ def test_strips_meshed_on_several_cores_join_into_one_conforming_mesh(soundings,
 
 
 @needs_gmsh
+def test_more_strips_than_cores_run_a_core_s_worth_at_a_time_here(soundings, monkeypatch):
+    from automesh.core.tasks import local_cores
+
+    monkeypatch.setattr(gmsh_mesher, "strip_count", lambda expected: 5)
+    at_once, waited = [], gmsh_mesher._wait
+    monkeypatch.setattr(gmsh_mesher, "_wait", lambda processes, *args: (at_once.append(len(processes)),
+                                                                         waited(processes, *args)))
+    mesh = quality_mesh(soundings[1], options=QualityOptions(element_size=60.0, engine="gmsh"))
+    assert sum(at_once) == 5 and max(at_once) == min(local_cores(), gmsh_mesher.MAX_WORKERS)
+    assert np.unique(mesh.nodes[:, :2], axis=0).shape[0] == mesh.nodes.shape[0]
+
+
+@needs_gmsh
 @needs_dask
 def test_strips_run_as_dask_tasks_make_the_very_mesh_made_here(soundings, monkeypatch):
     from automesh.core.tasks import Cluster
