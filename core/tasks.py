@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import contextlib
 import functools
+import logging
 import multiprocessing
 import multiprocessing.spawn
 import os
@@ -190,11 +191,26 @@ def cancel_poll(token: Optional[str], every: float = 1.0) -> Callable[[], bool]:
     return poll
 
 
-def _fraction(done: float, total: float, started: float, expected_seconds: float) -> float:
-    share = done / total if total > 0 else 0.0
-    if expected_seconds > 0:
-        share = max(share, min(0.95, (time.perf_counter() - started) / expected_seconds))
-    return min(share, 1.0)
+def _follow(submitted: list, failed: Callable, progress: Progress, weights: Optional[Sequence[float]],
+            expected_seconds: float) -> None:
+    """Wait for the futures ``submitted`` (Dask's or concurrent.futures'), reporting the share of
+    ``weights`` done (or of ``expected_seconds`` passed, whichever is more) every POLL_SECONDS and
+    raising the first error of a piece (``failed(future)``: it ended in one) or a cancel."""
+    weights = list(weights) if weights is not None else [1.0] * len(submitted)
+    total = sum(weights)
+    started = time.perf_counter()
+    while True:
+        done = [future.done() for future in submitted]
+        for future, over in zip(submitted, done):
+            if over and failed(future):
+                future.result()  # raises the piece's own error (a ValueError with its fix)
+        share = sum(w for over, w in zip(done, weights) if over) / total if total > 0 else 0.0
+        if expected_seconds > 0:
+            share = max(share, min(0.95, (time.perf_counter() - started) / expected_seconds))
+        progress.report(min(share, 1.0))
+        if all(done):
+            return
+        time.sleep(POLL_SECONDS)
 
 
 class _Dask:
@@ -207,26 +223,12 @@ class _Dask:
     def map(self, function, items, progress=None, shared=None, weights=None, expected_seconds=0.0):
         from distributed import Event, wait
 
-        progress = as_progress(progress)
-        if not items:
-            return []
-        weights = list(weights) if weights is not None else [1.0] * len(items)
-        arguments = ()
-        if shared is not None:
-            arguments = (self.client.scatter(shared, broadcast=False, hash=False),)
+        arguments = () if shared is None else (self.client.scatter(shared, broadcast=False, hash=False),)
         submitted = [self.client.submit(function, item, *arguments, pure=False) for item in items]
-        started = time.perf_counter()
         try:
-            while True:
-                done = [future.done() for future in submitted]
-                for future, over in zip(submitted, done):
-                    if over and future.status == "error":
-                        future.result()  # raises the piece's own error (a ValueError with its fix)
-                finished = sum(w for over, w in zip(done, weights) if over)
-                progress.report(_fraction(finished, sum(weights), started, expected_seconds))
-                if all(done):
-                    return self.client.gather(submitted)
-                time.sleep(POLL_SECONDS)
+            _follow(submitted, lambda future: future.status == "error", as_progress(progress), weights,
+                    expected_seconds)
+            return self.client.gather(submitted)
         except BaseException:
             with contextlib.suppress(Exception):
                 Event(self.token, client=self.client).set()  # long pieces stop their own processes
@@ -245,21 +247,11 @@ class _Processes:
         self.description = f"{workers} local process{'es' if workers != 1 else ''} ({why})"
 
     def map(self, function, items, progress=None, shared=None, weights=None, expected_seconds=0.0):
-        progress = as_progress(progress)
-        weights = list(weights) if weights is not None else [1.0] * len(items)
-        args = (shared,) if shared is not None else ()
-        submitted = [self.pool.submit(function, item, *args) for item in items]
-        started = time.perf_counter()
+        arguments = () if shared is None else (shared,)
+        submitted = [self.pool.submit(function, item, *arguments) for item in items]
         try:
-            pending = set(submitted)
-            while pending:
-                done, pending = local_futures.wait(pending, timeout=POLL_SECONDS,
-                                                   return_when=local_futures.FIRST_COMPLETED)
-                for future in done:
-                    future.result()
-                finished = sum(w for f, w in zip(submitted, weights) if f.done())
-                progress.report(_fraction(finished, sum(weights), started, expected_seconds))
-                progress.check()
+            _follow(submitted, lambda future: future.exception() is not None, as_progress(progress), weights,
+                    expected_seconds)
             return [future.result() for future in submitted]
         except BaseException:
             for future in submitted:
@@ -303,8 +295,6 @@ def _package_zip(folder: str) -> str:
 def _start(cluster: Cluster):
     """The backend of ``cluster``: a client of its Dask cluster, or a pool of local processes."""
     if cluster.address:
-        import logging
-
         from distributed import Client
 
         logging.getLogger("distributed").setLevel(logging.ERROR)
@@ -321,8 +311,6 @@ def _start(cluster: Cluster):
     children = _python_for_children()
     children.__enter__()  # for the workers' whole life: a worker that dies is restarted
     if cluster.uses_dask:
-        import logging
-
         from distributed import Client, LocalCluster
 
         local = LocalCluster(n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None,
