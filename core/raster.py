@@ -29,6 +29,7 @@ MAX_PINCH_ROUNDS = 50
 MAX_BACKGROUND_SAMPLES = 1_000_000  # raster cells the quality mesh's size function is built on, at most
 NEAR_RING = 0.35  # with STRIDE > 1 or a contour, centres nearer the rings than this many node spacings are left out
 SHORES = ("contour", "cells")
+NO_DATA = "the raster has no data (every cell is nodata); check the band and its nodata value"
 CONTOUR_TOLERANCE = 0.02  # of a cell, times the stride: the contour simplified (a straight shore loses its vertices)
 
 
@@ -129,7 +130,7 @@ def bed_elevation(grid: Grid, shoreline_level: float = 0.0, z_is_depth: bool = T
     """``(rows, cols)``: the bed's elevation (``-value`` where the values are depths; NaN without
     data); a ``ValueError`` with the fix where the level leaves no water or no land."""
     if not np.isfinite(grid.values).any():
-        raise ValueError("the raster has no data (every cell is nodata); check the band and its nodata value")
+        raise ValueError(NO_DATA)
     elevation = _elevation(grid, z_is_depth)
     check_level(float(np.nanmin(elevation)), float(np.nanmax(elevation)), shoreline_level)
     return elevation

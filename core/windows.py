@@ -29,6 +29,7 @@ from .contour import KEPT_REASON, level_water, off_the_level, water_bodies
 from .progress import Progress, as_progress
 from .raster import (
     CONTOUR_TOLERANCE,
+    NO_DATA,
     _in_target,
     _Surface,
     check_level,
@@ -247,17 +248,15 @@ def without_straight_vertices(polygon):
     """``polygon`` without the ring vertices that lie on an axis-parallel line with both their
     neighbours: where the seams end on the raster's edge, so that the windows' water is the very
     polygon the whole raster's contour is."""
-    rings = []
-    parts = []
-    for part in shapely.get_parts(polygon):
-        for ring in (part.exterior, *part.interiors):
-            xy = np.asarray(ring.coords)[:-1]
-            before, after = np.roll(xy, 1, axis=0), np.roll(xy, -1, axis=0)
-            straight = (((before[:, 0] == xy[:, 0]) & (xy[:, 0] == after[:, 0]))
-                        | ((before[:, 1] == xy[:, 1]) & (xy[:, 1] == after[:, 1])))
-            rings.append(xy[~straight] if (~straight).sum() >= 3 else xy)
-        parts.append(shapely.Polygon(rings[0], rings[1:]))
-        rings = []
+    def kept(ring) -> np.ndarray:
+        xy = np.asarray(ring.coords)[:-1]
+        before, after = np.roll(xy, 1, axis=0), np.roll(xy, -1, axis=0)
+        straight = (((before[:, 0] == xy[:, 0]) & (xy[:, 0] == after[:, 0]))
+                    | ((before[:, 1] == xy[:, 1]) & (xy[:, 1] == after[:, 1])))
+        return xy[~straight] if (~straight).sum() >= 3 else xy
+
+    parts = [shapely.Polygon(kept(part.exterior), [kept(ring) for ring in part.interiors])
+             for part in shapely.get_parts(polygon)]
     return shapely.normalize(shapely.multipolygons(parts) if len(parts) > 1 else parts[0])
 
 
@@ -342,6 +341,8 @@ def windowed_raster_mesh(raster: RasterFile, *, quality, shoreline_level: float 
                              f"{window_cells} x {window_cells} on {runner.description if len(cut) > 1 else 'this process'}")
         found = runner.map(window_water, cut, progress.step(0.0, 0.12),
                            shared=WaterJob(raster, shoreline_level, z_is_depth, step))
+        if not any(f["finite"] for f in found):
+            raise ValueError(NO_DATA)
         check_level(min(f["low"] for f in found), max(f["high"] for f in found), shoreline_level)
         wet_count = sum(f["wet"] for f in found)
         water = joined_water([shapely.from_wkb(f["polygon"]) for f in found])

@@ -129,6 +129,21 @@ def test_only_the_quality_mesh_is_made_by_windows(coast):
         windowed_raster_mesh(coast, quality=None)
 
 
+def test_a_raster_without_data_says_so(tmp_path):
+    from osgeo import gdal
+
+    path = str(tmp_path / "empty.tif")
+    dataset = gdal.GetDriverByName("GTiff").Create(path, 40, 30, 1, gdal.GDT_Float32)
+    dataset.SetGeoTransform((500000.0, 10.0, 0.0, 4500000.0, 0.0, -10.0))
+    band = dataset.GetRasterBand(1)
+    band.SetNoDataValue(-9999.0)
+    band.Fill(-9999.0)
+    dataset = band = None
+    with pytest.raises(ValueError, match="the raster has no data"):
+        windowed_raster_mesh(RasterFile.open(path, crs="EPSG:32618"), quality=QualityOptions(element_size=50.0),
+                             window_cells=16)
+
+
 def square(x, shared=None):
     return x * x + (shared or 0), os.getpid()
 
