@@ -38,26 +38,13 @@ def read_raster(layer, band: int, feedback, name: str = "INPUT", window=None):
     """``(values (rows, cols) float64 with NaN for nodata, (x0, y0, dx, dy))`` of ``band`` of a
     raster layer read through GDAL (whole, or the cells over ``window``: (xmin, ymin, xmax, ymax)
     in the raster's CRS); a clear error, naming the parameter ``name``, for what cannot be read."""
-    from osgeo import gdal
-
-    if layer is None or not layer.isValid():
-        raise QgsProcessingException(f"the {name} raster could not be opened; choose a raster layer")
-    source = layer.source()
-    dataset = gdal.Open(source.split("|")[0]) if layer.providerType() == "gdal" else None
-    if dataset is None:
-        raise QgsProcessingException(f"the {name} raster {layer.name()!r} is not a file GDAL can read (provider "
-                                     f"{layer.providerType()}); save it as a GeoTIFF first (Export > Save As)")
-    if not 1 <= band <= dataset.RasterCount:
-        raise QgsProcessingException(f"BAND {band} does not exist; the raster has {dataset.RasterCount} band(s)")
-    x0, dx, rx, y0, ry, dy = dataset.GetGeoTransform()
-    if rx or ry or dy >= 0:
-        raise QgsProcessingException(f"the {name} raster is rotated or south-up; warp it north-up first "
-                                     "('Warp (reproject)')")
-    column, row, columns, rows = 0, 0, dataset.RasterXSize, dataset.RasterYSize
+    raster = raster_file(layer, band, name)
+    column, row, columns, rows = 0, 0, raster.cols, raster.rows
     if window is not None:
-        first = np.clip(np.floor([(window[0] - x0) / dx, (y0 - window[3]) / -dy]).astype(int) - 1, 0, None)
-        last = np.minimum(np.ceil([(window[2] - x0) / dx, (y0 - window[1]) / -dy]).astype(int) + 1,
-                          [dataset.RasterXSize, dataset.RasterYSize])
+        first = np.clip(np.floor([(window[0] - raster.x0) / raster.dx, (raster.y0 - window[3]) / raster.dy])
+                        .astype(int) - 1, 0, None)
+        last = np.minimum(np.ceil([(window[2] - raster.x0) / raster.dx, (raster.y0 - window[1]) / raster.dy])
+                          .astype(int) + 1, [raster.cols, raster.rows])
         column, row = int(first[0]), int(first[1])
         columns, rows = max(int(last[0]) - column, 0), max(int(last[1]) - row, 0)
         if columns == 0 or rows == 0:
@@ -69,19 +56,10 @@ def read_raster(layer, band: int, feedback, name: str = "INPUT", window=None):
             f"the {name} raster has {cells / 1e6:.0f} million cells (more than {MAX_RASTER_CELLS / 1e6:.0f} million, "
             f"{8 * cells / 2 ** 30:.0f} GB as numbers) over the area to mesh; clip it to the water you want "
             "('Clip raster by extent') or resample it to larger cells ('Warp (reproject)' with a target resolution)")
-    raster_band = dataset.GetRasterBand(band)
     feedback.pushInfo(f"reading {columns} x {rows} cells of band {band}" +
-                      (f" (of {dataset.RasterXSize} x {dataset.RasterYSize})" if cells < dataset.RasterXSize *
-                       dataset.RasterYSize else ""))
-    values = raster_band.ReadAsArray(column, row, columns, rows).astype(np.float64)
-    nodata = raster_band.GetNoDataValue()
-    if nodata is not None:
-        values[values == nodata] = np.nan
-    mask_flags = raster_band.GetMaskFlags()
-    if not mask_flags & gdal.GMF_ALL_VALID and not mask_flags & gdal.GMF_NODATA:
-        values[raster_band.GetMaskBand().ReadAsArray(column, row, columns, rows) == 0] = np.nan
-    values[~np.isfinite(values)] = np.nan
-    return values, (x0 + column * dx, y0 + row * dy, dx, -dy)
+                      (f" (of {raster.cols} x {raster.rows})" if cells < raster.cells else ""))
+    values = raster.read(row, column, rows, columns)
+    return values, (raster.x0 + column * raster.dx, raster.y0 - row * raster.dy, raster.dx, raster.dy)
 
 
 def raster_target_crs(layer, requested: QgsCoordinateReferenceSystem, feedback) -> QgsCoordinateReferenceSystem:
