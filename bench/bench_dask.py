@@ -62,6 +62,7 @@ class MemorySampler(threading.Thread):
 
 def one_run(vrt: str, workers: int, size: float, mesher: str) -> dict:
     import numpy as np
+    from report import StageClock
 
     from automesh.core.progress import Progress
     from automesh.core.remesh import QualityOptions
@@ -70,35 +71,26 @@ def one_run(vrt: str, workers: int, size: float, mesher: str) -> dict:
     from automesh.core.windows import RasterFile, windowed_raster_mesh
 
     raster = RasterFile.open(vrt)
-    log, ends = [], {}
-    started = time.perf_counter()
+    log, strips = [], float("nan")
+    clock = StageClock(STAGES)
 
     def report(fraction, message):
+        nonlocal strips
         if message:
-            now = time.perf_counter() - started
-            log.append(f"{now:7.1f} s  {message}")
-            for prefixes, stage in STAGES:
-                if message.startswith(prefixes) and stage not in ends:
-                    ends[stage] = now
+            log.append(f"{clock(message):7.1f} s  {message}")
             if message.startswith("Gmsh: "):
-                ends["strips only"] = float(message.rsplit(",", 1)[1].split()[0])
+                strips = float(message.rsplit(",", 1)[1].split()[0])
 
     sampler = MemorySampler()
     sampler.start()
     mesh = windowed_raster_mesh(raster, quality=QualityOptions(element_size=size, engine=mesher), z_is_depth=False,
                                 cluster=Cluster(workers=workers), progress=Progress(report))
-    total = time.perf_counter() - started
+    seconds, total = clock.seconds("numbering, rest")
     sampler.stop.set()
     sampler.join()
-    seconds, before = {}, 0.0
-    for _, stage in STAGES:
-        at = ends.get(stage, before)
-        seconds[stage] = at - before
-        before = at
-    seconds["numbering, rest"] = total - before
     shape, sizes = shape_report(mesh), size_report(mesh, 0.25)
     angles = mesh.quality["min_angle"]
-    return {"workers": workers, "total": total, "seconds": seconds, "strips": ends.get("strips only", float("nan")),
+    return {"workers": workers, "total": total, "seconds": seconds, "strips": strips,
             "elements": int(mesh.triangles.shape[0]), "nodes": int(mesh.nodes.shape[0]),
             "dropped": int(mesh.dropped_rows.size), "share_30": float((angles >= 30).mean()),
             "median_angle": shape["median_angle"], "median_edge": sizes["median_edge"] / size,

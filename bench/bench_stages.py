@@ -38,7 +38,7 @@ sys.path.insert(0, str(ROOT / "tools"))
 
 import realdata  # noqa: E402
 from machine import machine_line  # noqa: E402
-from report import Table, add_write_option  # noqa: E402
+from report import StageClock, Table, add_write_option  # noqa: E402
 
 from automesh.core import generate_mesh  # noqa: E402
 from automesh.core.mesh import triangle_quality  # noqa: E402
@@ -60,23 +60,9 @@ def peak_mb() -> float:
 
 def timed_quality_mesh(soundings_mesh, options: QualityOptions):
     """``(mesh, {stage: seconds}, total seconds)``."""
-    ends = {}
-    started = time.perf_counter()
-
-    def report(fraction, message):
-        if message:
-            for prefixes, stage in STAGES:
-                if message.startswith(prefixes) and stage not in ends:
-                    ends[stage] = time.perf_counter() - started
-
-    mesh = quality_mesh(soundings_mesh, options=options, progress=Progress(report))
-    total = time.perf_counter() - started
-    seconds, before = {}, 0.0
-    for _, stage in STAGES:
-        at = ends.get(stage, before)
-        seconds[stage] = at - before
-        before = at
-    seconds["rest"] = total - before
+    clock = StageClock(STAGES)
+    mesh = quality_mesh(soundings_mesh, options=options, progress=Progress(lambda f, m: clock(m) if m else None))
+    seconds, total = clock.seconds()
     return mesh, seconds, total
 
 

@@ -14,8 +14,9 @@ from __future__ import annotations
 import datetime
 import re
 import sys
+import time
 from pathlib import Path
-from typing import List
+from typing import Dict, List, Sequence, Tuple
 
 ROOT = Path(__file__).resolve().parent.parent
 DOC = ROOT / "docs" / "benchmarks.md"
@@ -74,3 +75,32 @@ def add_write_option(parser) -> None:
     """``--no-write``: print the tables only, leaving docs/benchmarks.md as it is."""
     parser.add_argument("--no-write", dest="write", action="store_false",
                         help="print the tables only; do not update docs/benchmarks.md")
+
+
+class StageClock:
+    """The seconds of a run's stages, each ended by the first log line that starts with one of
+    its prefixes: ``stages`` is ``((prefixes, stage), ...)`` in order. Call it with each log
+    line (it returns the seconds since the start); :meth:`seconds` then shares out the run."""
+
+    def __init__(self, stages: Sequence[Tuple[Tuple[str, ...], str]]) -> None:
+        self.stages = stages
+        self.ends: Dict[str, float] = {}
+        self.started = time.perf_counter()
+
+    def __call__(self, message: str) -> float:
+        now = time.perf_counter() - self.started
+        for prefixes, stage in self.stages:
+            if message.startswith(prefixes) and stage not in self.ends:
+                self.ends[stage] = now
+        return now
+
+    def seconds(self, rest: str = "rest") -> Tuple[Dict[str, float], float]:
+        """``({stage: seconds, rest: the time after the last}, total seconds)``, the total now."""
+        total = time.perf_counter() - self.started
+        seconds, before = {}, 0.0
+        for _, stage in self.stages:
+            at = self.ends.get(stage, before)
+            seconds[stage] = at - before
+            before = at
+        seconds[rest] = total - before
+        return seconds, total
