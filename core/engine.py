@@ -93,14 +93,30 @@ def _cdt(points: np.ndarray, edges: Optional[np.ndarray] = None, inside_rings: b
         triangulation.insert_edges(np.ascontiguousarray(edges, dtype=np.uint32))
     if inside_rings:
         triangulation.erase_outer_triangles_and_holes()
-    else:
+    elif edges is not None:
         triangulation.erase_super_triangle()
+    else:
+        return (*_without_super_triangle(triangulation.triangles_array(copy=False)), triangulation)
     table = triangulation.triangles_array(copy=False)
     triangles = table["vertices"].astype(np.int64)  # counter-clockwise
     # Read as int32, CDT's NO_NEIGHBOR (the largest uint32) is -1 already; CDT's neighbour k lies
     # across edge (k, k+1), which is opposite corner k+2.
     neighbours = table["neighbors"].view(np.int32)[:, [1, 2, 0]].astype(np.int64)
     return triangles, neighbours, triangulation
+
+
+def _without_super_triangle(table) -> Tuple[np.ndarray, np.ndarray]:
+    """``(triangles, neighbours)`` as CDT's ``erase_super_triangle`` leaves them (the same
+    triangles in the same order, tested), read from the table before it: the triangles on
+    none of the super-triangle's vertices 0-2, renumbered. CDT's erase takes 0.33 s at a
+    million nodes, this 0.05 s (and the plain triangulation's vertices are never read back)."""
+    vertices = table["vertices"]
+    kept = np.flatnonzero((vertices[:, 0] >= 3) & (vertices[:, 1] >= 3) & (vertices[:, 2] >= 3))
+    triangles = vertices[kept].astype(np.int64) - 3
+    index = np.full(vertices.shape[0] + 1, -1, dtype=np.int64)  # the last slot: NO_NEIGHBOR (-1) stays -1
+    index[kept] = np.arange(kept.size)
+    neighbours = index[table["neighbors"].view(np.int32)[kept][:, [1, 2, 0]]]
+    return triangles, neighbours
 
 
 def constrained_delaunay(points: np.ndarray, edges: np.ndarray, *, inside_rings: bool = False,

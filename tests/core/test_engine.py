@@ -61,6 +61,26 @@ def test_on_a_grid_the_engines_may_split_squares_differently_but_both_are_delaun
         "the same point set in another order gives the same triangles"
 
 
+@needs_cdt
+@pytest.mark.parametrize("layout", ["random", "grid"])
+def test_the_super_triangle_is_dropped_as_cdt_itself_erases_it(layout):
+    import pythoncdt as cdt
+
+    if layout == "random":
+        xy = random_xyz(5000, seed=3)[:, :2] - 500.0
+    else:  # cocircular squares and a hull of long straight runs
+        gx, gy = np.meshgrid(np.arange(60.0), np.arange(45.0))
+        xy = np.column_stack([gx.ravel(), gy.ravel()]) - 30.0
+    triangles, neighbours = engines.delaunay(xy, "pythoncdt")
+    erased = cdt.Triangulation(cdt.VertexInsertionOrder.AUTO, cdt.IntersectingConstraintEdges.NOT_ALLOWED, 0.0)
+    erased.insert_vertices(np.ascontiguousarray(xy))
+    erased.erase_super_triangle()
+    table = erased.triangles_array(copy=True)
+    assert np.array_equal(triangles, table["vertices"].astype(np.int64)), "the same triangles in the same order"
+    assert np.array_equal(neighbours, table["neighbors"].view(np.int32)[:, [1, 2, 0]].astype(np.int64))
+    assert (neighbours < 0).any() and neighbours.max() < triangles.shape[0]
+
+
 @pytest.mark.parametrize("engine", ["qhull", pytest.param("pythoncdt", marks=needs_cdt)])
 def test_points_coinciding_to_within_rounding_are_left_out_by_both(engine):
     xy = random_xyz(500, seed=3)[:, :2]
