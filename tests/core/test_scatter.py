@@ -31,6 +31,22 @@ def test_negative_zero_is_the_same_position():
     assert s.dropped.tolist() == [1]
 
 
+@pytest.mark.parametrize("layout", ["grid", "random"])
+def test_the_first_of_every_repeated_position_is_kept_on_a_grid_and_at_random(layout):
+    rng = np.random.default_rng(7)
+    if layout == "grid":  # coordinates with long runs of zero bits, many sharing an x or a y
+        gx, gy = np.meshgrid(500000.0 + 8.0 * np.arange(300), 4e6 + 8.0 * np.arange(200))
+        xy = np.column_stack([gx.ravel(), gy.ravel()])
+    else:
+        xy = rng.random((60000, 2)) * 1000.0
+    xy = np.vstack([xy, xy[rng.integers(0, len(xy), 9000)]])[rng.permutation(len(xy) + 9000)]
+    candidates = np.flatnonzero(rng.random(len(xy)) < 0.9)
+    kept, duplicates = sc.first_of_duplicates(xy, candidates)
+    _, first = np.unique(xy[candidates], axis=0, return_index=True)
+    assert np.array_equal(kept, np.sort(candidates[first]))
+    assert np.array_equal(np.sort(np.concatenate([kept, duplicates])), candidates)
+
+
 @pytest.mark.parametrize(
     "xyz, words",
     [
