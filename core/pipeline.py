@@ -91,7 +91,8 @@ def _assemble(scatter: sc.ScatterSet, meshed: np.ndarray, triangulation: Triangu
                                else np.zeros(0, np.int64), sc.ISOLATED), *more_dropped],
                              inputs)
     # The meshed nodes are in the canonical spatial order: number them on it (cheap, local sorts).
-    node_order = meshed[bandwidth_order(triangles_local, meshed.size)] if numbering == "bandwidth" else None
+    node_order = meshed[bandwidth_order(triangles_local, meshed.size, rings=rings_local)] if numbering == "bandwidth" \
+        else None
     mesh = Mesh.from_input(
         scatter.xyz, meshed[triangles_local], material=material, boundary=boundary_polygon,
         rings=None if rings_local is None else [meshed[r] for r in rings_local],

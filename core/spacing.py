@@ -19,8 +19,8 @@ from typing import Optional, Tuple
 import numpy as np
 from scipy.spatial import cKDTree
 
-from .rows import row_max
-from .topology import CHUNK, Corners, spatial_order
+from .rows import row_kth, row_max
+from .topology import CHUNK, Corners, over_blocks, spatial_order
 from .triangulate import centre_of
 
 
@@ -86,8 +86,9 @@ def triangle_shapes(xy: np.ndarray, triangles: np.ndarray) -> TriangleShapes:
     x, y = np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1])  # gathers from strided columns are slower
     m = triangles.shape[0]
     longest, radius, height, edges = np.empty(m), np.empty(m), np.empty(m), np.empty((m, 3))
-    for start in range(0, m, CHUNK):  # by blocks: 0.62 s against 0.21 s for 2M triangles
-        part = slice(start, start + CHUNK)
+
+    def block(start: int, stop: int) -> None:  # by blocks: 0.62 s against 0.21 s for 2M triangles
+        part = slice(start, stop)
         a, b, c = triangles[part, 0], triangles[part, 1], triangles[part, 2]
         ax, ay, bx, by, cx, cy = x[a], y[a], x[b], y[b], x[c], y[c]
         la = np.hypot(cx - bx, cy - by)  # the edge opposite each corner
@@ -99,6 +100,8 @@ def triangle_shapes(xy: np.ndarray, triangles: np.ndarray) -> TriangleShapes:
             radius[part] = np.nan_to_num(la * lb * lc / (4.0 * area), nan=np.inf, posinf=np.inf)
             height[part] = np.nan_to_num(2.0 * area / longest[part])
         edges[part, 0], edges[part, 1], edges[part, 2] = la, lb, lc
+
+    over_blocks(block, m)
     return TriangleShapes(longest=longest, radius=radius, height=height, edges=edges)
 
 
@@ -124,7 +127,7 @@ def nearest_nodes(xy: np.ndarray, k: int = NEAREST_COUNT, workers: int = -1,
     Needs only the positions, so the pipeline runs it beside the triangulation, on ``workers``
     threads until ``all_cores_once`` is set (the triangulation is done), then on every core."""
     k = min(k, xy.shape[0])
-    tree = cKDTree(xy)
+    tree = cKDTree(xy, balanced_tree=False, compact_nodes=False)  # built 0.07 s against 0.29 s at 1M
     if all_cores_once is None:
         return tree.query(xy, k=k, workers=workers)
     distance, index = np.empty((xy.shape[0], k)), np.empty((xy.shape[0], k), dtype=np.intp)
@@ -209,8 +212,8 @@ def _line_axes(xy: np.ndarray, near: np.ndarray) -> Tuple[np.ndarray, np.ndarray
     n, k = near.shape
     x, y = np.ascontiguousarray(xy[:, 0]), np.ascontiguousarray(xy[:, 1])
     angle, flatness = np.empty(n), np.empty(n)
-    for lo in range(0, n, CHUNK):
-        hi = min(lo + CHUNK, n)
+
+    def block(lo: int, hi: int) -> None:
         dx = x[near[lo:hi]] - x[lo:hi, None]
         dy = y[near[lo:hi]] - y[lo:hi, None]
         cxx = (dx * dx).sum(axis=1) / (k - 1)
@@ -220,6 +223,8 @@ def _line_axes(xy: np.ndarray, near: np.ndarray) -> Tuple[np.ndarray, np.ndarray
         trace, det = cxx + cyy, cxx * cyy - cxy ** 2
         root = np.sqrt(np.maximum(trace ** 2 / 4 - det, 0))
         flatness[lo:hi] = (trace / 2 - root) / np.maximum(trace / 2 + root, 1e-300)
+
+    over_blocks(block, n)
     return angle, flatness
 
 
@@ -236,10 +241,11 @@ def _off_line_edges(xy: np.ndarray, corners: Corners, cos_axis: np.ndarray, sin_
     next_node = np.full(corners.n, -1, dtype=np.int64)
     present, first = corners.present, corners.first
     ends = np.append(first[1:], corners.node.size)
-    for lo in range(0, present.size, CHUNK):
-        hi = min(lo + CHUNK, present.size)
+    edge_end = corners.edge_end
+
+    def block(lo: int, hi: int) -> None:
         c0, c1 = int(first[lo]), int(ends[hi - 1])
-        start, end = corners.node[c0:c1], corners.edge_end[c0:c1]
+        start, end = corners.node[c0:c1], edge_end[c0:c1]
         vx = x[end] - x[start]
         vy = y[end] - y[start]
         length2 = vx * vx + vy * vy
@@ -255,6 +261,8 @@ def _off_line_edges(xy: np.ndarray, corners: Corners, cos_axis: np.ndarray, sin_
         next_track[nodes] = shortest
         at_shortest = off_row & (length2 == np.repeat(shortest, ends[lo:hi] - first[lo:hi]))
         next_node[nodes] = np.maximum.reduceat(np.where(at_shortest, end, -1), offsets)
+
+    over_blocks(block, present.size)
     return np.sqrt(across), np.sqrt(next_track), next_node
 
 
@@ -289,7 +297,9 @@ def _median_of_others(values: np.ndarray, order: np.ndarray, near: np.ndarray) -
     if k < 1:
         return values[order].copy()
     out = np.empty(near.shape[0])
-    for lo in range(0, near.shape[0], CHUNK):
-        block = values[order[near[lo:lo + CHUNK, 1:]]]
-        out[lo:lo + CHUNK] = np.partition(block, k // 2, axis=1)[:, k // 2]
+
+    def block(lo: int, hi: int) -> None:
+        out[lo:hi] = row_kth(values[order[near[lo:hi, 1:]]], k // 2)
+
+    over_blocks(block, near.shape[0])
     return out

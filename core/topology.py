@@ -3,17 +3,36 @@ from its edges, and the polygon those rings bound."""
 
 from __future__ import annotations
 
+import functools
 import math
 from collections import defaultdict
-from typing import Dict, List, Optional, Sequence, Tuple
+from typing import Callable, Dict, List, Optional, Sequence, Tuple
 
 import numpy as np
 import shapely
+
+from .tasks import local_cores
 
 # Rows (triangles, nodes, points) per block of the loops over millions of them: the temporaries
 # of millions at once cost more in fresh pages than in arithmetic (the signed areas of 2M
 # triangles 0.14 s at once, 0.02 s by blocks); a block's are reused by the next.
 CHUNK = 1 << 16
+BLOCK_THREADS = 4  # at most: the block loops are bound by memory, not arithmetic
+
+
+def over_blocks(work: Callable[[int, int], object], count: int) -> list:
+    """``[work(lo, hi) for each block of CHUNK rows of range(count)]``, the blocks run on a thread
+    per core (up to BLOCK_THREADS): numpy lets go of Python's lock in its loops, so two cores
+    take the triangle shapes of 2M triangles in 0.18-0.25 s against 0.28-0.35 s. Each block may
+    write only its own rows; the results come back in block order."""
+    starts = range(0, count, CHUNK)
+    threads = min(local_cores(), BLOCK_THREADS, len(starts))
+    if threads <= 1:
+        return [work(lo, min(lo + CHUNK, count)) for lo in starts]
+    from concurrent.futures import ThreadPoolExecutor
+
+    with ThreadPoolExecutor(max_workers=threads) as pool:
+        return list(pool.map(lambda lo: work(lo, min(lo + CHUNK, count)), starts))
 
 
 def signed_areas(xy: np.ndarray, triangles: np.ndarray) -> np.ndarray:
@@ -28,6 +47,7 @@ def signed_areas(xy: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     return out
 
 
+
 class Corners:
     """Triangle corners grouped by node, computed once: per-node reductions, the directed edges
     out of each node (corner ``c`` of triangle ``c // 3`` starts the edge to the next corner),
@@ -37,12 +57,24 @@ class Corners:
         nodes = triangles.ravel()
         # Stable, so each node's corners keep their triangle order.
         self.order = stable_order(nodes, n)
-        self.node = nodes[self.order]
-        self.starts = np.searchsorted(self.node, np.arange(n + 1))
+        count = np.bincount(nodes, minlength=n)
+        self.node = np.repeat(np.arange(n, dtype=nodes.dtype), count)  # nodes[order], written in sequence
+        self.starts = np.zeros(n + 1, dtype=np.int64)
+        np.cumsum(count, out=self.starts[1:])
         self.present = np.flatnonzero(np.diff(self.starts) > 0)
         self.first = self.starts[self.present]
         self.n = n
-        self.edge_end = triangles[:, [1, 2, 0]].ravel()[self.order]
+        self._triangles = triangles
+
+    @functools.cached_property
+    def triangle(self) -> np.ndarray:
+        """``(3m,)``: the triangle of each corner, in corner order."""
+        return self.order // 3
+
+    @functools.cached_property
+    def edge_end(self) -> np.ndarray:
+        """``(3m,)``: the node each corner's directed edge ends at (the triangle's next corner)."""
+        return _following_corners(self._triangles).ravel()[self.order]
 
     def reduce(self, per_corner: np.ndarray, ufunc, empty: float) -> np.ndarray:
         """``(n,)``: ``ufunc.reduceat`` of ``per_corner`` (in corner order) over each node."""
@@ -52,11 +84,11 @@ class Corners:
 
     def per_node(self, per_triangle: np.ndarray, ufunc, empty: float = np.nan) -> np.ndarray:
         """``(n,)``: ``ufunc`` reduced over each node's triangles of ``per_triangle (m,)``."""
-        return self.reduce(per_triangle[self.order // 3], ufunc, empty)
+        return self.reduce(per_triangle[self.triangle], ufunc, empty)
 
     def incident(self, v: int) -> np.ndarray:
         """The triangles of node ``v``."""
-        return self.order[self.starts[v]:self.starts[v + 1]] // 3
+        return self.triangle[self.starts[v]:self.starts[v + 1]]
 
 
 def _spread_bits(v: np.ndarray) -> np.ndarray:
@@ -284,11 +316,13 @@ def bandwidth(triangles: np.ndarray) -> int:
     return int(max(np.abs(triangles[:, a] - triangles[:, b]).max() for a, b in ((0, 1), (1, 2), (2, 0))))
 
 
-def bandwidth_order(triangles: np.ndarray, n: int, canonical: Optional[np.ndarray] = None) -> np.ndarray:
+def bandwidth_order(triangles: np.ndarray, n: int, canonical: Optional[np.ndarray] = None,
+                    rings: Optional[Sequence[np.ndarray]] = None) -> np.ndarray:
     """``(n,) int64``: a node order of small bandwidth (reverse Cuthill-McKee, scipy's), run on the
     nodes in their ``canonical (n,)`` order (default: as numbered, when that is already the
     canonical spatial order), so the numbering depends on the mesh alone and not on the order its
-    nodes came in."""
+    nodes came in. ``rings``: the boundary rings of ``triangles`` (node arrays, not closed), where
+    known: the same order from half the entries (0.3 s less at a million nodes)."""
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import reverse_cuthill_mckee
 
@@ -296,11 +330,27 @@ def bandwidth_order(triangles: np.ndarray, n: int, canonical: Optional[np.ndarra
         rank = np.empty(n, dtype=np.int64)
         rank[canonical] = np.arange(n)
         triangles = rank[triangles]
-    # Each edge once per direction, neighbour lists sorted by node (to CSR, scipy merges the
-    # edge's two triangles and sorts each row): RCM breaks ties by that order, so the numbering
-    # depends on the mesh, not on the order of its triangles.
-    rows = triangles[:, [0, 1, 2, 1, 2, 0]].ravel()
-    cols = triangles[:, [1, 2, 0, 0, 1, 2]].ravel()
+        rings = None if rings is None else [rank[ring] for ring in rings]
+    # Each edge once per direction, neighbour lists sorted by node (to CSR, scipy merges repeated
+    # entries and sorts each row): RCM breaks ties by that order, so the numbering depends on the
+    # mesh, not on the order of its triangles. An inner edge is its two elements' directed edges;
+    # a boundary edge is one element's, and the rings give it both ways.
+    if rings is None:
+        rows = triangles[:, [0, 1, 2, 1, 2, 0]].ravel()
+        cols = triangles[:, [1, 2, 0, 0, 1, 2]].ravel()
+    else:
+        ring_from = np.concatenate([np.asarray(ring) for ring in rings]) if rings else np.zeros(0, np.int64)
+        ring_to = np.concatenate([np.roll(ring, -1) for ring in rings]) if rings else np.zeros(0, np.int64)
+        rows = np.concatenate([triangles.ravel(), ring_from, ring_to])
+        cols = np.concatenate([_following_corners(triangles).ravel(), ring_to, ring_from])
     graph = coo_matrix((np.ones(rows.size, dtype=np.int8), (rows, cols)), shape=(n, n)).tocsr()
     result = reverse_cuthill_mckee(graph, symmetric_mode=True).astype(np.int64)
     return result if canonical is None else canonical[result]
+
+
+def _following_corners(triangles: np.ndarray) -> np.ndarray:
+    """``(m, 3)``: each corner's next corner in its triangle, column by column (a (m, 3) fancy
+    index is several times slower)."""
+    following = np.empty_like(triangles)
+    following[:, 0], following[:, 1], following[:, 2] = triangles[:, 1], triangles[:, 2], triangles[:, 0]
+    return following

@@ -9,7 +9,7 @@ import numpy as np
 from scipy.spatial import cKDTree
 
 from . import engine as engines
-from .topology import CHUNK, bounds, box_side, signed_areas, spatial_order
+from .topology import bounds, box_side, over_blocks, signed_areas, spatial_order
 
 # Nodes closer than this fraction of the extent coincide "to within rounding": the first (in
 # x, y order) is meshed, the rest are reported. Qhull alone would leave them out below about
@@ -60,13 +60,13 @@ def coincident(tree: cKDTree) -> np.ndarray:
 def _shortest_edge(local: np.ndarray, triangles: np.ndarray) -> float:
     """The length of the shortest edge of ``triangles (m, 3)`` over ``local (n, 2)``."""
     x, y = local[:, 0], local[:, 1]
-    shortest = np.inf
-    for start in range(0, triangles.shape[0], CHUNK):  # by blocks: 0.24 -> 0.05 s at a million nodes
-        part = triangles[start:start + CHUNK]
-        for a, b in ((0, 1), (1, 2), (2, 0)):
-            i, j = part[:, a], part[:, b]
-            shortest = min(shortest, float(((x[i] - x[j]) ** 2 + (y[i] - y[j]) ** 2).min()))
-    return shortest ** 0.5
+
+    def block(start: int, stop: int) -> float:  # by blocks: 0.24 -> 0.05 s at a million nodes
+        part = triangles[start:stop]
+        return min(float(((x[part[:, a]] - x[part[:, b]]) ** 2 + (y[part[:, a]] - y[part[:, b]]) ** 2).min())
+                   for a, b in ((0, 1), (1, 2), (2, 0)))
+
+    return min(over_blocks(block, triangles.shape[0]), default=np.inf) ** 0.5
 
 
 def triangulate(xy: np.ndarray, engine: str = "auto", *, ordered: bool = False) -> Triangulation:
@@ -82,8 +82,8 @@ def triangulate(xy: np.ndarray, engine: str = "auto", *, ordered: bool = False) 
     # Cocircular points (grids) triangulate by input order: give the engine the points in a
     # canonical order (along a space-filling curve, ties by x, y) so that the mesh depends on the
     # point set alone.
-    order = np.arange(xy.shape[0]) if ordered else spatial_order(xy)
-    local = (xy - centre_of(xy))[order]
+    order = None if ordered else spatial_order(xy)
+    local = xy - centre_of(xy) if ordered else (xy - centre_of(xy))[order]
     extent = box_side(local)
     triangles, neighbours = engines.delaunay(local, name)
     # Two points within the tolerance are joined by a Delaunay edge (a nearest neighbour always
@@ -94,7 +94,8 @@ def triangulate(xy: np.ndarray, engine: str = "auto", *, ordered: bool = False) 
         kept = np.flatnonzero(~coincident(cKDTree(local)))
         triangles, neighbours = engines.delaunay(local[kept], name)
         triangles = kept[triangles]
-    triangles = order[triangles]
+    if order is not None:
+        triangles = order[triangles]
     return _without_flat(xy, triangles, neighbours, name)
 
 

@@ -55,3 +55,39 @@ def test_boundary_edges_are_the_edges_of_one_triangle_only_in_their_direction():
     expected = [e for e in directed if count[tuple(sorted(e))] == 1]
     found = boundary_edges(tris)
     assert sorted(map(tuple, found.tolist())) == sorted(expected)
+
+
+def test_the_kth_of_each_row_is_what_a_partition_gives_for_any_width_and_nan():
+    import itertools
+
+    from automesh.core.rows import row_kth
+
+    rng = np.random.default_rng(4)
+    for width in range(1, 11):
+        zero_one = np.array(list(itertools.product([0.0, 1.0], repeat=width)))  # proves a network sorts
+        ties = rng.integers(0, 4, (500, width)).astype(float)
+        spread = rng.random((500, width))
+        spread[rng.random(spread.shape) < 0.1] = np.inf
+        for rows in (zero_one, ties, spread):
+            for k in range(width):
+                assert np.array_equal(row_kth(rows, k), np.partition(rows, k, axis=1)[:, k])
+    with_nan = rng.random((50, 8))
+    with_nan[3, 2] = np.nan
+    assert np.array_equal(row_kth(with_nan, 4), np.partition(with_nan, 4, axis=1)[:, 4], equal_nan=True)
+
+
+def test_the_bandwidth_order_from_the_rings_is_the_order_from_every_edge(sample_xyz):
+    from automesh.core import generate_mesh
+    from automesh.core.topology import bandwidth_order
+
+    mesh = generate_mesh(sample_xyz)
+    assert len(mesh.rings) > 1, "islands: hole rings too"
+    n = mesh.nodes.shape[0]
+    shuffled = np.random.default_rng(0).permutation(n)
+    for canonical in (None, shuffled):
+        assert np.array_equal(bandwidth_order(mesh.triangles, n, canonical, rings=mesh.rings),
+                              bandwidth_order(mesh.triangles, n, canonical))
+    bow_tie = np.array([[0, 1, 2], [2, 3, 4]])  # two elements touching at node 2: two rings
+    rings = boundary_rings(np.array([[0, 0], [1, 0], [1, 1], [2, 1], [2, 2.0]]), bow_tie)
+    assert len(rings) == 2
+    assert np.array_equal(bandwidth_order(bow_tie, 5, rings=rings), bandwidth_order(bow_tie, 5))

@@ -2,12 +2,14 @@
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 from typing import Optional, Tuple
 
 import numpy as np
+from scipy.spatial import cKDTree
 
-from ...rows import row_any, row_max
+from ...rows import row_any
 from ...spacing import SPACING, NodeSpacing, SpacingThresholds, TriangleShapes, node_spacing, triangle_shapes
 from ...topology import Corners, spatial_order, triangle_neighbours
 
@@ -36,6 +38,11 @@ class CarveContext:
     def n(self) -> int:
         return self.xy.shape[0]
 
+    @functools.cached_property
+    def tree(self) -> cKDTree:
+        """A KD-tree of the nodes, built on first use (the islands' and the repair's searches)."""
+        return cKDTree(self.xy, balanced_tree=False, compact_nodes=False)  # built twice as fast
+
 
 def carve_context(xy: np.ndarray, triangles: np.ndarray, neighbours: Optional[np.ndarray] = None,
                   nearest: Optional[Tuple[np.ndarray, np.ndarray]] = None,
@@ -52,5 +59,11 @@ def carve_context(xy: np.ndarray, triangles: np.ndarray, neighbours: Optional[np
     rank = np.empty(n, dtype=np.int64)
     rank[np.arange(n) if nearest is not None else spatial_order(xy)] = np.arange(n)
     return CarveContext(xy=xy, triangles=triangles, neighbours=neighbours, corners=corners, shapes=shapes,
-                        spacing=spacing, coarsest=row_max(spacing.spacing[triangles]),
+                        spacing=spacing, coarsest=_coarsest(spacing.spacing, triangles),
                         on_hull=row_any(neighbours < 0), rank=rank)
+
+
+def _coarsest(spacing: np.ndarray, triangles: np.ndarray) -> np.ndarray:
+    """``(m,)``: the largest ``spacing (n,)`` of each triangle's corners, gathered column by
+    column (a (m, 3) gather and a row maximum take three times as long)."""
+    return np.maximum(np.maximum(spacing[triangles[:, 0]], spacing[triangles[:, 1]]), spacing[triangles[:, 2]])
