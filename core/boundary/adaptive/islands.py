@@ -13,7 +13,7 @@ from dataclasses import dataclass, replace
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ...rows import row_max, row_min
+from ...rows import row_max, row_min, row_sum
 from ...topology import stable_order
 from .context import CarveContext
 from .groups import facing, group_nodes, groups, in_groups
@@ -87,7 +87,8 @@ def quiet_islands(context: CarveContext, thresholds: IslandThresholds, candidate
     group_of = np.full(triangles.shape[0], -1)
     group_of[members] = label
     outer = inside & (group_of[beside] != label[:, None])
-    third = triangles[beside].sum(axis=2) - (corners.sum(axis=1)[:, None] - corners)
+    # The corner of the triangle beside, across each edge: its three corners' sum less the edge's two.
+    third = row_sum(triangles[beside.ravel()]).reshape(beside.shape) - (row_sum(corners)[:, None] - corners)
     outer_group = np.broadcast_to(label[:, None], outer.shape)[outer]
     with np.errstate(divide="ignore", invalid="ignore"):
         typical = np.bincount(outer_group, weights=spacing[third[outer]], minlength=size.size) / \
@@ -111,15 +112,20 @@ def quiet_islands(context: CarveContext, thresholds: IslandThresholds, candidate
     with np.errstate(divide="ignore", invalid="ignore"):
         track = ~(along / spacing > th.quiet_nearest)  # no spacing counts as a track node
 
-    def within(flags: np.ndarray) -> np.ndarray:
-        if not flags.any():
-            return np.zeros(chosen.size)
-        tree = cKDTree(xy[flags], balanced_tree=False, compact_nodes=False)  # built twice as fast
-        return np.asarray(tree.query_ball_point(centre, reach, return_length=True), dtype=np.float64)
+    def within(flags: np.ndarray, rows: np.ndarray) -> np.ndarray:
+        """How many nodes of ``flags`` lie within the reach of the chosen groups ``rows``."""
+        if not flags.any() or rows.size == 0:
+            return np.zeros(rows.size)
+        tree = context.tree if flags.all() else cKDTree(xy[flags], balanced_tree=False, compact_nodes=False)
+        found = tree.query_ball_point(centre[rows], reach[rows], return_length=True, workers=-1)
+        return np.asarray(found, dtype=np.float64)
 
-    total, big_nodes, track_nodes = within(np.ones(xy.shape[0], dtype=bool)), within(on_big), within(track)
-    rate = (big_nodes - own) / np.maximum(total - own, 1.0)
+    every = np.arange(chosen.size)
+    total = within(np.ones(xy.shape[0], dtype=bool), every)
+    rate = (within(on_big, every) - own) / np.maximum(total - own, 1.0)
+    # The track count only for the regular neighbourhoods (in a random scatter none or few).
+    regular = np.flatnonzero(rate < th.quiet_rate)
     island = np.zeros(size.size, dtype=bool)
-    island[chosen[(2 * track_nodes < total) & (rate < th.quiet_rate)]] = True
+    island[chosen[regular[2 * within(track, regular) < total[regular]]]] = True
     out[members[island[label]]] = True
     return out

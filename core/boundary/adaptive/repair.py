@@ -18,7 +18,6 @@ from dataclasses import dataclass
 from typing import List, Tuple
 
 import numpy as np
-from scipy.spatial import cKDTree
 
 from ...progress import Progress
 from ...rows import row_all, row_max
@@ -88,8 +87,7 @@ def _crosses_void(context: CarveContext, thresholds: RepairThresholds, rows: np.
     corner = np.argmax(context.shapes.edges[rows], axis=1)
     ends = np.take_along_axis(triangles, (corner[:, None] + np.array([1, 2])) % 3, axis=1)
     a, b = xy[ends[:, 0]], xy[ends[:, 1]]
-    tree = cKDTree(xy, balanced_tree=False, compact_nodes=False)  # built twice as fast
-    gap = np.max([tree.query(a + f * (b - a))[0] for f in (0.25, 0.5, 0.75)], axis=0)
+    gap = np.max([context.tree.query(a + f * (b - a), workers=-1)[0] for f in (0.25, 0.5, 0.75)], axis=0)
     return gap > thresholds.void * around
 
 
