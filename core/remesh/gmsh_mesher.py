@@ -254,8 +254,14 @@ def _wait(processes: List[subprocess.Popen], progress: Progress, expected: float
         close()
 
     try:
-        while any(process.poll() is None for process in processes):
-            time.sleep(0.25)
+        while True:
+            running = [process for process in processes if process.poll() is None]
+            if not running:
+                break
+            try:  # back as soon as a process ends (a sleep of 0.25 s cost 0.125 s a mesh on average)
+                running[0].wait(timeout=0.25)
+            except subprocess.TimeoutExpired:
+                pass
             elapsed = time.perf_counter() - started
             progress.report(min(0.95, elapsed / seconds))
             if elapsed > limit:
