@@ -108,8 +108,9 @@ def _cdt(points: np.ndarray, edges: Optional[np.ndarray] = None, inside_rings: b
 def _without_super_triangle(table) -> Tuple[np.ndarray, np.ndarray]:
     """``(triangles, neighbours)`` as CDT's ``erase_super_triangle`` leaves them (the same
     triangles in the same order, tested), read from the table before it: the triangles on
-    none of the super-triangle's vertices 0-2, renumbered. CDT's erase takes 0.33 s at a
-    million nodes, this 0.05 s (and the plain triangulation's vertices are never read back)."""
+    none of the super-triangle's vertices 0-2, renumbered. At a million nodes CDT's erase and
+    the read take 0.84-0.88 s, this 0.17 s (the plain triangulation's vertices are never read
+    back, so CDT's own vertex table may keep the super-triangle's)."""
     vertices = table["vertices"]
     kept = np.flatnonzero((vertices[:, 0] >= 3) & (vertices[:, 1] >= 3) & (vertices[:, 2] >= 3))
     triangles = vertices[kept].astype(np.int64) - 3
