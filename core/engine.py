@@ -91,33 +91,33 @@ def _cdt(points: np.ndarray, edges: Optional[np.ndarray] = None, inside_rings: b
     triangulation.insert_vertices(np.ascontiguousarray(points, dtype=np.float64))
     if edges is not None:
         triangulation.insert_edges(np.ascontiguousarray(edges, dtype=np.uint32))
+    # A constrained triangulation's vertices are read back (with those CDT added), so CDT erases
+    # its super triangle; a plain one's triangles are filtered in numpy.
+    plain = edges is None and not inside_rings
     if inside_rings:
         triangulation.erase_outer_triangles_and_holes()
-    elif edges is not None:
+    elif not plain:
         triangulation.erase_super_triangle()
-    else:
-        return (*_without_super_triangle(triangulation.triangles_array(copy=False)), triangulation)
-    table = triangulation.triangles_array(copy=False)
-    triangles = table["vertices"].astype(np.int64)  # counter-clockwise
-    # Read as int32, CDT's NO_NEIGHBOR (the largest uint32) is -1 already; CDT's neighbour k lies
-    # across edge (k, k+1), which is opposite corner k+2.
-    neighbours = table["neighbors"].view(np.int32)[:, [1, 2, 0]].astype(np.int64)
+    triangles, neighbours = _triangle_table(triangulation.triangles_array(copy=False), without_super_triangle=plain)
     return triangles, neighbours, triangulation
 
 
-def _without_super_triangle(table) -> Tuple[np.ndarray, np.ndarray]:
-    """``(triangles, neighbours)`` as CDT's ``erase_super_triangle`` leaves them (the same
-    triangles in the same order, tested), read from the table before it: the triangles on
-    none of the super-triangle's vertices 0-2, renumbered. At a million nodes CDT's erase and
-    the read take 0.84-0.88 s, this 0.17 s (the plain triangulation's vertices are never read
-    back, so CDT's own vertex table may keep the super-triangle's)."""
-    vertices = table["vertices"]
+def _triangle_table(table, without_super_triangle: bool) -> Tuple[np.ndarray, np.ndarray]:
+    """``(triangles, neighbours)`` read from CDT's triangle ``table``. ``without_super_triangle``:
+    only the triangles on none of the super-triangle's vertices 0-2, renumbered, as CDT's
+    ``erase_super_triangle`` leaves them (the same triangles in the same order, tested): at a
+    million nodes CDT's erase and the read take 0.84-0.88 s, this 0.17 s (the plain
+    triangulation's vertices are never read back, so CDT's vertex table may keep its three)."""
+    vertices = table["vertices"]  # counter-clockwise
+    # Read as int32, CDT's NO_NEIGHBOR (the largest uint32) is -1 already; CDT's neighbour k lies
+    # across edge (k, k+1), which is opposite corner k+2.
+    across = table["neighbors"].view(np.int32)
+    if not without_super_triangle:
+        return vertices.astype(np.int64), across[:, [1, 2, 0]].astype(np.int64)
     kept = np.flatnonzero((vertices[:, 0] >= 3) & (vertices[:, 1] >= 3) & (vertices[:, 2] >= 3))
-    triangles = vertices[kept].astype(np.int64) - 3
     index = np.full(vertices.shape[0] + 1, -1, dtype=np.int64)  # the last slot: NO_NEIGHBOR (-1) stays -1
     index[kept] = np.arange(kept.size)
-    neighbours = index[table["neighbors"].view(np.int32)[kept][:, [1, 2, 0]]]
-    return triangles, neighbours
+    return vertices[kept].astype(np.int64) - 3, index[across[kept][:, [1, 2, 0]]]
 
 
 def constrained_delaunay(points: np.ndarray, edges: np.ndarray, *, inside_rings: bool = False,

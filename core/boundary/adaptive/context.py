@@ -9,7 +9,7 @@ from typing import Optional, Tuple
 import numpy as np
 from scipy.spatial import cKDTree
 
-from ...rows import row_any
+from ...rows import row_any, row_max
 from ...spacing import SPACING, NodeSpacing, SpacingThresholds, TriangleShapes, node_spacing, triangle_shapes
 from ...topology import Corners, spatial_order, triangle_neighbours
 
@@ -59,11 +59,6 @@ def carve_context(xy: np.ndarray, triangles: np.ndarray, neighbours: Optional[np
     rank = np.empty(n, dtype=np.int64)
     rank[np.arange(n) if nearest is not None else spatial_order(xy)] = np.arange(n)
     return CarveContext(xy=xy, triangles=triangles, neighbours=neighbours, corners=corners, shapes=shapes,
-                        spacing=spacing, coarsest=_coarsest(spacing.spacing, triangles),
+                        spacing=spacing, coarsest=row_max(spacing.spacing[triangles]),
                         on_hull=row_any(neighbours < 0), rank=rank)
 
-
-def _coarsest(spacing: np.ndarray, triangles: np.ndarray) -> np.ndarray:
-    """``(m,)``: the largest ``spacing (n,)`` of each triangle's corners, gathered column by
-    column (a (m, 3) gather and a row maximum take three times as long)."""
-    return np.maximum(np.maximum(spacing[triangles[:, 0]], spacing[triangles[:, 1]]), spacing[triangles[:, 2]])
