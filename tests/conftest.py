@@ -20,6 +20,16 @@ TOOLS = ROOT / "tools"
 if str(TOOLS) not in sys.path:
     sys.path.insert(0, str(TOOLS))
 
+from automesh.core.engine import pythoncdt_version  # noqa: E402
+from automesh.core.remesh import gmsh_version  # noqa: E402
+from automesh.core.tasks import dask_version  # noqa: E402
+
+# The optional libraries' tests, skipped with the reason where one cannot run.
+needs_gmsh = pytest.mark.skipif(gmsh_version()[0] is None,
+                                reason=f"Gmsh cannot run here ({gmsh_version()[1]}); tools/setup.sh installs it")
+needs_cdt = pytest.mark.skipif(pythoncdt_version() is None, reason="PythonCDT is not installed (tools/setup.sh does)")
+needs_dask = pytest.mark.skipif(dask_version() is None, reason="dask.distributed is not installed (tools/setup.sh does)")
+
 
 @pytest.fixture(scope="session")
 def sample_xyz():

@@ -9,7 +9,7 @@ from qgis.core import QgsFeature, QgsGeometry, QgsProcessingContext, QgsProcessi
 
 from automesh.core import generate_mesh
 
-from ..conftest import memory_points, random_xyz
+from ..conftest import memory_points, needs_gmsh, random_xyz
 from .helpers import SAMPLE_BOUNDARIES, LogRecorder, layer_of, sample_layer
 from .helpers import generate as run
 from .test_generatemesh import polygon_layer
@@ -144,15 +144,6 @@ def test_a_3dm_gets_its_faces_file_and_the_log_says_which_adh_reads_which(autome
     run({"INPUT": memory_points(projected_xyz), "OUTPUT_ADH": str(tmp_path / "m.3dm")}, feedback=feedback)
     assert (tmp_path / "m.faces").read_text() == ""
     assert any("m.faces (empty)" in line and "BASE.2dm" in line for line in feedback.infos)
-
-
-def _gmsh_missing():
-    from automesh.core.remesh import gmsh_version
-
-    return gmsh_version()[1] if gmsh_version()[0] is None else ""
-
-
-needs_gmsh = pytest.mark.skipif(bool(_gmsh_missing()), reason=f"Gmsh cannot run here ({_gmsh_missing()})")
 
 
 @needs_gmsh

@@ -15,15 +15,11 @@ from qgis.core import (
 )
 
 from automesh.core import adh
-from automesh.core.engine import pythoncdt_version
-from automesh.core.remesh import gmsh_version
 
 from ..adh_rules import check_bc
-from ..conftest import memory_points
+from ..conftest import memory_points, needs_cdt, needs_gmsh
 from .helpers import LogRecorder, layer_of, run
 
-needs_gmsh = pytest.mark.skipif(gmsh_version()[0] is None, reason=f"Gmsh cannot run here ({gmsh_version()[1]})")
-needs_cdt = pytest.mark.skipif(pythoncdt_version() is None, reason="PythonCDT is not installed (tools/setup.sh does)")
 X0, Y0 = 583000.0, 4508000.0
 
 

@@ -11,10 +11,10 @@ import shapely
 from automesh.core.contour import NOT_LARGEST, OFF_THE_EDGE, SMALL_WATER, contour_water, level_water
 from automesh.core.mesh import DEPTH_SOURCE_NAMES
 from automesh.core.raster import Grid, mask_polygon, raster_land, raster_mesh
-from automesh.core.remesh import QualityOptions, gmsh_version
+from automesh.core.remesh import QualityOptions
 
-needs_gmsh = pytest.mark.skipif(gmsh_version()[0] is None,
-                                reason=f"Gmsh cannot run here ({gmsh_version()[1]}); tools/setup.sh installs it")
+from ..conftest import needs_gmsh
+
 NARROW = 1000.0  # m: the channel's width
 
 

@@ -8,9 +8,7 @@ from automesh.core import engine as engines
 from automesh.core import generate_mesh, triangulate
 from automesh.core.topology import signed_areas
 
-from ..conftest import random_xyz
-
-needs_cdt = pytest.mark.skipif(engines.pythoncdt_version() is None, reason="PythonCDT is not installed")
+from ..conftest import needs_cdt, random_xyz
 
 
 def triangle_set(triangles):

@@ -10,11 +10,11 @@ from automesh.core.contour import SMALL_WATER
 from automesh.core.engine import pythoncdt_version
 from automesh.core.mesh import NO_ROW
 from automesh.core.raster import Grid, mask_polygon, raster_mesh, wet_mask
-from automesh.core.remesh import QualityOptions, gmsh_version
+from automesh.core.remesh import QualityOptions
 from automesh.core.topology import signed_areas
 
-needs_gmsh = pytest.mark.skipif(gmsh_version()[0] is None,
-                                reason=f"Gmsh cannot run here ({gmsh_version()[1]}); tools/setup.sh installs it")
+from ..conftest import needs_gmsh
+
 X0, Y0, CELL = 400000.0, 5000000.0, 10.0
 
 

@@ -12,18 +12,13 @@ from automesh.core import generate_mesh
 from automesh.core.engine import pythoncdt_version
 from automesh.core.mesh import NO_ROW, triangle_quality
 from automesh.core.progress import Cancelled, Progress
-from automesh.core.remesh import QualityOptions, gmsh_mesher, gmsh_version, quality_mesh
+from automesh.core.remesh import QualityOptions, gmsh_mesher, quality_mesh
 from automesh.core.remesh import report as rp
 from automesh.core.remesh.depths import node_depths
 from automesh.core.remesh.sizing import CHANNEL_MARGIN, shore_disks, shore_samples, width_limit
-from automesh.core.tasks import dask_version
 from automesh.core.topology import signed_areas
 
-needs_gmsh = pytest.mark.skipif(gmsh_version()[0] is None,
-                                reason=f"Gmsh cannot run here ({gmsh_version()[1]}); tools/setup.sh installs it")
-
-needs_cdt = pytest.mark.skipif(pythoncdt_version() is None, reason="PythonCDT is not installed (tools/setup.sh does)")
-needs_dask = pytest.mark.skipif(dask_version() is None, reason="dask.distributed is not installed (tools/setup.sh does)")
+from ..conftest import needs_cdt, needs_dask, needs_gmsh
 
 ORIGIN = np.array([500000.0, 4500000.0])
 

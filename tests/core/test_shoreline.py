@@ -7,16 +7,13 @@ import shapely
 
 from automesh.core import generate_mesh, mesh_within_boundary
 from automesh.core import scatter as sc
-from automesh.core.engine import pythoncdt_version
 from automesh.core.mesh import NO_ROW
-from automesh.core.remesh import QualityOptions, gmsh_version, quality_mesh
+from automesh.core.remesh import QualityOptions, quality_mesh
 from automesh.core.remesh.domain import OPENING_RADIUS
 from automesh.core.shoreline import Shoreline, noded_lines
 from automesh.core.topology import signed_areas
 
-needs_gmsh = pytest.mark.skipif(gmsh_version()[0] is None,
-                                reason=f"Gmsh cannot run here ({gmsh_version()[1]}); tools/setup.sh installs it")
-needs_cdt = pytest.mark.skipif(pythoncdt_version() is None, reason="PythonCDT is not installed (tools/setup.sh does)")
+from ..conftest import needs_cdt, needs_gmsh
 
 
 def grid_xyz(step=20.0, size=1000.0, seed=5):

@@ -14,16 +14,15 @@ from scipy.spatial import cKDTree
 from automesh.core import generate_mesh, mesh_within_boundary
 from automesh.core.mesh import ACROSS_GAP, DEPTH_SOURCES, NEAREST, RASTER, SHORE, SOUNDINGS_LINEAR, SOUNDINGS_MEAN
 from automesh.core.progress import Progress
-from automesh.core.remesh import QualityOptions, gmsh_version, quality_mesh
+from automesh.core.remesh import QualityOptions, quality_mesh
 from automesh.core.scatter import CROSSES_LAND, ON_LAND, OUTSIDE_EXTENT
 from automesh.core.shoreline import DRY_SHARE, REACH_ELEMENTS, REACH_STEPS, Shoreline, model_water
+
+from ..conftest import needs_gmsh
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "bench"))
 import bench_shore  # noqa: E402
 from bench_fidelity import domain_of  # noqa: E402
-
-needs_gmsh = pytest.mark.skipif(gmsh_version()[0] is None,
-                                reason=f"Gmsh cannot run here ({gmsh_version()[1]}); tools/setup.sh installs it")
 
 
 def logged(messages):

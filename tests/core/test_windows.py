@@ -13,7 +13,7 @@ from automesh.core.contour import contour_water, level_water, water_bodies
 from automesh.core.mesh import SHORE
 from automesh.core.progress import Cancelled, Progress
 from automesh.core.raster import Grid, raster_mesh
-from automesh.core.remesh import QualityOptions, gmsh_version
+from automesh.core.remesh import QualityOptions
 from automesh.core.tasks import Cluster, Runner, dask_version
 from automesh.core.topology import signed_areas
 from automesh.core.windows import (
@@ -26,8 +26,8 @@ from automesh.core.windows import (
     without_straight_vertices,
 )
 
-needs_gmsh = pytest.mark.skipif(gmsh_version()[0] is None, reason=f"Gmsh cannot run here ({gmsh_version()[1]})")
-needs_dask = pytest.mark.skipif(dask_version() is None, reason="dask.distributed is not installed (tools/setup.sh does)")
+from ..conftest import needs_dask, needs_gmsh
+
 BENCH = Path(__file__).resolve().parents[2] / "bench" / "synthetic_dem.py"
 
 
