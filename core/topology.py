@@ -156,8 +156,14 @@ def orient_counter_clockwise(xy: np.ndarray, triangles: np.ndarray) -> np.ndarra
 
 def unique_edges(triangles: np.ndarray) -> np.ndarray:
     """``(e, 2) int64``: every edge of ``triangles (m, 3)`` once, its smaller node first, sorted."""
-    pairs = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]).astype(np.int64)
-    return np.unique(np.sort(pairs, axis=1), axis=0)
+    if triangles.shape[0] == 0:
+        return np.zeros((0, 2), dtype=np.int64)
+    n = int(triangles.max()) + 1
+    first = triangles.astype(np.int64, copy=False)
+    second = first[:, [1, 2, 0]]
+    # One int64 key per edge: sorted, the same order as the (smaller, larger) rows.
+    keys = np.unique((np.minimum(first, second) * n + np.maximum(first, second)).ravel())
+    return np.column_stack([keys // n, keys % n])
 
 
 def triangle_neighbours(triangles: np.ndarray) -> np.ndarray:
