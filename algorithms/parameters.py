@@ -207,7 +207,7 @@ NODES_OPTIONS = (
 )
 MESHER_OPTIONS = (
     ("auto", "Automatic: the lattice engine where the size is one size (MIN_SIZE = MAX_SIZE), Gmsh elsewhere"),
-    ("gmsh", "Gmsh (Frontal-Delaunay): the evenest grading and channels"),
+    ("gmsh", "Gmsh (Frontal-Delaunay): three elements across the most channel points"),
     ("lattice", "Lattice engine (PythonCDT): the fastest, no Gmsh needed"),
 )
 SIZE_MODE_OPTIONS = (
@@ -244,7 +244,8 @@ least that many elements across every channel wider than that many minimum sizes
 DEPTH_METHOD 0 = automatic, 1 = linear, 2 = mean; MESHER 0 = automatic (the lattice engine where the
 size is one size, MIN_SIZE = MAX_SIZE: as well shaped and several times faster; Gmsh elsewhere, the
 lattice engine where Gmsh is not installed), 1 = Gmsh, 2 = the lattice engine (PythonCDT; graded
-water less evenly than Gmsh). Water narrower than {2 * OPENING_RADIUS:g} MIN_SIZE
+water about twice as fast as Gmsh and as evenly graded, slightly fewer channel points three elements
+across). Water narrower than {2 * OPENING_RADIUS:g} MIN_SIZE
 and islands or water bodies smaller than {MIN_PART_ELEMENTS:g} elements are left out and reported in
 the log.</li>
 """

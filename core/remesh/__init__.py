@@ -37,7 +37,7 @@ NODE_AREA = 0.5 * math.sqrt(3.0)  # water per node of a mesh of equilateral tria
 GRADING_RANGE = (0.05, 2.0)
 # The quality mesh's mesher: Gmsh's Frontal-Delaunay, lattices on PythonCDT, or "auto": the
 # lattice where the size is one size (as well shaped, several times faster), Gmsh elsewhere
-# (it grades and fills channels better), the lattice where Gmsh cannot run.
+# (three elements across a few more channel points), the lattice where Gmsh cannot run.
 ENGINES = ("auto", "gmsh", "lattice")
 CHANNEL_ELEMENTS_RANGE = (0, 20)
 
@@ -72,8 +72,8 @@ def chosen_engine(engine: str, one_size: bool) -> Tuple[str, str]:
         return "lattice", ""
     if gmsh_version()[0] is not None or not pythoncdt_version():
         return "gmsh", ""
-    return "lattice", (f"Gmsh is not available ({gmsh_version()[1]}): the lattice engine meshed the water; it grades "
-                       f"and fills narrow channels less evenly than Gmsh does where the size varies; {INSTALL_HINT}")
+    return "lattice", (f"Gmsh is not available ({gmsh_version()[1]}): the lattice engine meshed the water; where the size "
+                       f"varies it puts three elements across slightly fewer channel points than Gmsh does; {INSTALL_HINT}")
 
 
 @dataclass(frozen=True)

@@ -3,11 +3,18 @@ and smoothed (the "lattice" engine, beside Gmsh's).
 
 The sizes from the smallest to the largest are cut into levels a factor STEP apart; each level's
 lattice (equilateral, its spacing the level's size, aligned to the origin so that pieces of it
-agree) fills the water where the size asked lies between its spacing and the next level's, and keeps out of the rings and
-lines (EDGE_CLEARANCE of the size) and of the finer levels' points (SEAM_CLEARANCE). Inside a
-level the elements are equilateral; at the seams between levels and at the shore a few rounds of
-constrained Delaunay triangulation (PythonCDT) and one ODT move each set the nodes right. The
-rings and lines, resampled at the size already, are the constrained edges.
+agree) fills the water where the size asked lies between its spacing and the next level's, and
+keeps out of the rings and lines and of the finer levels' points. Inside a level the elements
+are equilateral and stay as they are ("settled"); only the band at the shore and at the seams
+between levels goes through rounds of constrained Delaunay triangulation (PythonCDT), the rings
+and lines (resampled at the size already) being its constrained edges.
+
+One size (one level): the band is the shore's rows, set right by one ODT move between rounds.
+Several: a level is often under one element wide where the size grows at the grading asked, so
+the seams are everywhere. There the levels start closer together (RELAXED_CLEARANCE), behind a
+front row of equilateral elements on the shore's segments (Gmsh's Frontal-Delaunay starts the same
+way), and DistMesh's springs (Persson and Strang, 2004) spread the nodes to the density the size
+asks between the triangulations, so that neighbouring elements follow the size, not its levels.
 """
 
 from __future__ import annotations
@@ -21,13 +28,21 @@ import shapely
 from scipy.spatial import cKDTree
 
 from ..progress import Progress, as_progress
+from ..rows import row_max, row_min
 from ..topology import boundary_edges
 from .sizing import SizeField
 
 STEP = 1.15  # size ratio between neighbouring lattice levels (under the grading asked)
 EDGE_CLEARANCE = 0.6  # of the local size: no lattice point nearer the rings or lines
 SEAM_CLEARANCE = 0.7  # of the local size: no point nearer a finer level's point
+RELAXED_CLEARANCE = 0.35  # both, where the springs then spread the nodes (more than one level)
+FRONT_EDGE_CLEARANCE = 1.0  # of the local size: the lattice's clearance of the rings behind the front row
+FRONT_CLEARANCE = 0.7  # of its segment: no front-row point nearer another shore
 ROUNDS = 3  # triangulations; an ODT move between each two
+RELAX_ITERATIONS = 120  # spring relaxation steps where the size varies (more than one level)
+RETRIANGULATE_EVERY = 20  # steps between two triangulations (30 spoils the grading: stale neighbours)
+SPRING_SCALE = 1.15  # DistMesh's "Fscale": the springs' rest length over the size, so that they push
+RELAX_STEP = 0.3  # of the force, per step
 SETTLED_ANGLE = 55.0  # degrees: an element whose smallest angle is at least this needs no move
 
 
@@ -42,9 +57,9 @@ def lattice_mesh(domain, size: SizeField, *, lines: Sequence[np.ndarray] = (),
     progress = as_progress(progress)
     fixed_xy, edges = _constraints(domain, lines)
     progress.report(0.05, f"lattice engine: {fixed_xy.shape[0]:,} ring and line nodes")
-    levels, boundary = _lattice_points(domain, size, fixed_xy, edges, progress.step(0.05, 0.35))
-    inner = np.concatenate([level.points for level in levels]) if levels else np.zeros((0, 2))
-    settled = _settled_triangles(levels, boundary, float(size.values.min())) + fixed_xy.shape[0]
+    levels, boundary, front = _lattice_points(domain, size, fixed_xy, edges, progress.step(0.05, 0.35))
+    inner = np.concatenate([front] + [level.points for level in levels]) if levels else np.zeros((0, 2))
+    settled = _settled_triangles(levels, boundary, float(size.values.min())) + fixed_xy.shape[0] + front.shape[0]
     progress.report(0.4, f"lattice engine: {inner.shape[0]:,} lattice nodes, {settled.shape[0]:,} elements of "
                          "them settled")
     centre = 0.5 * (fixed_xy.min(axis=0) + fixed_xy.max(axis=0))
@@ -63,16 +78,36 @@ def lattice_mesh(domain, size: SizeField, *, lines: Sequence[np.ndarray] = (),
     held[:fixed_xy.shape[0]] = True
     held[local[outline.ravel()]] = True
     band_points = points[band]
-    for round_number in range(ROUNDS):
+    graded = len(levels) > 1
+    if graded:  # the size at each node as it was made; the springs move nodes by a fraction of it
+        band_sizes = np.concatenate([size.at(fixed_xy), size.at(front)] + [level.sizes for level in levels])[band]
+    rounds = RELAX_ITERATIONS // RETRIANGULATE_EVERY + 1 if graded else ROUNDS
+    for round_number in range(rounds):
+        if graded and round_number == rounds - 1:
+            # The springs moved the band's nodes near the settled elements, whose outline would
+            # force slivers against it: the last triangulation is of every node, the rings and
+            # lines its only constraints (a settled element still Delaunay stays as it was).
+            points[band] = band_points
+            triangles, _, vertices = constrained_delaunay(points, edges, inside_rings=True, what="the rings and lines")
+            progress.report(1.0)
+            nodes = vertices + centre
+            used = np.zeros(nodes.shape[0], dtype=bool)
+            used[triangles.ravel()] = True
+            renumber = np.cumsum(used) - 1
+            return nodes[used], renumber[triangles]
         triangles, _, vertices = constrained_delaunay(band_points, band_edges, inside_rings=True,
                                                       what="the rings and lines")
-        progress.report(0.4 + 0.6 * (round_number + 1) / ROUNDS)
-        if round_number == ROUNDS - 1:
+        progress.report(0.4 + 0.6 * (round_number + 1) / rounds)
+        if round_number == rounds - 1:
             break
         fixed = np.zeros(vertices.shape[0], dtype=bool)
         fixed[:band.size] = held
         fixed[band.size:] = True  # points the triangulation added on a constraint
-        band_points = _smoothed_where_needed(vertices, triangles, size, centre, fixed)[:band.size]
+        if graded:
+            added_sizes = size.at(vertices[band.size:] + centre) if vertices.shape[0] > band.size else np.zeros(0)
+            band_points = _relaxed(vertices, triangles, np.concatenate([band_sizes, added_sizes]), fixed)[:band.size]
+        else:
+            band_points = _smoothed_where_needed(vertices, triangles, size, centre, fixed)[:band.size]
     # The band's vertices: its given points (moved) and those the triangulation added.
     added = vertices[band.size:]
     points[band] = vertices[:band.size]
@@ -83,6 +118,46 @@ def lattice_mesh(domain, size: SizeField, *, lines: Sequence[np.ndarray] = (),
     used[triangles.ravel()] = True
     renumber = np.cumsum(used) - 1
     return nodes[used], renumber[triangles]
+
+
+def _relaxed(xy: np.ndarray, triangles: np.ndarray, node_sizes: np.ndarray, fixed: np.ndarray) -> np.ndarray:
+    """``(n, 2)``: the nodes ``xy (n, 2)`` after RETRIANGULATE_EVERY steps of DistMesh's spring
+    relaxation (Persson and Strang, 2004) on the edges of ``triangles (m, 3)``. Each edge pushes
+    its ends apart where it is shorter than SPRING_SCALE times the size ``node_sizes (n,)`` at its
+    middle, scaled so that the springs are in compression overall: the nodes spread out to the
+    density the size asks, and the sizes of neighbouring elements follow it rather than the
+    lattice levels. The ``fixed (n,)`` nodes stay; a move that would fold an element is taken
+    back."""
+    n = xy.shape[0]
+    free = ~fixed
+    keys = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]).astype(np.int64)
+    keys = np.unique(np.minimum(keys[:, 0], keys[:, 1]) * n + np.maximum(keys[:, 0], keys[:, 1]))
+    a, b = keys // n, keys % n
+    wanted = 0.5 * (node_sizes[a] + node_sizes[b])
+    x, y = xy[:, 0].copy(), xy[:, 1].copy()
+    length = np.hypot(x[b] - x[a], y[b] - y[a])
+    # The springs' scale over the whole band, once a round: the edges that move are few at the end.
+    scale = SPRING_SCALE * math.sqrt(float((length * length).sum()) / float((wanted * wanted).sum()))
+    near = free[a] | free[b]
+    a, b, rest = a[near], b[near], wanted[near] * scale
+    triangles = triangles[free[triangles].any(axis=1)]  # the elements a move can fold
+    ta, tb, tc = triangles[:, 0], triangles[:, 1], triangles[:, 2]
+    for _ in range(RETRIANGULATE_EVERY):
+        dx, dy = x[b] - x[a], y[b] - y[a]
+        length = np.hypot(dx, dy)
+        push = np.maximum(rest - length, 0.0) / np.maximum(length, 1e-300) * RELAX_STEP
+        fx, fy = dx * push, dy * push
+        new_x = x + np.where(free, np.bincount(b, weights=fx, minlength=n) - np.bincount(a, weights=fx, minlength=n), 0.0)
+        new_y = y + np.where(free, np.bincount(b, weights=fy, minlength=n) - np.bincount(a, weights=fy, minlength=n), 0.0)
+        while True:
+            folded = ((new_x[tb] - new_x[ta]) * (new_y[tc] - new_y[ta])
+                      - (new_y[tb] - new_y[ta]) * (new_x[tc] - new_x[ta])) <= 0.0
+            if not folded.any():
+                break
+            back = np.unique(triangles[folded])
+            new_x[back], new_y[back] = x[back], y[back]
+        x, y = new_x, new_y
+    return np.column_stack([x, y])
 
 
 def _smoothed_where_needed(xy: np.ndarray, triangles: np.ndarray, size: SizeField, centre: np.ndarray,
@@ -152,13 +227,15 @@ class Level:
     points: np.ndarray
     rows: np.ndarray
     cols: np.ndarray
+    sizes: np.ndarray
 
 
 def _lattice_points(domain, size: SizeField, fixed_xy: np.ndarray, edges: np.ndarray,
-                    progress: Progress) -> Tuple[List[Level], cKDTree]:
-    """``(levels, boundary tree)``: the lattice nodes inside ``domain``, level by level from the
-    finest, and the KD-tree of the points along the rings and lines (a quarter of the smallest
-    size apart) they keep clear of."""
+                    progress: Progress) -> Tuple[List[Level], cKDTree, np.ndarray]:
+    """``(levels, boundary tree, front (f, 2))``: the lattice nodes inside ``domain``, level by
+    level from the finest; the KD-tree of the points along the rings and lines (a quarter of the
+    smallest size apart) and of the front row, which they keep clear of; and the front row
+    (:func:`_front_row`; none for one level)."""
     low, high = float(size.values.min()), float(size.values.max())
     count = max(int(math.ceil(math.log(high / low) / math.log(STEP) - 1e-9)) + 1, 1) if high > low else 1
     # Anchored at the largest size: a constant size (most of a mesh of constant size mode) is a
@@ -166,29 +243,72 @@ def _lattice_points(domain, size: SizeField, fixed_xy: np.ndarray, edges: np.nda
     levels = high / STEP ** np.arange(count)[::-1]
     dense = shapely.get_coordinates(shapely.segmentize(shapely.linestrings(fixed_xy[edges]), 0.25 * low))
     boundary_tree = cKDTree(dense)
+    # One level (one size) keeps its lattice as it is; several are spread by the springs after,
+    # so they start closer together, behind a front row of equilateral elements on the shore.
+    graded = count > 1
+    edge_clearance = FRONT_EDGE_CLEARANCE if graded else EDGE_CLEARANCE
+    seam_clearance = RELAXED_CLEARANCE if graded else SEAM_CLEARANCE
     shapely.prepare(domain)
+    front = _front_row(domain, fixed_xy, edges, boundary_tree) if graded else np.zeros((0, 2))
+    front_tree = cKDTree(front) if front.shape[0] else None
     kept: List[Level] = []
     kept_tree = None
+    planes = Planes.of(size)
     for number, spacing in enumerate(levels):
         progress.report(number / len(levels))
         # A level's spacing is never more than the size asked there (up to STEP finer).
         lower = 0.0 if number == 0 else spacing
         upper = math.inf if number == len(levels) - 1 else spacing * STEP
-        candidates, h, rows, cols = _level_candidates(size, spacing, lower, upper)
+        candidates, h, rows, cols = _level_candidates(planes, spacing, lower, upper)
         if candidates.shape[0] == 0:
             continue
         keep = shapely.contains_xy(domain, candidates[:, 0], candidates[:, 1])
         reach = float(h[keep].max()) if keep.any() else 0.0
-        near = boundary_tree.query(candidates[keep], k=1, distance_upper_bound=EDGE_CLEARANCE * reach, workers=-1)[0]
-        keep[keep] = near > EDGE_CLEARANCE * h[keep]
+        near = boundary_tree.query(candidates[keep], k=1, distance_upper_bound=edge_clearance * reach, workers=-1)[0]
+        keep[keep] = near > edge_clearance * h[keep]
+        if front_tree is not None and keep.any():
+            near = front_tree.query(candidates[keep], k=1, distance_upper_bound=seam_clearance * reach, workers=-1)[0]
+            keep[keep] = near > seam_clearance * h[keep]
         if kept_tree is not None and keep.any():
             # Sizes grow from level to level, so only the finer level just made meets this one.
-            near = kept_tree.query(candidates[keep], k=1, distance_upper_bound=SEAM_CLEARANCE * reach, workers=-1)[0]
-            keep[keep] = near > SEAM_CLEARANCE * h[keep]
+            near = kept_tree.query(candidates[keep], k=1, distance_upper_bound=seam_clearance * reach, workers=-1)[0]
+            keep[keep] = near > seam_clearance * h[keep]
         if keep.any():
-            kept.append(Level(float(spacing), candidates[keep], rows[keep], cols[keep]))
+            kept.append(Level(float(spacing), candidates[keep], rows[keep], cols[keep], h[keep]))
             kept_tree = cKDTree(candidates[keep])
-    return kept, boundary_tree
+    if front.shape[0]:
+        boundary_tree = cKDTree(np.vstack([dense, front]))
+    return kept, boundary_tree, front
+
+
+def _front_row(domain, fixed_xy: np.ndarray, edges: np.ndarray, rings: cKDTree) -> np.ndarray:
+    """``(f, 2)``: the apex of the equilateral element on each ring or line segment, on its
+    water side, where it is clear of the other shores (FRONT_CLEARANCE); two apexes nearer each
+    other than half a segment (at a sharp corner of the water) become one, half-way."""
+    a, b = fixed_xy[edges[:, 0]], fixed_xy[edges[:, 1]]
+    along = b - a
+    length = np.hypot(along[:, 0], along[:, 1])
+    normal = np.column_stack([-along[:, 1], along[:, 0]]) * (math.sqrt(3.0) / 2.0)
+    middle = 0.5 * (a + b)
+    apex = np.vstack([middle + normal, middle - normal])
+    scale = np.concatenate([length, length])
+    inside = shapely.contains_xy(domain, apex[:, 0], apex[:, 1])
+    near = rings.query(apex, k=1, workers=-1)[0]
+    keep = inside & (near > FRONT_CLEARANCE * scale)
+    apex, scale = apex[keep], scale[keep]
+    if apex.shape[0] < 2:
+        return apex
+    distance, nearest = cKDTree(apex).query(apex, k=2, workers=-1)
+    distance, nearest = distance[:, 1], nearest[:, 1]
+    close = np.flatnonzero(distance < 0.5 * np.minimum(scale, scale[nearest]))
+    pairs = np.unique(np.sort(np.column_stack([close, nearest[close]]), axis=1), axis=0)
+    drop = np.zeros(apex.shape[0], dtype=bool)
+    merged = apex.copy()
+    for i, j in pairs.tolist():  # in index order: the same mesh every run
+        if not drop[i] and not drop[j]:
+            merged[i] = 0.5 * (apex[i] + apex[j])
+            drop[j] = True
+    return merged[~drop]
 
 
 def _settled_triangles(levels: Sequence[Level], boundary: cKDTree, low: float) -> np.ndarray:
@@ -240,30 +360,71 @@ def _lattice_elements(rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
     return np.vstack([up[(up >= 0).all(axis=1)], down[(down >= 0).all(axis=1)]])
 
 
-def _level_candidates(size: SizeField, spacing: float, lower: float,
+@dataclass(frozen=True)
+class Planes:
+    """The size function's background triangles as planes: ``corners (t, 3, 2)``, the sizes'
+    range ``low, high (t,)`` and their ``values (t, 3)`` at the corners, and ``size = base +
+    slope_x * x + slope_y * y`` over each: computed once for all the lattice levels."""
+
+    corners: np.ndarray
+    low: np.ndarray
+    high: np.ndarray
+    base: np.ndarray
+    slope_x: np.ndarray
+    slope_y: np.ndarray
+    values: np.ndarray
+
+    @classmethod
+    def of(cls, size: SizeField) -> Planes:
+        values = size.values[size.triangles]
+        corners = size.points[size.triangles]
+        e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
+        d1, d2 = values[:, 1] - values[:, 0], values[:, 2] - values[:, 0]
+        det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            slope_x = np.where(det != 0, (d1 * e2[:, 1] - d2 * e1[:, 1]) / det, 0.0)
+            slope_y = np.where(det != 0, (d2 * e1[:, 0] - d1 * e2[:, 0]) / det, 0.0)
+        base = values[:, 0] - slope_x * corners[:, 0, 0] - slope_y * corners[:, 0, 1]
+        return cls(corners, row_min(values), row_max(values), base, slope_x, slope_y, values)
+
+    def band_extent(self, reach: np.ndarray, lower: float, upper: float) -> Tuple[np.ndarray, np.ndarray]:
+        """``(south, north (r,))``: the extent in y of the part of each triangle ``reach`` where
+        the size lies in ``[lower, upper]``: of its corners in that band and of its edges'
+        crossings of the two sizes (a long background triangle holds many rows, few in the band)."""
+        y = self.corners[reach, :, 1]
+        values = self.values[reach]
+        inside = (values >= lower) & (values <= upper)
+        south = np.where(inside, y, np.inf).min(axis=1)
+        north = np.where(inside, y, -np.inf).max(axis=1)
+        for i, j in ((0, 1), (1, 2), (2, 0)):
+            va, vb, ya, yb = values[:, i], values[:, j], y[:, i], y[:, j]
+            for level in (lower, upper):
+                with np.errstate(divide="ignore", invalid="ignore"):
+                    t = (level - va) / (vb - va)
+                crossing = (t >= 0.0) & (t <= 1.0)
+                at = ya + np.where(crossing, t, 0.0) * (yb - ya)
+                south = np.where(crossing, np.minimum(south, at), south)
+                north = np.where(crossing, np.maximum(north, at), north)
+        return south, north
+
+
+def _level_candidates(planes: Planes, spacing: float, lower: float,
                       upper: float) -> Tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
     """``(points (c, 2), sizes (c,), rows (c,), cols (c,))``: the nodes of the lattice of ``spacing`` (rows ``spacing *
     sqrt(3) / 2`` apart, every other one shifted half a spacing) where the size function (linear
-    in each background triangle) lies in ``[lower, upper)``, each once, with the size there.
+    in each background triangle of ``planes``) lies in ``[lower, upper)``, each once, with the size there.
     Found row by row in each background triangle: the stretch of the row inside it where the
     size is in the band, so no node outside the band is ever made."""
     nothing = np.zeros((0, 2)), np.zeros(0), np.zeros(0, dtype=np.int64), np.zeros(0, dtype=np.int64)
-    values = size.values[size.triangles]
-    reach = (values.max(axis=1) >= lower) & (values.min(axis=1) < upper)
-    if not reach.any():
+    reach = np.flatnonzero((planes.high >= lower) & (planes.low < upper))
+    if not reach.size:
         return nothing
-    corners = size.points[size.triangles[reach]]  # (t, 3, 2)
-    values = values[reach]
-    # The plane of the sizes over each triangle: value = base + slope_x * x + slope_y * y.
-    e1, e2 = corners[:, 1] - corners[:, 0], corners[:, 2] - corners[:, 0]
-    d1, d2 = values[:, 1] - values[:, 0], values[:, 2] - values[:, 0]
-    det = e1[:, 0] * e2[:, 1] - e1[:, 1] * e2[:, 0]
-    with np.errstate(divide="ignore", invalid="ignore"):
-        slope_x = np.where(det != 0, (d1 * e2[:, 1] - d2 * e1[:, 1]) / det, 0.0)
-        slope_y = np.where(det != 0, (d2 * e1[:, 0] - d1 * e2[:, 0]) / det, 0.0)
-    base = values[:, 0] - slope_x * corners[:, 0, 0] - slope_y * corners[:, 0, 1]
+    corners = planes.corners[reach]  # (t, 3, 2)
+    base, slope_x, slope_y = planes.base[reach], planes.slope_x[reach], planes.slope_y[reach]
     row_step = spacing * math.sqrt(3.0) / 2.0
-    south, north = corners[:, :, 1].min(axis=1), corners[:, :, 1].max(axis=1)
+    south, north = planes.band_extent(reach, lower, min(upper, float(planes.high.max())))
+    empty = ~(south <= north)
+    south, north = np.where(empty, 0.0, south), np.where(empty, -1.0, north)
     first, last = np.ceil(south / row_step).astype(np.int64), np.floor(north / row_step).astype(np.int64)
     rows_per = np.maximum(last - first + 1, 0)
     tri = np.repeat(np.arange(rows_per.size), rows_per)

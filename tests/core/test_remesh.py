@@ -571,11 +571,11 @@ def test_the_lattice_engine_meshes_without_gmsh_as_well_shaped_and_graded(soundi
     assert shapely.area(polygons).sum() == pytest.approx(shapely.union_all(polygons).area, rel=1e-9), "no overlaps"
     shape = rp.shape_report(mesh)
     assert shape["share_25"] >= 0.99 and shape["under_10"] == 0 and shape["median_angle"] >= 55
-    assert rp.size_report(mesh, 0.25)["graded_pairs"] >= 0.97
+    assert rp.size_report(mesh, 0.25)["graded_pairs"] >= 0.99  # the springs: 0.985-0.990 with the levels alone
     if mode == "constant":
         assert abs(rp.size_report(mesh, 0.25)["median_edge"] / 60.0 - 1) < 0.1
     channels = rp.channel_report(mesh, nodes_mesh.boundary, 12.0)
-    assert channels["share_across"] >= 0.95
+    assert channels["share_across"] >= 0.97  # 0.95-0.96 with the levels alone
     fit = rp.fit_report(mesh, nodes_mesh.boundary)
     assert fit["fit_max_elements"] <= 0.5 and fit["area_outside"] < 0.01
     assert len(mesh.rings) == 2
@@ -649,10 +649,11 @@ def test_the_lattice_engines_settled_elements_are_those_of_the_whole_triangulati
     size = SizeField(points=corners, triangles=np.array([[0, 1, 2], [0, 2, 3]]), values=np.array([20.0, 60.0, 60.0, 20.0]))
     rings = shapely.segmentize(domain, 20.0)
     fixed_xy, edges = lattice._constraints(rings, [])
-    levels, boundary = lattice._lattice_points(rings, size, fixed_xy, edges, Progress())
+    levels, boundary, front = lattice._lattice_points(rings, size, fixed_xy, edges, Progress())
     assert len(levels) > 3, "a graded size: several levels and their seams"
-    settled = lattice._settled_triangles(levels, boundary, 20.0) + fixed_xy.shape[0]
-    points = np.vstack([fixed_xy, *[level.points for level in levels]])
+    assert front.shape[0] > 0, "and a front row on the shore"
+    settled = lattice._settled_triangles(levels, boundary, 20.0) + fixed_xy.shape[0] + front.shape[0]
+    points = np.vstack([fixed_xy, front, *[level.points for level in levels]])
     whole, _, _ = constrained_delaunay(points - points.mean(axis=0), edges, inside_rings=True)
     made = {tuple(sorted(t)) for t in whole.tolist()}
     assert settled.shape[0] > 0.5 * whole.shape[0]
@@ -662,10 +663,113 @@ def test_the_lattice_engines_settled_elements_are_those_of_the_whole_triangulati
     rows, cols = np.meshgrid(np.arange(12), np.arange(12), indexing="ij")
     rows, cols = rows.ravel(), cols.ravel()
     level = lattice.Level(10.0, np.column_stack([(cols + 0.5 * (rows % 2)) * 10.0, rows * 10.0 * np.sqrt(3) / 2]),
-                          rows, cols)
+                          rows, cols, np.full(rows.size, 10.0))
     stray = level.points[65] + [3.0, 1.0]
     settled = lattice._settled_triangles([level], cKDTree(stray[None, :]), 10.0) + 1
     whole, _, _ = constrained_delaunay(np.vstack([stray, level.points]) - 50.0, np.zeros((0, 2), dtype=np.int64))
     made = {tuple(sorted(t)) for t in whole.tolist()}
     assert all(tuple(sorted(t)) in made for t in settled.tolist())
     assert 0.8 * whole.shape[0] < settled.shape[0] < whole.shape[0] - 3
+
+
+def test_a_lattice_levels_nodes_are_exactly_those_whose_size_lies_in_its_band():
+    # Found row by row in each background triangle, only over the part of it in the band: the
+    # same nodes as every node of the lattice over the whole extent, filtered by the size there.
+    from scipy.spatial import Delaunay
+
+    from automesh.core.remesh import lattice
+    from automesh.core.remesh.sizing import SizeField
+
+    rng = np.random.default_rng(5)
+    points = np.vstack([[[-50.0, -50.0], [2050.0, -50.0], [2050.0, 1550.0], [-50.0, 1550.0]],
+                        rng.uniform([0, 0], [2000, 1500], (60, 2))])
+    triangles = Delaunay(points).simplices
+    size = SizeField(points=points, triangles=triangles, values=rng.uniform(10.0, 80.0, points.shape[0]))
+    planes = lattice.Planes.of(size)
+    spacing = 20.0
+    rows, cols = np.meshgrid(np.arange(-5, 100), np.arange(-5, 110), indexing="ij")
+    rows, cols = rows.ravel(), cols.ravel()
+    xy = np.column_stack([(cols + 0.5 * (rows % 2)) * spacing, rows * spacing * np.sqrt(3) / 2])
+    box = shapely.box(-50.0, -50.0, 2050.0, 1550.0)
+    inside = shapely.contains_xy(box, xy[:, 0], xy[:, 1])
+    at = np.full(rows.size, -1.0)
+    at[inside] = size.at(xy[inside])
+    for lower, upper in ((0.0, 23.0), (23.0, 26.45), (40.0, np.inf)):
+        found, sizes, found_rows, found_cols = lattice._level_candidates(planes, spacing, lower, upper)
+        wanted = inside & (at >= lower) & (at < upper)
+        # A node on the band's edge or on the background's may fall either way by rounding.
+        margin = (np.abs(at - lower) > 1e-6) & (np.abs(at - upper) > 1e-6)
+        margin &= shapely.distance(box.exterior, shapely.points(xy)) > 1e-6
+        got = set(zip(found_rows.tolist(), found_cols.tolist()))
+        expected = set(zip(rows[wanted & margin].tolist(), cols[wanted & margin].tolist()))
+        unclear = set(zip(rows[~margin].tolist(), cols[~margin].tolist()))
+        assert expected and expected <= got and not (got - expected - unclear)
+        assert np.allclose(sizes, size.at(found), rtol=1e-9)
+
+
+def test_the_front_row_stands_an_equilateral_element_on_each_shore_segment():
+    from scipy.spatial import cKDTree
+
+    from automesh.core.remesh import lattice
+
+    square = shapely.segmentize(shapely.box(0, 0, 400, 300), 20.0)
+    fixed_xy, edges = lattice._constraints(square, [])
+    rings = cKDTree(shapely.get_coordinates(shapely.segmentize(shapely.linestrings(fixed_xy[edges]), 5.0)))
+    front = lattice._front_row(square, fixed_xy, edges, rings)
+    # Every segment's but the two at each corner, whose apexes stand half a segment from the
+    # other side: nearer another shore than FRONT_CLEARANCE.
+    assert front.shape[0] == edges.shape[0] - 8
+    assert shapely.contains_xy(square, front[:, 0], front[:, 1]).all()
+    distance = shapely.distance(square.exterior, shapely.points(front))
+    assert np.allclose(distance, 20.0 * np.sqrt(3) / 2)
+    # A water body two segments wide: the apexes of one shore would stand on the other's, so none.
+    slot = shapely.segmentize(shapely.box(0, 0, 400, 40), 20.0)
+    fixed_xy, edges = lattice._constraints(slot, [])
+    rings = cKDTree(shapely.get_coordinates(shapely.segmentize(shapely.linestrings(fixed_xy[edges]), 5.0)))
+    front = lattice._front_row(slot, fixed_xy, edges, rings)
+    assert (shapely.distance(slot.exterior, shapely.points(front)) > 0.7 * 20.0 - 1e-9).all()
+    # A sharp corner of the water: its two apexes become one.
+    wedge = shapely.segmentize(shapely.Polygon([(0, 0), (400, 0), (400, 60)]), 20.0)
+    fixed_xy, edges = lattice._constraints(wedge, [])
+    rings = cKDTree(shapely.get_coordinates(shapely.segmentize(shapely.linestrings(fixed_xy[edges]), 1.0)))
+    front = lattice._front_row(wedge, fixed_xy, edges, rings)
+    gaps = cKDTree(front).query(front, k=2)[0][:, 1]
+    assert gaps.min() >= 0.5 * 20.0 * 0.999
+
+
+def test_the_springs_spread_nodes_to_the_size_without_folding_an_element():
+    # Random nodes in a square whose size grows fourfold from west to east: after the springs,
+    # the edges follow the size (their length over the size at their middle varies half as much
+    # or less), the fixed nodes stay, and no element folds.
+    from automesh.core.engine import constrained_delaunay
+    from automesh.core.remesh import lattice
+
+    rng = np.random.default_rng(2)
+    ring = shapely.get_coordinates(shapely.segmentize(shapely.box(0, 0, 1000, 1000), 25.0).exterior)[:-1]
+    inner = rng.uniform(40, 960, (6000, 2))
+    # At random, at about the density the size asks (1 / size^2): random spacings, the right count.
+    inner = inner[rng.random(inner.shape[0]) < (20.0 / (20.0 + 60.0 * inner[:, 0] / 1000.0)) ** 2]
+    xy = np.vstack([ring, inner]) - 500.0
+    k = ring.shape[0]
+    edges = np.column_stack([np.arange(k), (np.arange(k) + 1) % k])
+    fixed = np.zeros(xy.shape[0], dtype=bool)
+    fixed[:k] = True
+
+    def size_at(p):
+        return 20.0 + 60.0 * (p[:, 0] + 500.0) / 1000.0
+
+    def spread(points, triangles):
+        pairs = np.unique(np.sort(np.vstack([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]), axis=1),
+                          axis=0)
+        length = np.hypot(*(points[pairs[:, 0]] - points[pairs[:, 1]]).T)
+        ratio = length / size_at(0.5 * (points[pairs[:, 0]] + points[pairs[:, 1]]))
+        return ratio.std() / ratio.mean()
+
+    triangles, _, points = constrained_delaunay(xy, edges, inside_rings=True)
+    before = spread(points, triangles)
+    for _ in range(6):
+        moved = lattice._relaxed(points, triangles, size_at(points), fixed)
+        assert (signed_areas(moved, triangles) > 0).all()
+        assert np.array_equal(moved[fixed], points[fixed])
+        triangles, _, points = constrained_delaunay(moved, edges, inside_rings=True)
+    assert spread(points, triangles) < 0.5 * before
