@@ -17,6 +17,7 @@ neighbouring elements differ by at most about ``grading``.
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 from dataclasses import dataclass
 from typing import Optional, Tuple
@@ -35,6 +36,8 @@ SAMPLES_PER_MIN_SIZE = 2  # shore samples per minimum element size: thin water i
 GRADING_MARGIN = 0.75  # the size function is graded by this times the grading asked (Gmsh's own scatter on top)
 CHANNEL_MARGIN = 1.25  # Gmsh's elements come out up to ~20% over the size asked: ask that much less across channels
 MAX_SHORE_SAMPLES = 2_000_000  # beyond this the shore is sampled more coarsely (and the log says so)
+TAIL_ROUNDS = 8  # rounds of the disk walk before the points still walking are finished at once
+TAIL_POINTS = 100_000  # when fewer than this many are
 MAX_WALK_STEPS = 100_000  # a walk to a point's triangle never takes this many steps in a Delaunay triangulation
 
 
@@ -217,7 +220,9 @@ def widest_covering(points: np.ndarray, disks: ShoreDisks, value: np.ndarray, ca
 
     The disks covering a point are the triangles whose circumcircle holds it: a connected set
     round the triangle it lies in (the cavity of a Delaunay insertion), walked in rounds for all
-    points at once, a point leaving the walk as soon as a wide disk covers it.
+    points at once, a point leaving the walk as soon as a wide disk covers it. The points still
+    walking after TAIL_ROUNDS, once fewer than TAIL_POINTS, are finished at once
+    (:func:`_finish_walk`): the same disks, without a round per layer of a long chain.
     """
     local = points - disks.origin
     start = disks.locate(local)
@@ -238,6 +243,11 @@ def widest_covering(points: np.ndarray, disks: ShoreDisks, value: np.ndarray, ca
         rounds += 1
         progress.report(1.0 - 0.5 ** (rounds / 8.0))
         point, triangle = current // count, current % count
+        if rounds > TAIL_ROUNDS and np.count_nonzero(point[1:] != point[:-1]) < TAIL_POINTS:
+            # The points still walking follow long chains of thin disks (the dry slivers of a
+            # straight shore's samples), a layer a round: their wet disks are found at once.
+            _finish_walk(np.unique(point), local, centre, squared, disks.wet, value, cap, best, wide, also, best_also)
+            break
         wet = disks.wet[triangle]
         np.maximum.at(best, point[wet], value[triangle[wet]])
         if also is not None:
@@ -254,6 +264,37 @@ def widest_covering(points: np.ndarray, disks: ShoreDisks, value: np.ndarray, ca
         previous, current = current, following
     best[wide] = np.inf
     return best if also is None else (best, best_also)
+
+
+def _finish_walk(remaining: np.ndarray, local: np.ndarray, centre: np.ndarray, squared: np.ndarray,
+                 wet: np.ndarray, value: np.ndarray, cap: float, best: np.ndarray, wide: np.ndarray,
+                 also: Optional[np.ndarray], best_also: Optional[np.ndarray]) -> None:
+    """:func:`widest_covering`'s answer for the points ``remaining (r,)`` still walking: every wet
+    disk whose circle holds one (a KD-tree of those points, asked round each wet disk's centre),
+    by the walk's own test; ``best``, ``wide`` and ``best_also`` are updated in place."""
+    disk = np.flatnonzero(wet)
+    if disk.size == 0 or remaining.size == 0:
+        return
+    tree = cKDTree(local[remaining])
+    found = tree.query_ball_point(centre[disk], np.sqrt(squared[disk]) * (1.0 + 1e-9), workers=-1)
+    lengths = np.fromiter(map(len, found), dtype=np.int64, count=found.size)
+    total = int(lengths.sum())
+    if total == 0:
+        return
+    owner = np.repeat(disk, lengths)
+    point = remaining[np.fromiter(itertools.chain.from_iterable(found), dtype=np.int64, count=total)]
+    holds = ((local[point] - centre[owner]) ** 2).sum(axis=1) <= squared[owner]
+    point, owner = point[holds], owner[holds]
+    order = np.argsort(point, kind="stable")
+    point, owner = point[order], owner[order]
+    starts = np.flatnonzero(np.r_[True, point[1:] != point[:-1]]) if point.size else np.zeros(0, dtype=np.int64)
+    if starts.size == 0:
+        return
+    at = point[starts]
+    best[at] = np.maximum(best[at], np.maximum.reduceat(value[owner], starts))
+    if also is not None:
+        best_also[at] = np.maximum(best_also[at], np.maximum.reduceat(also[owner], starts))
+    wide[point[value[owner] >= cap]] = True
 
 
 def width_limit(points: np.ndarray, disks: ShoreDisks, elements: int, cap: float,

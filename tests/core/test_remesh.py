@@ -163,6 +163,34 @@ def test_width_limit_follows_the_channel_and_ignores_open_water():
     assert np.isinf(limit[2]) and np.isinf(limit[3]), "open water, even at its shore"
 
 
+def test_the_channel_walk_finished_at_once_gives_the_widths_of_the_whole_walk(monkeypatch):
+    # Straight shores sampled evenly make chains of thin dry disks that the walk follows a
+    # layer a round; the points still walking are finished from every wet disk at once. Either
+    # way the same widths, whenever the finish starts.
+    from automesh.core.remesh import sizing
+
+    angle = np.linspace(0, 2 * np.pi, 300, endpoint=False)
+    island = shapely.Polygon(np.column_stack([1200 + 150 * np.cos(angle), 1000 + 150 * np.sin(angle)]))
+    water = shapely.difference(shapely.union_all([shapely.box(0, 0, 2000, 2000), shapely.box(2000, 900, 3000, 1050),
+                                                  shapely.box(2950, 1050, 3000, 2500)]), island)
+    samples, _ = shore_samples(water, 5.0)
+    disks = shore_disks(samples, water)
+    points = np.vstack([disks.centres, np.random.default_rng(6).uniform([0, 0], [3000, 2500], (3000, 2))])
+    cap = 3 * 200.0  # the basin is wider: its points are wide, the channels' are not
+    monkeypatch.setattr(sizing, "TAIL_ROUNDS", 10**9)  # the whole walk, a layer a round
+    walked = width_limit(points, disks, 3, cap=cap)
+    across = np.where(disks.across, disks.radii, 0.0)
+    walked_widest = sizing.widest_covering(points, disks, 2 * disks.radii, cap, also=across)
+    for rounds in (0, 3):
+        monkeypatch.setattr(sizing, "TAIL_ROUNDS", rounds)
+        monkeypatch.setattr(sizing, "TAIL_POINTS", 10**9)
+        assert np.array_equal(width_limit(points, disks, 3, cap=cap), walked)
+        widest = sizing.widest_covering(points, disks, 2 * disks.radii, cap, also=across)
+        finite = np.isfinite(walked_widest[0])  # a wide point's "also" is whatever the walk met first
+        assert np.array_equal(widest[0], walked_widest[0]) and np.array_equal(widest[1][finite], walked_widest[1][finite])
+    assert np.isfinite(walked).any() and np.isinf(walked_widest[0]).any()
+
+
 def test_the_shore_disks_locate_points_as_qhull_does():
     from scipy.spatial import Delaunay
 
