@@ -38,6 +38,7 @@ CHANNEL_MARGIN = 1.25  # Gmsh's elements come out up to ~20% over the size asked
 MAX_SHORE_SAMPLES = 2_000_000  # beyond this the shore is sampled more coarsely (and the log says so)
 TAIL_ROUNDS = 8  # rounds of the disk walk before the points still walking are finished at once
 TAIL_POINTS = 100_000  # when fewer than this many are
+FINISH_DISKS = 65_536  # wet disks asked at a time in that finish (its pairs' memory)
 MAX_WALK_STEPS = 100_000  # a walk to a point's triangle never takes this many steps in a Delaunay triangulation
 
 
@@ -270,31 +271,35 @@ def _finish_walk(remaining: np.ndarray, local: np.ndarray, centre: np.ndarray, s
                  wet: np.ndarray, value: np.ndarray, cap: float, best: np.ndarray, wide: np.ndarray,
                  also: Optional[np.ndarray], best_also: Optional[np.ndarray]) -> None:
     """:func:`widest_covering`'s answer for the points ``remaining (r,)`` still walking: every wet
-    disk whose circle holds one (a KD-tree of those points, asked round each wet disk's centre),
-    by the walk's own test; ``best``, ``wide`` and ``best_also`` are updated in place."""
-    disk = np.flatnonzero(wet)
-    if disk.size == 0 or remaining.size == 0:
+    disk whose circle holds one (a KD-tree of those points, asked round each wet disk's centre,
+    FINISH_DISKS disks at a time), by the walk's own test; ``best``, ``wide`` and ``best_also``
+    are updated in place."""
+    wet_disks = np.flatnonzero(wet)
+    if wet_disks.size == 0 or remaining.size == 0:
         return
     tree = cKDTree(local[remaining])
-    found = tree.query_ball_point(centre[disk], np.sqrt(squared[disk]) * (1.0 + 1e-9), workers=-1)
-    lengths = np.fromiter(map(len, found), dtype=np.int64, count=found.size)
-    total = int(lengths.sum())
-    if total == 0:
-        return
-    owner = np.repeat(disk, lengths)
-    point = remaining[np.fromiter(itertools.chain.from_iterable(found), dtype=np.int64, count=total)]
-    holds = ((local[point] - centre[owner]) ** 2).sum(axis=1) <= squared[owner]
-    point, owner = point[holds], owner[holds]
-    order = np.argsort(point, kind="stable")
-    point, owner = point[order], owner[order]
-    starts = np.flatnonzero(np.r_[True, point[1:] != point[:-1]]) if point.size else np.zeros(0, dtype=np.int64)
-    if starts.size == 0:
-        return
-    at = point[starts]
-    best[at] = np.maximum(best[at], np.maximum.reduceat(value[owner], starts))
-    if also is not None:
-        best_also[at] = np.maximum(best_also[at], np.maximum.reduceat(also[owner], starts))
-    wide[point[value[owner] >= cap]] = True
+    for begin in range(0, wet_disks.size, FINISH_DISKS):
+        disk = wet_disks[begin:begin + FINISH_DISKS]
+        found = tree.query_ball_point(centre[disk], np.sqrt(squared[disk]) * (1.0 + 1e-9), workers=-1)
+        lengths = np.fromiter(map(len, found), dtype=np.int64, count=found.size)
+        total = int(lengths.sum())
+        if total == 0:
+            continue
+        owner = np.repeat(disk, lengths)
+        point = remaining[np.fromiter(itertools.chain.from_iterable(found), dtype=np.int64, count=total)]
+        del found
+        holds = ((local[point] - centre[owner]) ** 2).sum(axis=1) <= squared[owner]
+        point, owner = point[holds], owner[holds]
+        if point.size == 0:
+            continue
+        order = np.argsort(point, kind="stable")
+        point, owner = point[order], owner[order]
+        starts = np.flatnonzero(np.r_[True, point[1:] != point[:-1]])
+        at = point[starts]
+        best[at] = np.maximum(best[at], np.maximum.reduceat(value[owner], starts))
+        if also is not None:
+            best_also[at] = np.maximum(best_also[at], np.maximum.reduceat(also[owner], starts))
+        wide[point[value[owner] >= cap]] = True
 
 
 def width_limit(points: np.ndarray, disks: ShoreDisks, elements: int, cap: float,

@@ -166,7 +166,7 @@ def test_width_limit_follows_the_channel_and_ignores_open_water():
 def test_the_channel_walk_finished_at_once_gives_the_widths_of_the_whole_walk(monkeypatch):
     # Straight shores sampled evenly make chains of thin dry disks that the walk follows a
     # layer a round; the points still walking are finished from every wet disk at once. Either
-    # way the same widths, whenever the finish starts.
+    # way the same widths, whenever the finish starts and however many disks it asks at a time.
     from automesh.core.remesh import sizing
 
     angle = np.linspace(0, 2 * np.pi, 300, endpoint=False)
@@ -181,9 +181,10 @@ def test_the_channel_walk_finished_at_once_gives_the_widths_of_the_whole_walk(mo
     walked = width_limit(points, disks, 3, cap=cap)
     across = np.where(disks.across, disks.radii, 0.0)
     walked_widest = sizing.widest_covering(points, disks, 2 * disks.radii, cap, also=across)
-    for rounds in (0, 3):
+    for rounds, disks_at_a_time in ((0, 10**6), (3, 50)):
         monkeypatch.setattr(sizing, "TAIL_ROUNDS", rounds)
         monkeypatch.setattr(sizing, "TAIL_POINTS", 10**9)
+        monkeypatch.setattr(sizing, "FINISH_DISKS", disks_at_a_time)
         assert np.array_equal(width_limit(points, disks, 3, cap=cap), walked)
         widest = sizing.widest_covering(points, disks, 2 * disks.radii, cap, also=across)
         finite = np.isfinite(walked_widest[0])  # a wide point's "also" is whatever the walk met first
