@@ -221,7 +221,8 @@ def _constraints(domain, lines: Sequence[np.ndarray]) -> Tuple[np.ndarray, np.nd
 @dataclass(frozen=True)
 class Level:
     """One level's lattice nodes ``points (q, 2)`` at their lattice ``rows`` and ``cols (q,)``
-    (``x = (col + row % 2 / 2) * spacing``, ``y = row * spacing * sqrt(3) / 2``)."""
+    (``x = (col + row % 2 / 2) * spacing``, ``y = row * spacing * sqrt(3) / 2``), and the size
+    asked at each, ``sizes (q,)`` (the springs' rest lengths)."""
 
     spacing: float
     points: np.ndarray
