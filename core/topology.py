@@ -47,7 +47,6 @@ def signed_areas(xy: np.ndarray, triangles: np.ndarray) -> np.ndarray:
     return out
 
 
-
 class Corners:
     """Triangle corners grouped by node, computed once: per-node reductions, the directed edges
     out of each node (corner ``c`` of triangle ``c // 3`` starts the edge to the next corner),

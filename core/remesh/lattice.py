@@ -29,7 +29,7 @@ from scipy.spatial import cKDTree
 
 from ..progress import Progress, as_progress
 from ..rows import row_max, row_min
-from ..topology import boundary_edges
+from ..topology import boundary_edges, signed_areas, unique_edges
 from .sizing import SizeField
 
 STEP = 1.15  # size ratio between neighbouring lattice levels (under the grading asked)
@@ -90,11 +90,7 @@ def lattice_mesh(domain, size: SizeField, *, lines: Sequence[np.ndarray] = (),
             points[band] = band_points
             triangles, _, vertices = constrained_delaunay(points, edges, inside_rings=True, what="the rings and lines")
             progress.report(1.0)
-            nodes = vertices + centre
-            used = np.zeros(nodes.shape[0], dtype=bool)
-            used[triangles.ravel()] = True
-            renumber = np.cumsum(used) - 1
-            return nodes[used], renumber[triangles]
+            return _in_use(vertices + centre, triangles)
         triangles, _, vertices = constrained_delaunay(band_points, band_edges, inside_rings=True,
                                                       what="the rings and lines")
         progress.report(0.4 + 0.6 * (round_number + 1) / rounds)
@@ -112,8 +108,12 @@ def lattice_mesh(domain, size: SizeField, *, lines: Sequence[np.ndarray] = (),
     added = vertices[band.size:]
     points[band] = vertices[:band.size]
     global_of = np.concatenate([band, points.shape[0] + np.arange(added.shape[0])])
-    nodes = np.vstack([points, added]) + centre
-    triangles = np.vstack([settled, global_of[triangles]])
+    return _in_use(np.vstack([points, added]) + centre, np.vstack([settled, global_of[triangles]]))
+
+
+def _in_use(nodes: np.ndarray, triangles: np.ndarray) -> Tuple[np.ndarray, np.ndarray]:
+    """``(nodes (N', 2), triangles (M, 3))``: only the ``nodes`` some triangle uses, the
+    triangles renumbered to them."""
     used = np.zeros(nodes.shape[0], dtype=bool)
     used[triangles.ravel()] = True
     renumber = np.cumsum(used) - 1
@@ -130,34 +130,33 @@ def _relaxed(xy: np.ndarray, triangles: np.ndarray, node_sizes: np.ndarray, fixe
     back."""
     n = xy.shape[0]
     free = ~fixed
-    keys = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]).astype(np.int64)
-    keys = np.unique(np.minimum(keys[:, 0], keys[:, 1]) * n + np.maximum(keys[:, 0], keys[:, 1]))
-    a, b = keys // n, keys % n
+    a, b = unique_edges(triangles).T
     wanted = 0.5 * (node_sizes[a] + node_sizes[b])
-    x, y = xy[:, 0].copy(), xy[:, 1].copy()
+    p = xy.copy()
+    x, y = p[:, 0], p[:, 1]
     length = np.hypot(x[b] - x[a], y[b] - y[a])
     # The springs' scale over the whole band, once a round: the edges that move are few at the end.
     scale = SPRING_SCALE * math.sqrt(float((length * length).sum()) / float((wanted * wanted).sum()))
     near = free[a] | free[b]
     a, b, rest = a[near], b[near], wanted[near] * scale
     triangles = triangles[free[triangles].any(axis=1)]  # the elements a move can fold
-    ta, tb, tc = triangles[:, 0], triangles[:, 1], triangles[:, 2]
     for _ in range(RETRIANGULATE_EVERY):
         dx, dy = x[b] - x[a], y[b] - y[a]
         length = np.hypot(dx, dy)
         push = np.maximum(rest - length, 0.0) / np.maximum(length, 1e-300) * RELAX_STEP
         fx, fy = dx * push, dy * push
-        new_x = x + np.where(free, np.bincount(b, weights=fx, minlength=n) - np.bincount(a, weights=fx, minlength=n), 0.0)
-        new_y = y + np.where(free, np.bincount(b, weights=fy, minlength=n) - np.bincount(a, weights=fy, minlength=n), 0.0)
+        moved = p.copy()
+        moved[:, 0] += np.where(free, np.bincount(b, weights=fx, minlength=n) - np.bincount(a, weights=fx, minlength=n), 0.0)
+        moved[:, 1] += np.where(free, np.bincount(b, weights=fy, minlength=n) - np.bincount(a, weights=fy, minlength=n), 0.0)
         while True:
-            folded = ((new_x[tb] - new_x[ta]) * (new_y[tc] - new_y[ta])
-                      - (new_y[tb] - new_y[ta]) * (new_x[tc] - new_x[ta])) <= 0.0
+            folded = signed_areas(moved, triangles) <= 0.0
             if not folded.any():
                 break
             back = np.unique(triangles[folded])
-            new_x[back], new_y[back] = x[back], y[back]
-        x, y = new_x, new_y
-    return np.column_stack([x, y])
+            moved[back] = p[back]
+        p = moved
+        x, y = p[:, 0], p[:, 1]
+    return p
 
 
 def _smoothed_where_needed(xy: np.ndarray, triangles: np.ndarray, size: SizeField, centre: np.ndarray,

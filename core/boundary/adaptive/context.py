@@ -61,4 +61,3 @@ def carve_context(xy: np.ndarray, triangles: np.ndarray, neighbours: Optional[np
     return CarveContext(xy=xy, triangles=triangles, neighbours=neighbours, corners=corners, shapes=shapes,
                         spacing=spacing, coarsest=row_max(spacing.spacing[triangles]),
                         on_hull=row_any(neighbours < 0), rank=rank)
-
