@@ -21,6 +21,7 @@ from typing import List, Optional, Tuple
 import numpy as np
 
 from .mesh import Mesh
+from .topology import edge_keys
 
 
 @dataclass(frozen=True)
@@ -54,7 +55,7 @@ class _Graph:
         m = triangles.shape[0]
         first = triangles[:, [1, 2, 0]].ravel()  # the edge opposite corner k joins corners k+1, k+2
         second = triangles[:, [2, 0, 1]].ravel()
-        key = np.minimum(first, second).astype(np.int64) * n + np.maximum(first, second)
+        key = edge_keys(first, second, n)
         order = np.argsort(key)
         sorted_key = key[order]
         new = np.ones(sorted_key.size, dtype=bool)

@@ -153,6 +153,13 @@ def orient_counter_clockwise(xy: np.ndarray, triangles: np.ndarray) -> np.ndarra
     return triangles
 
 
+def edge_keys(a: np.ndarray, b: np.ndarray, n: int) -> np.ndarray:
+    """``(k,) int64``: one key per undirected edge ``a (k,)`` - ``b (k,)`` over ``n`` nodes,
+    ``smaller * n + larger``: sorted keys are the (smaller, larger) pairs in order, and one sort
+    of them is ten times faster than ``np.unique`` on rows at a million elements."""
+    return np.minimum(a, b).astype(np.int64, copy=False) * n + np.maximum(a, b)
+
+
 def unique_edges(triangles: np.ndarray) -> np.ndarray:
     """``(e, 2) int64``: every edge of ``triangles (m, 3)`` once, its smaller node first, sorted."""
     if triangles.shape[0] == 0:
@@ -160,8 +167,7 @@ def unique_edges(triangles: np.ndarray) -> np.ndarray:
     n = int(triangles.max()) + 1
     first = triangles.astype(np.int64, copy=False)
     second = first[:, [1, 2, 0]]
-    # One int64 key per edge: sorted, the same order as the (smaller, larger) rows.
-    keys = np.unique((np.minimum(first, second) * n + np.maximum(first, second)).ravel())
+    keys = np.unique(edge_keys(first, second, n).ravel())
     return np.column_stack([keys // n, keys % n])
 
 
@@ -171,7 +177,7 @@ def triangle_neighbours(triangles: np.ndarray) -> np.ndarray:
     n = int(triangles.max()) + 1 if m else 0
     a = triangles[:, [1, 2, 0]].ravel().astype(np.int64)  # edge opposite vertex k: (k+1, k+2)
     b = triangles[:, [2, 0, 1]].ravel().astype(np.int64)
-    key = np.minimum(a, b) * n + np.maximum(a, b)
+    key = edge_keys(a, b, n)
     order = np.argsort(key, kind="stable")
     sorted_key = key[order]
     same = np.flatnonzero(sorted_key[1:] == sorted_key[:-1])
@@ -194,9 +200,7 @@ def boundary_edges(triangles: np.ndarray) -> np.ndarray:
     if triangles.shape[0] == 0:
         return np.zeros((0, 2), dtype=np.int64)
     edges = np.concatenate([triangles[:, [0, 1]], triangles[:, [1, 2]], triangles[:, [2, 0]]]).astype(np.int64)
-    # One int64 key per undirected edge, sorted once: np.unique on rows sorts them as records,
-    # ten times slower at a million elements.
-    key = np.minimum(edges[:, 0], edges[:, 1]) * (int(edges.max()) + 1) + np.maximum(edges[:, 0], edges[:, 1])
+    key = edge_keys(edges[:, 0], edges[:, 1], int(edges.max()) + 1)
     order = np.argsort(key, kind="stable")
     same = key[order][1:] == key[order][:-1]
     shared = np.zeros(key.size, dtype=bool)
